@@ -14,8 +14,8 @@ import sys
 
 import numpy as np
 
-from models.seakeeping.bem import box_barge_body, capytaine_available, rao_table_from_capytaine_dataset, solve
-from models.seakeeping.vessel import default_barge
+from liftplan.models.seakeeping.bem import box_barge_body, capytaine_available, rao_table_from_capytaine_dataset, solve
+from liftplan.models.seakeeping.vessel import default_barge
 
 
 def main(argv=None) -> int:

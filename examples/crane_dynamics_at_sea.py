@@ -13,10 +13,10 @@ import math
 
 import numpy as np
 
-from models.crane import load_crane
-from models.dynamics import inverse_dynamics
-from models.hydraulics import lengths_and_transmissions
-from models.seakeeping.report import base_motion_for_sea_state
+from liftplan.models.crane import load_crane
+from liftplan.models.dynamics import inverse_dynamics
+from liftplan.models.hydraulics import lengths_and_transmissions
+from liftplan.models.seakeeping.report import base_motion_for_sea_state
 
 
 def main(argv=None) -> None:

@@ -13,9 +13,9 @@ import argparse
 
 import numpy as np
 
-from planner.lift import read_lift, sea_motion
-from planner.online import OnlineGenerator, compensate_deck_motion
-from models.seakeeping.report import base_motion_for_sea_state
+from liftplan.planner.lift import read_lift, sea_motion
+from liftplan.planner.online import OnlineGenerator, compensate_deck_motion
+from liftplan.models.seakeeping.report import base_motion_for_sea_state
 
 
 def main(argv=None) -> None:

@@ -16,11 +16,11 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from planner.lift import compare_methods, plan_lift_toppra, read_lift
-from planner.loads import check_plan, format_report
-from planner.planfile import report_markdown, write_plan
-from planner.visual import export_html, write_plots
-from models.crane import write_atomic
+from liftplan.planner.lift import compare_methods, plan_lift_toppra, read_lift
+from liftplan.planner.loads import check_plan, format_report
+from liftplan.planner.planfile import report_markdown, write_plan
+from liftplan.planner.visual import export_html, write_plots
+from liftplan.models.crane import write_atomic
 
 
 def main(argv=None) -> None:

@@ -14,8 +14,8 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from models.crane import load_crane
-from planner.loads import SeaState, read_cases, size_cylinders
+from liftplan.models.crane import load_crane
+from liftplan.planner.loads import SeaState, read_cases, size_cylinders
 
 CASES = Path(__file__).resolve().parent / "size_cases.toml"
 PEDESTAL = (20.0, 5.0, 5.0)          # m from the vessel's G (x forward, y port, z up)

@@ -38,7 +38,7 @@ UNBOUNDED = 1e10   # the joint limit given to continuous joints (Pinocchio needs
 
 def default_crane_path() -> Path:
     """The parameter file of the built-in crane (urdf/default_crane.toml)."""
-    return Path(str(resources.files("liftplan_urdf").joinpath("default_crane.toml")))
+    return Path(str(resources.files("liftplan.urdf").joinpath("default_crane.toml")))
 
 
 # ----------------------------------------------------------------------------------------------

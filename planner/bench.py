@@ -29,9 +29,9 @@ def bench_dynamics(repeats: int = 7) -> dict:
     """Numeric (Pinocchio) against symbolic (CasADi) inverse dynamics with a moving base."""
     import pinocchio as pin
 
-    from models.basemotion import BaseState
-    from models.crane import load_crane
-    from models.dynamics import inverse_dynamics, symbolic_inverse_dynamics
+    from liftplan.models.basemotion import BaseState
+    from liftplan.models.crane import load_crane
+    from liftplan.models.dynamics import inverse_dynamics, symbolic_inverse_dynamics
 
     crane = load_crane()
     n, count = crane.nq, 1000
@@ -68,8 +68,8 @@ def bench_timing(repeats: int = 7) -> dict:
     path and grid."""
     from toppra.constraint import JointAccelerationConstraint, JointVelocityConstraint
 
-    from planner.lift import read_lift
-    from planner.timing import default_constraints, plan_time_optimal
+    from liftplan.planner.lift import read_lift
+    from liftplan.planner.timing import default_constraints, plan_time_optimal
 
     lift = read_lift()
     crane, path = lift.crane, lift.path()
@@ -88,10 +88,10 @@ def bench_loads(repeats: int = 7) -> dict:
     numeric inverse dynamics alone on the same states; and the same on a fixed base."""
     import pinocchio as pin
 
-    from models.basemotion import BaseMotion
-    from models.crane import load_crane
-    from models.dynamics import inverse_dynamics
-    from planner.loads import check_trajectory
+    from liftplan.models.basemotion import BaseMotion
+    from liftplan.models.crane import load_crane
+    from liftplan.models.dynamics import inverse_dynamics
+    from liftplan.planner.loads import check_trajectory
 
     crane = load_crane()
     count, n = 10_000, crane.nq
@@ -120,8 +120,8 @@ def bench_online(repeats: int = 7) -> dict:
     limits from the same states."""
     from ruckig import InputParameter, OutputParameter, Ruckig
 
-    from planner.lift import read_lift
-    from planner.online import OnlineGenerator
+    from liftplan.planner.lift import read_lift
+    from liftplan.planner.online import OnlineGenerator
 
     lift = read_lift()
     crane = lift.crane
@@ -155,9 +155,9 @@ def bench_ocp(repeats: int = 7) -> dict:
     import dataclasses
     import time as _time
 
-    from planner.lift import _sea_record, plan_lift_toppra, read_lift
-    from planner.ocp import LiftOCP
-    from planner.timing import PLANNING_SHARE
+    from liftplan.planner.lift import _sea_record, plan_lift_toppra, read_lift
+    from liftplan.planner.ocp import LiftOCP
+    from liftplan.planner.timing import PLANNING_SHARE
 
     lift = read_lift()
     out = {}
@@ -185,7 +185,7 @@ def bench_sea(repeats: int = 7) -> dict:
     """The seakeeping figures (`models.seakeeping.benchmark`): a 3-hour 6-DOF base-motion record beside a
     plain sum of cosines over the same components, and response statistics for 1000 sea states. The naive
     baseline takes seconds per run, so it is repeated at most 3 times."""
-    from models.seakeeping import benchmark
+    from liftplan.models.seakeeping import benchmark
 
     return benchmark.run(repeats=min(repeats, 3))
 
@@ -198,7 +198,7 @@ def run(areas: list[str] | None = None, repeats: int = 7) -> dict:
     """All figures of one run, as one flat dict."""
     unknown = set(areas or []) - set(AREAS)
     if unknown:
-        from models.errors import LiftplanError
+        from liftplan.models.errors import LiftplanError
         raise LiftplanError(f"unknown bench area(s) {', '.join(sorted(unknown))}", key="--area",
                             valid=", ".join(AREAS))
     out: dict = {}

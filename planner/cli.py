@@ -12,7 +12,7 @@ import math
 import sys
 import textwrap
 
-from models.errors import LiftplanError
+from liftplan.models.errors import LiftplanError
 
 
 def _print_json(obj) -> None:
@@ -53,7 +53,7 @@ def _format_info(s: dict) -> str:
 
 
 def cmd_info(args) -> int:
-    from models.crane import crane_summary, load_crane
+    from liftplan.models.crane import crane_summary, load_crane
 
     summary = crane_summary(load_crane(args.crane))
     _print_json(summary) if args.json else print(_format_info(summary))
@@ -61,7 +61,7 @@ def cmd_info(args) -> int:
 
 
 def cmd_urdf(args) -> int:
-    from models.crane import generate_urdf
+    from liftplan.models.crane import generate_urdf
 
     out = generate_urdf(args.crane, args.output)
     print(f"wrote {out}")
@@ -69,7 +69,7 @@ def cmd_urdf(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from planner.bench import run
+    from liftplan.planner.bench import run
 
     figures = run(args.area, repeats=args.repeats)
     if args.json:
@@ -106,7 +106,7 @@ def _writable_file(path) -> None:
 
 
 def _plan_summary(planned) -> str:
-    from planner.planfile import limit_shares
+    from liftplan.planner.planfile import limit_shares
 
     doc, check = planned.doc, planned.check
     shares = limit_shares(doc["limits_active"])
@@ -124,8 +124,8 @@ def _plan_summary(planned) -> str:
 
 def _plan_and_write(lift, method: str, out_plan, out_report=None, objective: str = "time",
                     duration: float | None = None) -> tuple[int, object]:
-    from planner.lift import plan_lift_ocp, plan_lift_toppra
-    from planner.planfile import report_markdown, write_plan
+    from liftplan.planner.lift import plan_lift_ocp, plan_lift_toppra
+    from liftplan.planner.planfile import report_markdown, write_plan
 
     if method == "toppra":
         if objective != "time":
@@ -141,15 +141,15 @@ def _plan_and_write(lift, method: str, out_plan, out_report=None, objective: str
         return 1, planned
     write_plan(out_plan, planned.doc)
     if out_report is not None:
-        from models.crane import write_atomic
+        from liftplan.models.crane import write_atomic
 
         write_atomic(out_report, report_markdown(planned.doc, planned.check))
     return (0 if planned.ok else 1), planned
 
 
 def cmd_plan(args) -> int:
-    from planner.lift import read_lift
-    from planner.planfile import limit_shares
+    from liftplan.planner.lift import read_lift
+    from liftplan.planner.planfile import limit_shares
 
     _writable_file(args.output)
     lift = read_lift(args.lift)
@@ -172,7 +172,7 @@ def cmd_plan(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from planner.lift import compare_methods, read_lift
+    from liftplan.planner.lift import compare_methods, read_lift
 
     result = compare_methods(read_lift(args.lift))
     if args.json:
@@ -192,7 +192,7 @@ def cmd_compare(args) -> int:
 
 
 def cmd_sea(args) -> int:
-    from models.seakeeping.report import format_sea_report, sea_report
+    from liftplan.models.seakeeping.report import format_sea_report, sea_report
 
     if not (args.hs > 0 and args.tp > 0):
         raise LiftplanError(f"Hs = {args.hs} m, Tp = {args.tp} s", key="--hs/--tp", valid="both > 0")
@@ -201,7 +201,7 @@ def cmd_sea(args) -> int:
     report = sea_report(args.hs, args.tp, args.gamma, args.heading, args.speed, tuple(args.pedestal),
                         vessel=args.vessel)
     if args.plot:
-        from planner.visual import write_sea_plot
+        from liftplan.planner.visual import write_sea_plot
 
         write_sea_plot(args.plot, args.hs, args.tp, args.gamma, args.heading, args.speed, tuple(args.pedestal),
                        vessel=args.vessel)
@@ -213,8 +213,8 @@ def cmd_sea(args) -> int:
 def cmd_demo(args) -> int:
     """The default job: the paper's synchronous lift of the rated load on the default crane and vessel in a
     moderate sea, planned with toppra; plan.json and report.md in the output folder."""
-    from models.crane import crane_summary
-    from planner.lift import read_lift
+    from liftplan.models.crane import crane_summary
+    from liftplan.planner.lift import read_lift
 
     out = _writable_folder(args.out)
     lift = read_lift()
@@ -226,7 +226,7 @@ def cmd_demo(args) -> int:
     if planned.result.feasible:
         print(_plan_summary(planned))
         print(f"wrote {out / 'plan.json'} and {out / 'report.md'}")
-        from planner.visual import export_html, write_plots
+        from liftplan.planner.visual import export_html, write_plots
 
         plots = write_plots(out / "plan.json", out)
         export_html(out / "plan.json", out / "plan.html")
@@ -237,8 +237,8 @@ def cmd_demo(args) -> int:
 def cmd_view(args) -> int:
     """`liftplan view PLAN.json [--html FILE | --open]`: the animated meshcat scene of a plan, as a
     self-contained HTML file or on a live meshcat server."""
-    from planner.loads import read_plan
-    from planner.visual import export_html, serve
+    from liftplan.planner.loads import read_plan
+    from liftplan.planner.visual import export_html, serve
 
     if args.html:
         _writable_file(args.html)
@@ -276,9 +276,9 @@ COMMANDS = {
 
 
 def _loads():
-    import planner.loads
+    from liftplan.planner import loads
 
-    return planner.loads
+    return loads
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -27,10 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-from models.crane import Crane, load_crane
-from models.errors import LiftplanError
-from models.files import read_toml
-from models.params import UNITS, split_unit
+from liftplan.models.crane import Crane, load_crane
+from liftplan.models.errors import LiftplanError
+from liftplan.models.files import read_toml
+from liftplan.models.params import UNITS, split_unit
 
 from .path import KeepOutBox, LiftPath, solve_ik, synchronous_lift, telescope_joints
 
@@ -221,8 +221,8 @@ class PlannedLift:
 def sea_motion(lift: Lift, times: np.ndarray):
     """The realised base motion of the lift's sea state at the plan's times (t = 0 at the lift's start,
     `sea.start_time` into the seeded realisation)."""
-    from models.basemotion import BaseMotion
-    from models.seakeeping.report import base_motion_for_sea_state
+    from liftplan.models.basemotion import BaseMotion
+    from liftplan.models.seakeeping.report import base_motion_for_sea_state
 
     sea = lift.sea
     record = base_motion_for_sea_state(sea.hs, sea.tp, sea.gamma, math.degrees(sea.heading), sea.speed, sea.pedestal,
@@ -234,7 +234,7 @@ def sea_motion(lift: Lift, times: np.ndarray):
 
 def sea_envelope(lift: Lift):
     """The toppra envelope of the lift's sea state (most probable maxima over the exposure)."""
-    from models.seakeeping.report import design_envelope
+    from liftplan.models.seakeeping.report import design_envelope
 
     from .timing import CALM, BaseEnvelope
 
@@ -310,6 +310,15 @@ def plan_lift_ocp(lift: Lift, objective: str = "time", duration: float | None = 
                                               "solve_time_s": result.solve_time, "status": result.status,
                                               "cylinder_work_J": result.energy}})
     return PlannedLift(doc, check, result)
+
+
+def plan_lift(lift: Lift, method: str = "toppra", **options) -> PlannedLift:
+    """Plan a lift with one of the planners: "toppra" (time-optimal along the paper's path, the default)
+    or "ocp" (optimal control of the free path; options: objective, duration, N, warm)."""
+    planners = {"toppra": plan_lift_toppra, "ocp": plan_lift_ocp}
+    if method not in planners:
+        raise LiftplanError(f"unknown planning method {method!r}; valid: {', '.join(planners)}")
+    return planners[method](lift, **options)
 
 
 def pump_energy(check) -> float:

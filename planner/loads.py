@@ -18,12 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
-from models.basemotion import BaseMotion, BaseState
-from models.crane import Crane, load_crane
-from models.dynamics import inverse_dynamics
-from models.errors import LiftplanError
-from models.files import read_toml
-from models.hydraulics import (Buckling, allowed_push, buckling_options, SizeChoice, CylinderLoads, CylinderSizes, SingularTransmission, SizeRequirement,
+from liftplan.models.basemotion import BaseMotion, BaseState
+from liftplan.models.crane import Crane, load_crane
+from liftplan.models.dynamics import inverse_dynamics
+from liftplan.models.errors import LiftplanError
+from liftplan.models.files import read_toml
+from liftplan.models.hydraulics import (Buckling, allowed_push, buckling_options, SizeChoice, CylinderLoads, CylinderSizes, SingularTransmission, SizeRequirement,
                                cylinder_flow, lengths_and_transmissions, loads_from_torques, select_size,
                                standard_sizes)
 
@@ -468,7 +468,7 @@ _TOP_KEYS = {"pressure_bar", "daf", "load_factor", "samples", "dead_length_mm", 
 
 
 def _pose(crane: Crane, table, file: str, key: str) -> np.ndarray:
-    from models.params import UNITS, split_unit
+    from liftplan.models.params import UNITS, split_unit
 
     if not isinstance(table, dict):
         raise LiftplanError("must be a table of joint values", file=file, key=key,
@@ -514,7 +514,7 @@ class SeaState:
         """None for calm water, else a seeded irregular-sea realisation at the pedestal sampled at t."""
         if self.hs is None:
             return None
-        from models.seakeeping.report import base_motion_for_sea_state
+        from liftplan.models.seakeeping.report import base_motion_for_sea_state
 
         dt = min(0.1, float(np.min(np.diff(t)))) if t.size > 1 else 0.1
         motion = base_motion_for_sea_state(self.hs, self.tp, self.gamma, self.heading_deg, self.speed, self.pedestal,

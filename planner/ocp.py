@@ -53,11 +53,11 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from models.basemotion import STANDARD_GRAVITY, BaseMotion
-from models.crane import Crane
-from models.dynamics import frame_position_expressions, symbolic_cylinder_kinematics, symbolic_inverse_dynamics
-from models.errors import LiftplanError
-from models.hydraulics import buckling_options, symbolic_allowed_push
+from liftplan.models.basemotion import STANDARD_GRAVITY, BaseMotion
+from liftplan.models.crane import Crane
+from liftplan.models.dynamics import frame_position_expressions, symbolic_cylinder_kinematics, symbolic_inverse_dynamics
+from liftplan.models.errors import LiftplanError
+from liftplan.models.hydraulics import buckling_options, symbolic_allowed_push
 
 from .path import KeepOutBox
 
@@ -286,7 +286,7 @@ class LiftOCP:
     def warm_start(self, t, q, v, a) -> None:
         """Initial guess from another plan (toppra's), resampled at the OCP's nodes; the accelerations are
         taken from the resampled velocities so that the guess satisfies the integrator closely."""
-        from models.hydraulics import lengths_and_transmissions
+        from liftplan.models.hydraulics import lengths_and_transmissions
 
         t, q, v = (np.asarray(x, float) for x in (t, q, v))
         duration = float(t[-1] - t[0])

@@ -28,10 +28,10 @@ import numpy as np
 import pinocchio as pin
 from ruckig import InputParameter, OutputParameter, Result, Ruckig
 
-from models.basemotion import BaseMotion, BaseState
-from models.crane import Crane
-from models.errors import LiftplanError
-from models.hydraulics import joint_torque_bounds, lengths_and_transmissions
+from liftplan.models.basemotion import BaseMotion, BaseState
+from liftplan.models.crane import Crane
+from liftplan.models.errors import LiftplanError
+from liftplan.models.hydraulics import joint_torque_bounds, lengths_and_transmissions
 
 from .timing import CALM, BaseEnvelope
 
@@ -93,7 +93,7 @@ class OnlineGenerator:
         """b = ID(q, v, 0, base): gravity, velocity products and the base's motion (Pinocchio RNEA)."""
         if base is None:
             return pin.rnea(self.crane.model, self.data, q, v, np.zeros_like(q))
-        from models.dynamics import inverse_dynamics
+        from liftplan.models.dynamics import inverse_dynamics
 
         return inverse_dynamics(self.crane, q, v, np.zeros_like(q), base)
 
@@ -126,7 +126,7 @@ class OnlineGenerator:
 
     def _envelope_reserve(self, q, halfwidths) -> np.ndarray:
         """sum_k |dtau/d(g_eff, alpha)_k| h_k at q: the torque the sea may add in its worst direction."""
-        from models.dynamics import inverse_dynamics
+        from liftplan.models.dynamics import inverse_dynamics
 
         z = np.zeros_like(q)
         reserve = np.zeros_like(q)

@@ -15,8 +15,8 @@ import numpy as np
 import toppra as ta
 from scipy.optimize import least_squares
 
-from models.crane import Crane
-from models.errors import LiftplanError
+from liftplan.models.crane import Crane
+from liftplan.models.errors import LiftplanError
 
 
 @dataclass(frozen=True)

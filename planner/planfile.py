@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from models.basemotion import BaseMotion
-from models.crane import Crane, write_atomic
+from liftplan.models.basemotion import BaseMotion
+from liftplan.models.crane import Crane, write_atomic
 
 from .loads import PLAN_FORMAT, check_trajectory, plan_blocks_from_report
 

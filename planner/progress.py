@@ -1,6 +1,6 @@
 """A small progress indication on stderr for steps that take more than a second.
 
-    from planner.progress import progress
+    from liftplan.planner.progress import progress
     for frame in progress(range(n), "scene frames"):
         ...
 

@@ -40,11 +40,11 @@ import toppra as ta
 from toppra.constraint import DiscretizationType, JointVelocityConstraint, LinearConstraint
 from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
 
-from models.basemotion import STANDARD_GRAVITY
-from models.crane import Crane
-from models.dynamics import rnea_expression
-from models.errors import LiftplanError
-from models.hydraulics import allowed_push, buckling_options, cylinder_flow, lengths_and_transmissions
+from liftplan.models.basemotion import STANDARD_GRAVITY
+from liftplan.models.crane import Crane
+from liftplan.models.dynamics import rnea_expression
+from liftplan.models.errors import LiftplanError
+from liftplan.models.hydraulics import allowed_push, buckling_options, cylinder_flow, lengths_and_transmissions
 
 from .path import LiftPath
 

@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from models.errors import LiftplanError
+from liftplan.models.errors import LiftplanError
 
 DEFAULT_FPS = 30
 SEA_KEY_INTERVAL = 0.25          # s between keyframes of the sea surface
@@ -105,7 +105,7 @@ class Hull:
 
 
 def hull_of(plan) -> Hull:
-    from models.seakeeping.vessel import default_barge
+    from liftplan.models.seakeeping.vessel import default_barge
 
     b = default_barge()
     deck = float(pedestal_of(plan)[2])
@@ -154,8 +154,8 @@ def vessel_poses(plan, times) -> np.ndarray:
 def _components(plan):
     """The wave components of the plan's seeded realisation (the same call as `planner.lift.sea_motion`
     makes through `base_motion_for_sea_state`), or None for a calm plan."""
-    from models.seakeeping.response import wave_components
-    from models.seakeeping.spectra import jonswap
+    from liftplan.models.seakeeping.response import wave_components
+    from liftplan.models.seakeeping.spectra import jonswap
 
     sea = _sea_state(plan)
     if not sea:
@@ -190,7 +190,7 @@ def sea_surface(plan, key_times, grid=SEA_GRID, extent=None):
     found = _components(plan)
     if found is not None:
         comps, start = found
-        from models.seakeeping.rao import wave_number
+        from liftplan.models.seakeeping.rao import wave_number
 
         k = wave_number(comps.omega)
         mu = math.radians(comps.heading_deg)
@@ -686,7 +686,7 @@ def build_scene(plan, vis=None, *, fps: int = DEFAULT_FPS, sea_grid=SEA_GRID,
 def export_html(plan, html_path, **options) -> Path:
     """Write the animated scene of a plan (a `Plan` or a plan.json path) as one self-contained HTML file
     (atomically). Options as `build_scene`."""
-    from models.crane import write_atomic
+    from liftplan.models.crane import write_atomic
 
     html_path = Path(html_path)
     folder = html_path.resolve().parent
@@ -887,9 +887,9 @@ def write_sea_plot(path, hs: float, tp: float, gamma: float = 3.3, heading_deg: 
     """`liftplan sea --plot FILE`: the wave spectrum, the RAOs and the response spectra
     S_r = |H|^2 S_zeta (Journee & Massie eq. 6.80) of heave, roll, pitch and the pedestal's vertical
     motion, over the wave frequency."""
-    from models.seakeeping.report import resolve_vessel
-    from models.seakeeping.response import point_translation_rao
-    from models.seakeeping.spectra import jonswap
+    from liftplan.models.seakeeping.report import resolve_vessel
+    from liftplan.models.seakeeping.response import point_translation_rao
+    from liftplan.models.seakeeping.spectra import jonswap
 
     path = Path(path)
     folder = path.resolve().parent

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from models.crane import load_crane
+from liftplan.models.crane import load_crane
 
 ROBOTS = "cmeel.prefix/share/example-robot-data/robots"
 

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planner import visual
+from liftplan.planner import visual
 
 
 def _browser() -> str | None:
@@ -75,8 +75,8 @@ def _screenshot(html: Path, png: Path, tmp: Path) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def pages(tmp_path_factory):
-    from planner.lift import plan_lift_toppra, read_lift
-    from planner.planfile import write_plan
+    from liftplan.planner.lift import plan_lift_toppra, read_lift
+    from liftplan.planner.planfile import write_plan
 
     tmp = tmp_path_factory.mktemp("browser")
     planned = plan_lift_toppra(read_lift())

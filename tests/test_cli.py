@@ -8,13 +8,13 @@ from pathlib import Path
 
 import pytest
 
-from planner.lift import default_lift_file
+from liftplan.planner.lift import default_lift_file
 
 REPO = Path(__file__).resolve().parent.parent
 
 
 def run(*args, cwd=REPO):
-    return subprocess.run([sys.executable, "-m", "planner.cli", *args], capture_output=True, text=True, cwd=cwd)
+    return subprocess.run([sys.executable, "-m", "liftplan", *args], capture_output=True, text=True, cwd=cwd)
 
 
 @pytest.fixture(scope="module")

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from models.crane import default_crane_path, load_crane, urdf_from_parameters
-from models.errors import LiftplanError
-from models.params import read_parameters
+from liftplan.models.crane import default_crane_path, load_crane, urdf_from_parameters
+from liftplan.models.errors import LiftplanError
+from liftplan.models.params import read_parameters
 
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT_TOML = default_crane_path().read_text()
@@ -176,7 +176,7 @@ def test_urdf_with_unsupported_joint(tmp_path):
 
 
 def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "planner.cli", *args], capture_output=True, text=True, cwd=REPO)
+    return subprocess.run([sys.executable, "-m", "liftplan", *args], capture_output=True, text=True, cwd=REPO)
 
 
 def test_cli_bad_input_exits_2_without_traceback(tmp_path):
@@ -210,7 +210,7 @@ def test_cli_urdf_writes_atomically(tmp_path):
 
 def test_with_load_equals_a_regenerated_crane(crane, tmp_path):
     """Changing the payload on the model equals writing another rated load into the parameter file."""
-    from models.dynamics import gravity_torque
+    from liftplan.models.dynamics import gravity_torque
 
     heavier = crane.with_load(1500.0)
     path = _write(tmp_path, _replace("rated_kg = 1000.0", "rated_kg = 1500.0"))

@@ -7,9 +7,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from models.basemotion import BaseMotion, BaseState
-from models.crane import load_crane
-from models.dynamics import (forward_dynamics, inverse_dynamics, inverse_dynamics_derivatives, mass_matrix,
+from liftplan.models.basemotion import BaseMotion, BaseState
+from liftplan.models.crane import load_crane
+from liftplan.models.dynamics import (forward_dynamics, inverse_dynamics, inverse_dynamics_derivatives, mass_matrix,
                              symbolic_forward_dynamics, symbolic_inverse_dynamics)
 
 from conftest import example_robot_urdf
@@ -118,8 +118,8 @@ def _base_state_by_differences(t, h=1e-4):
 def test_numeric_equals_pinocchio_free_flyer_model(which, crane, ur5, ur5_path):
     """The URDF loaded by Pinocchio with a free-flyer root, its root driven along a base trajectory whose
     velocity and acceleration come from finite differences of the pose, gives the same joint torques."""
-    from models.crane import default_crane_path, urdf_from_parameters
-    from models.params import read_parameters
+    from liftplan.models.crane import default_crane_path, urdf_from_parameters
+    from liftplan.models.params import read_parameters
 
     target = crane if which == "default_crane" else ur5
     if which == "default_crane":
@@ -153,7 +153,7 @@ def test_batched_calls_follow_a_base_motion(crane):
 
 
 def test_symbolic_cylinder_kinematics_equals_pinocchio_jacobians(crane):
-    from models.dynamics import symbolic_cylinder_kinematics
+    from liftplan.models.dynamics import symbolic_cylinder_kinematics
 
     f = symbolic_cylinder_kinematics(crane)
     data = crane.make_data()

@@ -9,14 +9,14 @@ import pinocchio as pin
 import pytest
 from scipy.optimize import brentq
 
-from models.dynamics import gravity_torque
-from models.errors import LiftplanError
-from models.hydraulics import (Buckling, CylinderSizes, allowed_push, annulus_area, buckling_force, chamber_pressure,
+from liftplan.models.dynamics import gravity_torque
+from liftplan.models.errors import LiftplanError
+from liftplan.models.hydraulics import (Buckling, CylinderSizes, allowed_push, annulus_area, buckling_force, chamber_pressure,
                                check_cylinder_data, cylinder_flow, cylinder_loads, joint_torque_bounds,
                                lengths_and_transmissions, loads_from_torques, matching_rods, piston_area,
                                planar_pivot_transmission, pull_capacity, push_capacity, slenderness,
                                standard_sizes, transmission_matrix, pump_flow_per_path_speed)
-from models.lagrange import LagrangeModel
+from liftplan.models.lagrange import LagrangeModel
 
 # --- hand calculations: bore 125, rod 70, 250 bar, 150 l/min -----------------------------------------
 # A1 = pi 0.125^2 / 4 = pi * 0.015625 / 4 = 0.01227185 m^2

@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from models.lagrange import LagrangeModel
+from liftplan.models.lagrange import LagrangeModel
 
 
 def paper_pinocchio_model(lm: LagrangeModel) -> pin.Model:

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from models.basemotion import STANDARD_GRAVITY, BaseMotion, BaseState
-from models.dynamics import inverse_dynamics
-from models.errors import LiftplanError
-from models.hydraulics import Buckling, SingularTransmission, lengths_and_transmissions, transmission_matrix
-from planner.cli import main
-from planner.loads import check_plan, check_trajectory, plan_load_blocks, pose_to_pose, read_plan
+from liftplan.models.basemotion import STANDARD_GRAVITY, BaseMotion, BaseState
+from liftplan.models.dynamics import inverse_dynamics
+from liftplan.models.errors import LiftplanError
+from liftplan.models.hydraulics import Buckling, SingularTransmission, lengths_and_transmissions, transmission_matrix
+from liftplan.planner.cli import main
+from liftplan.planner.loads import check_plan, check_trajectory, plan_load_blocks, pose_to_pose, read_plan
 
 Q0 = np.array([0.0, math.radians(5), math.radians(20), 0.0, 0.0])
 Q1 = np.array([math.radians(60), math.radians(20), math.radians(45), 0.3, 0.3])
@@ -35,7 +35,7 @@ def write_plan(path, crane_path, t, q, v, a, **extra):
 
 @pytest.fixture(scope="module")
 def crane_path():
-    from models.crane import default_crane_path
+    from liftplan.models.crane import default_crane_path
 
     return default_crane_path()
 
@@ -170,7 +170,7 @@ def test_plan_with_base_motion(tmp_path, crane_path):
 
 
 def load_crane_default():
-    from models.crane import load_crane
+    from liftplan.models.crane import load_crane
 
     return load_crane()
 
@@ -241,7 +241,7 @@ def test_sizing_by_hand():
     F_K = pi^2 2.1e11 I / 1.5^2 = 444.7 kN, allowed 127.05 kN < 200 kN: fails (157 %).
     rod 70: lambda = 85.7 (Tetmajer), (335 - 0.62 * 85.71) MPa * 3.8485e-3 m^2 = 1084.7 kN, allowed 309.9 kN: passes.
     So 125/70, margin 1 - 200 / 306.8 = 0.348 (push governs), and 125/56 is the next smaller, failing on buckling."""
-    from models.hydraulics import SizeRequirement, select_size
+    from liftplan.models.hydraulics import SizeRequirement, select_size
 
     req = SizeRequirement("hand", np.array([200e3, -120e3, 50e3]), np.array([1.5, 1.2, 1.0]), (1.4, 1.9), 1.4, 0.8,
                           250e5, 1.0, Buckling(), 0.0, 0.0)
@@ -254,7 +254,7 @@ def test_sizing_by_hand():
     assert (round(nxt.bore * 1e3), round(nxt.rod * 1e3)) == (125, 56)
     assert len(nxt.reasons) == 1 and nxt.reasons[0].startswith("buckling") and "157 %" in nxt.reasons[0]
     # bore 100 fails on push whatever its rod
-    from models.hydraulics import check_size
+    from liftplan.models.hydraulics import check_size
 
     assert any(r.startswith("push 200.0 kN > capacity 196.3 kN") for r in check_size(0.1, 0.07, req).reasons)
     # a stroke the geometry cannot give fails on stroke
@@ -277,8 +277,8 @@ transport = { slew_deg = 60, alpha_deg = 20, phi_deg = 45, tele_middle_mm = 300,
     assert main(["size", "--crane", str(crane_path), "--cases", str(cases), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["ok"] and "[cylinders.boom_cylinder]" in out["toml"]
-    from models.crane import load_crane
-    from planner.loads import read_cases, size_cylinders
+    from liftplan.models.crane import load_crane
+    from liftplan.planner.loads import read_cases, size_cylinders
 
     crane = load_crane(crane_path)
     report = size_cylinders(crane, read_cases(cases, crane))
@@ -306,7 +306,7 @@ transport = { slew_deg = 60, alpha_deg = 20, phi_deg = 45, tele_middle_mm = 300,
 def test_example_cases_file_reads(crane):
     from pathlib import Path
 
-    from planner.loads import read_cases
+    from liftplan.planner.loads import read_cases
 
     inputs = read_cases(Path(__file__).parent.parent / "examples" / "size_cases.toml", crane)
     assert len(inputs.cases) == 2 and inputs.sea_states[1].hs == 1.5

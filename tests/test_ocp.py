@@ -7,11 +7,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from planner.lift import read_lift, sea_motion
-from planner.loads import check_trajectory
-from planner.ocp import LiftOCP, pareto
-from planner.path import synchronous_lift
-from planner.timing import plan_time_optimal
+from liftplan.planner.lift import read_lift, sea_motion
+from liftplan.planner.loads import check_trajectory
+from liftplan.planner.ocp import LiftOCP, pareto
+from liftplan.planner.path import synchronous_lift
+from liftplan.planner.timing import plan_time_optimal
 
 
 @pytest.fixture(scope="module")
@@ -75,7 +75,7 @@ def test_with_the_vessel_moving(lift):
     """The design sea: toppra plans against the envelope; the OCP knows the realised motion, is faster,
     and its plan holds under that motion."""
     crane = lift.crane
-    from planner.lift import plan_lift_toppra
+    from liftplan.planner.lift import plan_lift_toppra
 
     toppra = plan_lift_toppra(lift)
     assert toppra.ok

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from models.errors import LiftplanError
-from planner.loads import check_trajectory
-from planner.online import OnlineGenerator, compensate_deck_motion
+from liftplan.models.errors import LiftplanError
+from liftplan.planner.loads import check_trajectory
+from liftplan.planner.online import OnlineGenerator, compensate_deck_motion
 
 D = math.radians
 
@@ -32,7 +32,7 @@ def test_reaches_target_from_a_moving_state_within_every_limit(crane):
 
 
 def test_compensation_lowers_the_relative_motion(crane):
-    from models.seakeeping.report import base_motion_for_sea_state
+    from liftplan.models.seakeeping.report import base_motion_for_sea_state
 
     # Hs 1.5 m: the relative heave of two vessels already needs most of this crane's 150 l/min
     own = base_motion_for_sea_state(1.5, 8.0, heading_deg=150.0, pedestal=(20.0, 5.0, 5.0), duration=70.0, dt=0.05,
@@ -54,7 +54,7 @@ def test_compensation_lowers_the_relative_motion(crane):
 
 
 def test_bad_cycle():
-    from models.crane import load_crane
+    from liftplan.models.crane import load_crane
 
     with pytest.raises(LiftplanError, match="cycle"):
         OnlineGenerator(load_crane(), cycle=0.0)

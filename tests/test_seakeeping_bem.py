@@ -4,8 +4,8 @@ The Capytaine tests need the optional extra ``liftplan[hydro]``; without it they
 import numpy as np
 import pytest
 
-from models.seakeeping.bem import capytaine_available, load_default_bem_table
-from models.seakeeping.vessel import default_barge
+from liftplan.models.seakeeping.bem import capytaine_available, load_default_bem_table
+from liftplan.models.seakeeping.vessel import default_barge
 
 needs_capytaine = pytest.mark.skipif(not capytaine_available(),
                                      reason="capytaine not installed (pip install 'liftplan[hydro]')")
@@ -15,7 +15,7 @@ OMEGA = np.array([0.08, 0.1, 0.3, 0.45, 0.55, 0.7, 0.85, 1.0, 1.2])
 
 @pytest.fixture(scope="module")
 def coarse_bem():
-    from models.seakeeping import bem
+    from liftplan.models.seakeeping import bem
     barge = default_barge()
     body = bem.box_barge_body(barge, resolution=(20, 8, 3))        # coarse, for speed
     ds = bem.solve(body, barge, OMEGA, [0.0, 90.0, 180.0])
@@ -24,7 +24,7 @@ def coarse_bem():
 
 @needs_capytaine
 def test_natural_periods_agree(coarse_bem):
-    from models.seakeeping.bem import natural_periods
+    from liftplan.models.seakeeping.bem import natural_periods
     barge, ds, _ = coarse_bem
     bem_t, ana_t = natural_periods(ds), barge.natural_periods()
     assert ana_t["heave"] == pytest.approx(bem_t["heave"], rel=0.05)
@@ -57,7 +57,7 @@ def test_capytaine_froude_krylov_conjugate_is_analytic_lead(coarse_bem):
     """Capytaine's own Froude-Krylov force (a lag, exp(-i w t)) conjugated equals the closed-form
     Froude-Krylov force of the box (a lead) - one check of the convention conversion independent of
     any motion solution."""
-    from models.seakeeping.rao import capytaine_to_lead
+    from liftplan.models.seakeeping.rao import capytaine_to_lead
     barge, ds, _ = coarse_bem
     fk = ds.Froude_Krylov_force.transpose("omega", "wave_direction", "influenced_dof")
     fk = fk.sel(influenced_dof=["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"]).values
@@ -82,7 +82,7 @@ def test_shipped_bem_table_reads_and_matches_the_barge():
 def test_capytaine_netcdf_import(coarse_bem, tmp_path):
     import capytaine as cpt
 
-    from models.seakeeping.io import read_capytaine_netcdf
+    from liftplan.models.seakeeping.io import read_capytaine_netcdf
     _, ds, table = coarse_bem
     path = tmp_path / "barge.nc"
     cpt.export_dataset(str(path), ds, format="netcdf")

@@ -3,11 +3,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from models.errors import LiftplanError
-from models.seakeeping.decay import added_mass_from_decay, damping_from_decay, decay_analysis
-from models.seakeeping.drift import (beam_sea_drift_force, drift_force_spectrum, wall_drift_force_irregular,
+from liftplan.models.errors import LiftplanError
+from liftplan.models.seakeeping.decay import added_mass_from_decay, damping_from_decay, decay_analysis
+from liftplan.models.seakeeping.drift import (beam_sea_drift_force, drift_force_spectrum, wall_drift_force_irregular,
                                      wall_drift_force_regular)
-from models.seakeeping.spectra import jonswap
+from liftplan.models.seakeeping.spectra import jonswap
 
 
 @pytest.mark.parametrize("kappa", [0.03, 0.1, 0.2])

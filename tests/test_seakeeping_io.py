@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from models.errors import LiftplanError
-from models.seakeeping import io
-from models.seakeeping.rao import DOFS
-from models.seakeeping.vessel import default_barge
+from liftplan.models.errors import LiftplanError
+from liftplan.models.seakeeping import io
+from liftplan.models.seakeeping.rao import DOFS
+from liftplan.models.seakeeping.vessel import default_barge
 
 
 @pytest.fixture(scope="module")

@@ -4,10 +4,10 @@ import warnings
 import numpy as np
 import pytest
 
-from models.errors import LiftplanError
-from models.seakeeping.rao import RAOTable, encounter_frequency, heading_to_mu, phase_to_lead
-from models.seakeeping.response import response_statistics
-from models.seakeeping.spectra import jonswap
+from liftplan.models.errors import LiftplanError
+from liftplan.models.seakeeping.rao import RAOTable, encounter_frequency, heading_to_mu, phase_to_lead
+from liftplan.models.seakeeping.response import response_statistics
+from liftplan.models.seakeeping.spectra import jonswap
 
 
 def _unit_heave_table(omega=np.linspace(0.05, 6.0, 50)):

@@ -2,13 +2,13 @@
 import numpy as np
 import pytest
 
-from models.basemotion import BaseMotion
-from models.errors import LiftplanError
-from models.seakeeping import io
-from models.seakeeping.rao import RAOTable
-from models.seakeeping.report import (base_motion_for_sea_state, design_envelope, format_sea_report,
+from liftplan.models.basemotion import BaseMotion
+from liftplan.models.errors import LiftplanError
+from liftplan.models.seakeeping import io
+from liftplan.models.seakeeping.rao import RAOTable
+from liftplan.models.seakeeping.report import (base_motion_for_sea_state, design_envelope, format_sea_report,
                                       most_probable_maximum, sea_report)
-from models.seakeeping.spectra import jonswap
+from liftplan.models.seakeeping.spectra import jonswap
 
 
 def _unit_heave_file(tmp_path, omega):

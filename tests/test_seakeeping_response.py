@@ -2,12 +2,12 @@
 import numpy as np
 import pytest
 
-from models.basemotion import BaseMotion
-from models.errors import LiftplanError
-from models.seakeeping import response
-from models.seakeeping.rao import RAOTable
-from models.seakeeping.spectra import jonswap
-from models.seakeeping.vessel import default_barge
+from liftplan.models.basemotion import BaseMotion
+from liftplan.models.errors import LiftplanError
+from liftplan.models.seakeeping import response
+from liftplan.models.seakeeping.rao import RAOTable
+from liftplan.models.seakeeping.spectra import jonswap
+from liftplan.models.seakeeping.vessel import default_barge
 
 
 @pytest.fixture(scope="module")

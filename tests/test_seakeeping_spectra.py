@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from models.errors import LiftplanError
-from models.seakeeping import response
-from models.seakeeping.spectra import WaveSpectrum, jonswap, jonswap_batch, pierson_moskowitz
+from liftplan.models.errors import LiftplanError
+from liftplan.models.seakeeping import response
+from liftplan.models.seakeeping.spectra import WaveSpectrum, jonswap, jonswap_batch, pierson_moskowitz
 
 
 def _jonswap_reference(hs, tp, gamma):

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from models.errors import LiftplanError
-from models.seakeeping.vessel import BoxBarge, default_barge, equivalent_linear_damping
+from liftplan.models.errors import LiftplanError
+from liftplan.models.seakeeping.vessel import BoxBarge, default_barge, equivalent_linear_damping
 
 G = 9.81
 

@@ -9,10 +9,10 @@ import pytest
 import toppra as ta
 from toppra.constraint import JointAccelerationConstraint, JointVelocityConstraint
 
-from models.dynamics import inverse_dynamics
-from models.errors import LiftplanError
-from planner.path import synchronous_lift, waypoint_path
-from planner.timing import ActuatorForceConstraint, BaseEnvelope, PumpFlowConstraint, plan_time_optimal
+from liftplan.models.dynamics import inverse_dynamics
+from liftplan.models.errors import LiftplanError
+from liftplan.planner.path import synchronous_lift, waypoint_path
+from liftplan.planner.timing import ActuatorForceConstraint, BaseEnvelope, PumpFlowConstraint, plan_time_optimal
 
 D = math.radians
 PICKUP = np.array([0.0, 0.0, D(45), 1.8, 1.8])
@@ -83,7 +83,7 @@ def test_flow_limited_retraction_equals_stroke_volumes_over_pump_flow(crane):
 
 
 def test_sea_envelope_plan_holds_under_the_realised_sea(crane):
-    from models.seakeeping.report import base_motion_for_sea_state, design_envelope
+    from liftplan.models.seakeeping.report import base_motion_for_sea_state, design_envelope
 
     sea = dict(hs=2.5, tp=8.0, gamma=3.3, heading_deg=150.0, pedestal=(20.0, 5.0, 5.0))
     envelope = BaseEnvelope.from_design(design_envelope(**sea))
@@ -129,7 +129,7 @@ def test_bad_poses(crane):
 def test_telescope_modes(crane, tmp_path):
     """The parameter file's telescope mode shapes the path: one section after the other in sequence,
     equal strokes required when synchronised."""
-    from models.crane import default_crane_path, load_crane
+    from liftplan.models.crane import default_crane_path, load_crane
 
     text = default_crane_path().read_text()
     line = 'telescope_mode = "independent"'

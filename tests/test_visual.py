@@ -12,16 +12,16 @@ import numpy as np
 import pytest
 import umsgpack
 
-from models.errors import LiftplanError
-from planner import visual
-from planner.loads import Plan, read_plan
+from liftplan.models.errors import LiftplanError
+from liftplan.planner import visual
+from liftplan.planner.loads import Plan, read_plan
 
 
 @pytest.fixture(scope="module")
 def plan_path(tmp_path_factory):
     """The default lift (moderate sea) planned with toppra and written as plan.json."""
-    from planner.lift import plan_lift_toppra, read_lift
-    from planner.planfile import write_plan
+    from liftplan.planner.lift import plan_lift_toppra, read_lift
+    from liftplan.planner.planfile import write_plan
 
     planned = plan_lift_toppra(read_lift())
     assert planned.result.feasible
@@ -92,8 +92,8 @@ def test_animation_tracks(exported, plan):
 def test_sea_surface_is_the_plans_realisation(plan):
     """The surface's elevation at G is the seeded realisation's wave at G (the same components as the
     plan's base motion), and travels with the waves elsewhere."""
-    from models.seakeeping.response import realise
-    from models.seakeeping.spectra import jonswap
+    from liftplan.models.seakeeping.response import realise
+    from liftplan.models.seakeeping.spectra import jonswap
 
     sea = plan.raw["sea_state"]
     times = np.arange(0, 60) * 0.1
@@ -174,7 +174,7 @@ def test_bad_input(plan_path, tmp_path):
 
 
 def _liftplan(*args):
-    return subprocess.run([sys.executable, "-m", "planner.cli", *args], capture_output=True, text=True, timeout=120)
+    return subprocess.run([sys.executable, "-m", "liftplan", *args], capture_output=True, text=True, timeout=120)
 
 
 def test_cli_view(plan_path, tmp_path):
@@ -194,7 +194,7 @@ def test_cli_view(plan_path, tmp_path):
 
 
 def test_every_subcommand_help_shows_an_example():
-    from planner.cli import COMMANDS, build_parser
+    from liftplan.planner.cli import COMMANDS, build_parser
 
     parser = build_parser()
     for name in COMMANDS:
@@ -205,7 +205,7 @@ def test_every_subcommand_help_shows_an_example():
 def test_progress_is_quiet_for_fast_work_and_reports_slow_work():
     import io
 
-    from planner.progress import Progress, progress
+    from liftplan.planner.progress import Progress, progress
 
     stream = io.StringIO()
     assert list(progress(range(5), "fast", stream=stream)) == list(range(5))
