@@ -35,8 +35,8 @@ def main(argv=None) -> None:
     if args.quick:
         lift = dataclasses.replace(lift, gridpoints=60)
     planned = plan_lift_toppra(lift)
-    if not planned.result.feasible:
-        raise SystemExit(f"infeasible: {planned.result.message}")
+    if not planned.feasible:
+        raise SystemExit(f"infeasible: {planned.message}")
     write_plan(out / "plan.json", planned.doc)
     write_atomic(out / "report.md", report_markdown(planned.doc, planned.check))
     print(f"lift time {planned.doc['duration_s']:.2f} s with toppra")

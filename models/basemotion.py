@@ -70,14 +70,16 @@ class BaseMotion:
                 raise LiftplanError(f"shape {arr.shape}, expected {shape}", file=source, key=key)
             if not np.all(np.isfinite(arr)):
                 raise LiftplanError("contains NaN or infinite values", file=source, key=key)
-        if m > 1 and np.any(np.diff(t) <= 0):
-            i = int(np.argmax(np.diff(t) <= 0))
-            raise LiftplanError(f"times must increase strictly; t[{i + 1}] = {t[i + 1]} after t[{i}] = {t[i]}",
+        if m > 1 and np.any(np.diff(t) < 0):
+            i = int(np.argmax(np.diff(t) < 0))
+            raise LiftplanError(f"times must not decrease; t[{i + 1}] = {t[i + 1]} after t[{i}] = {t[i]}",
                                 file=source, key="t")
+        # a time may repeat (a plan stores both sides of an acceleration jump); the rotation is one there
+        distinct = np.r_[True, np.diff(t) > 0]
         self.t, self.position, self.rotation = t, position, rotation
         self.velocity, self.acceleration = velocity, acceleration
         self.source = source
-        self._slerp = Slerp(t, Rotation.from_matrix(rotation)) if m > 1 else None
+        self._slerp = Slerp(t[distinct], Rotation.from_matrix(rotation[distinct])) if distinct.sum() > 1 else None
 
     @classmethod
     def constant(cls, state: BaseState = FIXED_BASE) -> "BaseMotion":
@@ -91,7 +93,7 @@ class BaseMotion:
         return float(self.t[-1] - self.t[0])
 
     def _check_times(self, times: np.ndarray) -> None:
-        if len(self.t) == 1:
+        if self._slerp is None:
             return
         tol = 1e-9 * max(1.0, abs(self.t[-1]))
         if np.any(times < self.t[0] - tol) or np.any(times > self.t[-1] + tol):
@@ -102,7 +104,7 @@ class BaseMotion:
         """The motion at the given times, as a new sampled `BaseMotion`."""
         times = np.atleast_1d(np.asarray(times, dtype=float))
         self._check_times(times)
-        if len(self.t) == 1:
+        if self._slerp is None:
             idx = np.zeros(len(times), dtype=int)
             return BaseMotion(times, self.position[idx], self.rotation[idx], self.velocity[idx],
                               self.acceleration[idx], source=self.source)

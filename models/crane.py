@@ -18,6 +18,7 @@ returns the work buffers (`CraneData`), like `pinocchio.Data`.
 """
 from __future__ import annotations
 
+import hashlib
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field, replace
@@ -29,8 +30,8 @@ import pinocchio as pin
 
 from .basemotion import STANDARD_GRAVITY
 from .errors import LiftplanError
-from .files import write_atomic  # noqa: F401  (re-exported: planners write through it)
-from .params import read_parameters
+from .files import read_text, write_atomic  # noqa: F401  (write_atomic re-exported: planners write through it)
+from .params import parameters_from_text, read_parameters
 
 ACTUATED_JOINT_TYPES = ("revolute", "continuous", "prismatic")
 UNBOUNDED = 1e10   # the joint limit given to continuous joints (Pinocchio needs finite bounds)
@@ -258,6 +259,18 @@ class Crane:
     parameters: dict | None = None
     urdf: str = field(default="", repr=False)
     load_mass: float = 0.0           # mass of the link named "load" (the payload at C), kg
+    source_text: str = field(default="", repr=False)   # the text of the file it was loaded from
+    file_type: str = "urdf"          # "toml" (a parameter file) or "urdf"
+
+    @property
+    def content_hash(self) -> str:
+        """sha256 of the file the crane was loaded from: what a plan names its crane by."""
+        return hashlib.sha256(self.source_text.encode("utf-8")).hexdigest()
+
+    @property
+    def is_builtin(self) -> bool:
+        """Loaded from the built-in parameter file (`default_crane_path`)."""
+        return self.source == str(default_crane_path())
 
     def with_load(self, mass: float) -> "Crane":
         """The same crane carrying a payload of `mass` kg on its link "load" instead of `load_mass`.
@@ -455,16 +468,23 @@ def load_crane(path: str | Path | None = None) -> Crane:
     `<name>_base` / `<name>_rod` it happens to have, with geometry only.
     """
     path = Path(path) if path is not None else default_crane_path()
-    if path.suffix == ".toml":
-        params = read_parameters(path)
-        return _crane_from_xml(urdf_from_parameters(params, str(path)), str(path), params)
-    if path.suffix != ".urdf":
+    if path.suffix not in (".toml", ".urdf"):
         raise LiftplanError("unknown crane file type", file=str(path), valid="a parameter file .toml or a .urdf")
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise LiftplanError(f"cannot read the URDF: {err.strerror}", file=str(path)) from None
-    return _crane_from_xml(text, str(path))
+    kind = path.suffix[1:]
+    return crane_from_text(read_text(path, "crane parameter file" if kind == "toml" else "URDF"), kind, str(path))
+
+
+def crane_from_text(text: str, file_type: str, source: str) -> Crane:
+    """A crane from the text of a parameter file (file_type "toml") or a URDF ("urdf"); `source` names it
+    (a plan embeds its crane's text, so it can be checked where the file is not)."""
+    if file_type == "toml":
+        params = parameters_from_text(text, source)
+        crane = _crane_from_xml(urdf_from_parameters(params, source), source, params)
+    elif file_type == "urdf":
+        crane = _crane_from_xml(text, source)
+    else:
+        raise LiftplanError(f"unknown crane file type {file_type!r}", file=source, valid="toml, urdf")
+    return replace(crane, source_text=text, file_type=file_type)
 
 
 def crane_summary(crane: Crane) -> dict:

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import LiftplanError
-from .files import read_toml
+from .files import parse_toml, read_text
 
 # unit suffix -> factor to SI (degrees are converted with math.radians)
 UNITS: dict[str, float] = {
@@ -199,8 +199,11 @@ def read_parameters(path: str | Path) -> dict:
 
     Raises `LiftplanError` naming the file and key for anything a person could get wrong.
     """
-    path = Path(path)
-    raw = read_toml(path, "crane parameter file")
-    params = _walk(raw, SCHEMA, str(path), "")
-    _check_consistency(params, str(path))
+    return parameters_from_text(read_text(path, "crane parameter file"), str(path))
+
+
+def parameters_from_text(text: str, source: str) -> dict:
+    """The parameters of a crane parameter file's text (`read_parameters`); `source` names it in errors."""
+    params = _walk(parse_toml(text, source), SCHEMA, source, "")
+    _check_consistency(params, source)
     return params

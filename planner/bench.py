@@ -1,6 +1,6 @@
 """`liftplan bench`: speed figures of one run, medians of repeats, each beside its baseline.
 
-Keys are flat, `area.figure` (DESIGN.md). Timings are medians of `repeats`
+Keys are flat, `area.figure` (docs/bench.md). Timings are medians of `repeats`
 runs after one warm-up; every timing stands beside the baseline it is
 compared with, measured in the same run on the same inputs.
 """
@@ -201,8 +201,11 @@ def run(areas: list[str] | None = None, repeats: int = 7) -> dict:
         from liftplan.models.errors import LiftplanError
         raise LiftplanError(f"unknown bench area(s) {', '.join(sorted(unknown))}", key="--area",
                             valid=", ".join(AREAS))
+    from .progress import step
+
     out: dict = {}
-    for name, fn in AREAS.items():
-        if not areas or name in areas:
+    chosen = [name for name in AREAS if not areas or name in areas]
+    for k, name in enumerate(chosen):
+        with step(f"bench {k + 1}/{len(chosen)}: {name}", delay=0.0):
             out.update(fn(repeats))
     return out

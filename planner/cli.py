@@ -56,8 +56,19 @@ def cmd_info(args) -> int:
     from liftplan.models.crane import crane_summary, load_crane
 
     summary = crane_summary(load_crane(args.crane))
-    _print_json(summary) if args.json else print(_format_info(summary))
+    if args.json:
+        _print_json({**summary, "units": INFO_UNITS})
+    else:
+        print(_format_info(summary))
     return 0
+
+
+INFO_UNITS = {"joints.lower, joints.upper": "rad (revolute) or m (prismatic)",
+              "joints.velocity_limit": "rad/s or m/s", "joints.effort_limit": "N m or N",
+              "cylinders.bore, rod, retracted_length, stroke": "m", "cylinders.push_capacity, pull_capacity": "N",
+              "cylinders.extend_speed_at_pump_flow, retract_speed_at_pump_flow": "m/s",
+              "reach, max_height_of_C": "m", "total_mass, rated_load": "kg", "system.pressure": "Pa",
+              "system.pump_flow": "m^3/s", "system.slew_torque": "N m"}
 
 
 def cmd_urdf(args) -> int:
@@ -136,8 +147,8 @@ def _plan_and_write(lift, method: str, out_plan, out_report=None, objective: str
         planned = plan_lift_ocp(lift, objective, duration)
     else:
         raise LiftplanError(f"unknown planning method '{method}'", key="--method", valid="toppra, ocp")
-    if not planned.result.feasible:
-        print(f"infeasible lift: {planned.result.message}")
+    if not planned.feasible:
+        print(f"infeasible lift: {planned.message}")
         return 1, planned
     write_plan(out_plan, planned.doc)
     if out_report is not None:
@@ -160,7 +171,7 @@ def cmd_plan(args) -> int:
             raise LiftplanError(f"--start-time {args.start_time}", key="--start-time", valid=">= 0 s")
         lift = dataclasses.replace(lift, sea=dataclasses.replace(lift.sea, start_time=args.start_time))
     status, planned = _plan_and_write(lift, args.method, args.output, args.report, args.objective, args.duration)
-    if planned.result.feasible:
+    if planned.feasible:
         if args.json:
             _print_json({"plan": str(args.output), "duration_s": planned.doc["duration_s"], "ok": planned.ok,
                          "limits_active_share": limit_shares(planned.doc["limits_active"]),
@@ -194,6 +205,7 @@ def cmd_compare(args) -> int:
 def cmd_sea(args) -> int:
     from liftplan.models.seakeeping.report import format_sea_report, sea_report
 
+    _sea_defaults(args)
     if not (args.hs > 0 and args.tp > 0):
         raise LiftplanError(f"Hs = {args.hs} m, Tp = {args.tp} s", key="--hs/--tp", valid="both > 0")
     if args.plot:
@@ -210,6 +222,18 @@ def cmd_sea(args) -> int:
     return 0
 
 
+def _sea_defaults(args) -> None:
+    """Options of `liftplan sea` not given take the built-in lift's sea state (the demo's)."""
+    from liftplan.planner.lift import read_lift
+
+    sea = read_lift().sea
+    given = {"hs": sea.hs, "tp": sea.tp, "gamma": sea.gamma, "heading": math.degrees(sea.heading),
+             "speed": sea.speed, "pedestal": list(sea.pedestal), "vessel": sea.vessel}
+    for key, value in given.items():
+        if getattr(args, key) is None:
+            setattr(args, key, value)
+
+
 def cmd_demo(args) -> int:
     """The default job: the paper's synchronous lift of the rated load on the default crane and vessel in a
     moderate sea, planned with toppra; plan.json and report.md in the output folder."""
@@ -223,7 +247,7 @@ def cmd_demo(args) -> int:
     print(f"default lift: {lift.load:.0f} kg, sections in, then boom and column together; sea Hs {sea.hs:g} m, "
           f"Tp {sea.tp:g} s, wave direction {math.degrees(sea.heading):.0f} deg (180 = head seas)")
     status, planned = _plan_and_write(lift, "toppra", out / "plan.json", out / "report.md")
-    if planned.result.feasible:
+    if planned.feasible:
         print(_plan_summary(planned))
         print(f"wrote {out / 'plan.json'} and {out / 'report.md'}")
         from liftplan.planner.visual import export_html, write_plots
@@ -262,7 +286,7 @@ COMMANDS = {
     "compare": (cmd_compare, "plan a lift with toppra and with the OCP; duration, pump energy and peak use side by side",
                 "liftplan compare lift.toml --json"),
     "sea": (cmd_sea, "wave statistics, vessel natural periods and crane-base motion for a sea state",
-            "liftplan sea --hs 2 --tp 8 --heading 150 --pedestal 20 5 5 --json"),
+            "liftplan sea --hs 3 --tp 10 --heading 180 --json"),
     "info": (cmd_info, "joints, limits, cylinders, reach and mass of a crane",
              "liftplan info urdf/default_crane.toml --json"),
     "urdf": (cmd_urdf, "generate the URDF of a crane parameter file",
@@ -281,86 +305,144 @@ def _loads():
     return loads
 
 
+class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Examples in the epilog kept as written; every option's default stated in its help (options without
+    a default say in their help what happens when they are not given)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if action.default not in (None, False, argparse.SUPPRESS) and "%(default)" not in text \
+                and action.option_strings:
+            text += " (default: %(default)s)"
+        return text
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="liftplan", description="Lift planning for a hydraulic crane on a vessel.")
+    from liftplan import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="liftplan", description="Lift planning for a hydraulic crane on a vessel.",
+        epilog="exit status: 0 success, 1 infeasible lift or failed check, 2 bad input, 3 internal error, "
+               "130 / 143 interrupted")
+    parser.add_argument("--version", action="version", version=f"liftplan {__version__}")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines on stderr")
     sub = parser.add_subparsers(dest="command", required=True)
     parsers = {}
     for name, (fn, help_text, example) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text,
                            epilog=textwrap.dedent(f"example:\n  {example}"),
-                           formatter_class=argparse.RawDescriptionHelpFormatter)
+                           formatter_class=_HelpFormatter)
         p.set_defaults(func=fn)
         parsers[name] = p
     parsers["info"].add_argument("crane", nargs="?", default=None,
                                  help="crane parameter file (.toml) or URDF; default: the built-in crane")
     parsers["info"].add_argument("--json", action="store_true", help="machine-readable output (SI units)")
     parsers["urdf"].add_argument("crane", help="crane parameter file (.toml)")
-    parsers["urdf"].add_argument("-o", "--output", default=None, help="URDF to write (default: beside the .toml)")
+    parsers["urdf"].add_argument("-o", "--output", default=None, help="URDF to write; none: beside the .toml")
     parsers["bench"].add_argument("--json", action="store_true", help="one JSON object of flat keys area.figure")
     parsers["bench"].add_argument("--area", action="append", help="only this area (repeatable)")
-    parsers["bench"].add_argument("--repeats", type=int, default=7, help="repeats per figure (median)")
-    parsers["demo"].add_argument("--out", default="liftplan-demo", help="output folder (default: liftplan-demo)")
+    parsers["bench"].add_argument("--repeats", type=int, default=7, help="repeats per figure (their median is reported)")
+    parsers["demo"].add_argument("--out", default="liftplan-demo", help="output folder")
     p = parsers["plan"]
-    p.add_argument("lift", nargs="?", default=None, help="lift description (TOML); default: the built-in lift")
+    p.add_argument("lift", nargs="?", default=None, help="lift description (TOML); none: the built-in lift")
     p.add_argument("--method", default="toppra", choices=["toppra", "ocp"],
                    help="toppra: time-optimal along the paper's path, the sea as an envelope; ocp: optimal control "
                         "over the free path with the vessel's realised motion")
     p.add_argument("--objective", default="time", choices=["time", "energy", "peak"],
                    help="ocp: minimum time, or minimum energy / peak cylinder use at --duration")
     p.add_argument("--duration", type=float, default=None,
-                   help="ocp, energy and peak objectives: the lift's duration (s; default 1.5 x toppra's)")
+                   help="ocp, energy and peak objectives: the lift's duration (s); none: 1.5 x toppra's")
     p.add_argument("--start-time", type=float, default=None,
-                   help="where in the sea realisation the lift starts (s; default: the lift file's)")
-    p.add_argument("-o", "--output", default="plan.json", help="plan file to write (default plan.json)")
+                   help="where in the sea realisation the lift starts (s); none: the lift file's")
+    p.add_argument("-o", "--output", default="plan.json", help="plan file to write")
     p.add_argument("--report", default=None, help="also write a markdown report here")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
     p = parsers["view"]
-    p.add_argument("plan", help="plan.json (DESIGN.md format)")
+    p.add_argument("plan", help="plan.json (format: docs/formats.md)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--html", default=None, metavar="FILE",
                    help="write a self-contained HTML file (opens with no server) instead of serving")
     g.add_argument("--open", action="store_true", help="open the live meshcat server in the default browser")
     p = parsers["compare"]
-    p.add_argument("lift", nargs="?", default=None, help="lift description (TOML); default: the built-in lift")
+    p.add_argument("lift", nargs="?", default=None, help="lift description (TOML); none: the built-in lift")
     p.add_argument("--json", action="store_true", help="machine-readable output (SI units)")
     p = parsers["sea"]
-    p.add_argument("--hs", type=float, required=True, help="significant wave height (m)")
-    p.add_argument("--tp", type=float, required=True, help="peak period (s)")
-    p.add_argument("--gamma", type=float, default=3.3, help="JONSWAP peak enhancement (default 3.3)")
-    p.add_argument("--heading", type=float, default=180.0, help="wave direction mu (deg; 0 following, 180 head seas)")
-    p.add_argument("--speed", type=float, default=0.0, help="vessel speed (m/s)")
-    p.add_argument("--pedestal", type=float, nargs=3, default=[0.0, 0.0, 0.0], metavar=("X", "Y", "Z"),
-                   help="crane pedestal relative to the vessel's centre of gravity G (m; x fwd, y port, z up)")
-    p.add_argument("--vessel", default=None, help="vessel: default (analytic barge), default-bem, or an RAO table")
+    own = "; none: the built-in lift's sea state"
+    p.add_argument("--hs", type=float, default=None, help="significant wave height (m)" + own)
+    p.add_argument("--tp", type=float, default=None, help="peak period (s)" + own)
+    p.add_argument("--gamma", type=float, default=None, help="JONSWAP peak enhancement" + own)
+    p.add_argument("--heading", type=float, default=None,
+                   help="wave direction mu (deg; 0 following, 180 head seas)" + own)
+    p.add_argument("--speed", type=float, default=None, help="vessel speed (m/s)" + own)
+    p.add_argument("--pedestal", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
+                   help="crane pedestal relative to the vessel's centre of gravity G (m; x fwd, y port, z up)"
+                        + own)
+    p.add_argument("--vessel", default=None, help="vessel: default (analytic barge), default-bem, or an RAO table; none: the built-in lift's")
     p.add_argument("--plot", default=None, metavar="FILE", help="also draw the wave and response spectra (PNG)")
     p.add_argument("--json", action="store_true", help="machine-readable output (SI units)")
     # check: the logic is in planner/loads.py
     p = parsers["check"]
-    p.add_argument("plan", help="plan.json (DESIGN.md format)")
+    p.add_argument("plan", help="plan.json (format: docs/formats.md)")
+    p.add_argument("--crane", default=None, metavar="FILE",
+                   help="check against this crane file instead of the crane embedded in the plan")
     p.add_argument("--json", action="store_true", help="machine-readable report (SI units)")
     p.add_argument("--daf", type=float, default=1.0, help="dynamic amplification factor on the payload (>= 1)")
     p.add_argument("--load-factor", type=float, default=1.0, help="factor on every actuator load (>= 1)")
     p.add_argument("--end-factor", type=float, default=None,
-                   help="rod buckling length / pin-to-pin length for every cylinder (default: the crane file's)")
-    p.add_argument("--safety-factor", type=float, default=None, help="rod buckling safety factor (default 3.5)")
+                   help="rod buckling length / pin-to-pin length for every cylinder; none: the crane file's")
+    p.add_argument("--safety-factor", type=float, default=None, help="rod buckling safety factor; none: the crane file's (3.5 unless it says otherwise)")
     # size: the logic is in planner/loads.py
     p = parsers["size"]
-    p.add_argument("--crane", default=None, help="crane parameter file (.toml); default: the built-in crane")
+    p.add_argument("--crane", default=None, help="crane parameter file (.toml); none: the built-in crane")
     p.add_argument("--cases", required=True, help="lift cases and sea states (TOML, see examples/size_cases.toml)")
     p.add_argument("--json", action="store_true", help="machine-readable result (SI units) with the TOML snippet")
     return parser
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where Python runs next, so that the same clean-up as for Ctrl-C happens."""
+
+
+def _on_sigterm(signum, frame):
+    raise _Terminated()
+
+
+def _close_stdout_quietly() -> None:
+    """After a closed pipe (`liftplan info | head -1`): no second error when Python flushes stdout at exit."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Exit statuses: 0 success, 1 infeasible lift or failed check, 2 bad input, 130 / 143 interrupted
+    (Ctrl-C / SIGTERM), 141 stdout closed early."""
+    import os
+    import signal
+
     args = build_parser().parse_args(argv)
+    signal.signal(signal.SIGINT, signal.default_int_handler)   # also where a shell started us ignoring it
+    if args.quiet:
+        os.environ["LIFTPLAN_PROGRESS"] = "0"
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if hasattr(signal, "SIGTERM") else None
     try:
         return args.func(args)
     except LiftplanError as err:
         print(f"liftplan: error: {err}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as err:
         print("liftplan: interrupted", file=sys.stderr)
-        return 130
+        return 143 if isinstance(err, _Terminated) else 130
+    except BrokenPipeError:
+        _close_stdout_quietly()
+        return 141
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

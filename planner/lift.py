@@ -22,6 +22,7 @@ sea state, limits. Read once, checked key by key, converted to SI.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -33,6 +34,10 @@ from liftplan.models.files import read_toml
 from liftplan.models.params import UNITS, split_unit
 
 from .path import KeepOutBox, LiftPath, solve_ik, synchronous_lift, telescope_joints
+from .planfile import motion_rows
+
+TOPPRA_ROWS_PER_INTERVAL = 2     # plan rows per toppra gridpoint interval (both ends and the midpoint)
+OCP_ROWS_PER_INTERVAL = 4        # plan rows per OCP interval
 
 TOP_KEYS = {"crane", "load_kg", "description", "pickup", "transport", "sea", "limits", "keep_out", "method"}
 SEA_KEYS = {"hs_m": (0.0, None), "tp_s": (0.0, None), "gamma": (1.0, 3.3), "heading_deg": (None, 180.0),
@@ -207,15 +212,31 @@ def read_lift(path: str | Path | None = None) -> Lift:
 
 @dataclass
 class PlannedLift:
-    """A planned lift: plan.json's content, the load check behind it, and the planner's own result."""
+    """A planned lift: plan.json's content, the load check behind it, and the planner's own result.
+
+    An infeasible lift is a result too: `feasible` False, `message` says why, `doc` holds only the method,
+    `feasible` and `message`, and `check` is None."""
 
     doc: dict
-    check: object            # planner.loads.CheckReport
-    result: object           # the planner's result (planner.timing.TimedLift, ...)
+    check: object            # planner.loads.CheckReport, None when the lift is infeasible
+    result: object           # the planner's result (planner.timing.TimedLift, planner.ocp.OCPResult)
+
+    @classmethod
+    def infeasible(cls, method: str, result) -> "PlannedLift":
+        return cls({"method": method, "feasible": False, "message": result.message}, None, result)
+
+    @property
+    def feasible(self) -> bool:
+        return self.check is not None
+
+    @property
+    def message(self) -> str:
+        return "" if self.feasible else self.result.message
 
     @property
     def ok(self) -> bool:
-        return self.check.ok
+        """Planned, and the plan holds every limit in the check."""
+        return self.feasible and self.check.ok
 
 
 def sea_motion(lift: Lift, times: np.ndarray):
@@ -256,16 +277,22 @@ def plan_lift_toppra(lift: Lift) -> PlannedLift:
     check_keep_out(lift.crane, path, list(lift.keep_out))
     envelope = sea_envelope(lift)
     constraints = default_constraints(lift.crane, envelope, lift.capacity_factor * PLANNING_SHARE)
+    started = time.perf_counter()
     result = plan_time_optimal(lift.crane, path, constraints, lift.gridpoints, envelope)
+    solve_time = time.perf_counter() - started
     if not result.feasible:
-        return PlannedLift({}, None, result)
-    base = sea_motion(lift, result.t) if lift.sea is not None else None
-    doc, check = plan_document(lift.crane, "toppra", result.t, result.q, result.v, result.a, load_kg=lift.load,
+        return PlannedLift.infeasible("toppra", result)
+    # toppra's acceleration is constant in s'' between gridpoints and jumps at them: both sides of every
+    # gridpoint and the midpoint of every interval go into the plan (planfile.motion_rows)
+    t, q, v, a, interval = motion_rows(result.sample, result.t, TOPPRA_ROWS_PER_INTERVAL)
+    base = sea_motion(lift, t) if lift.sea is not None else None
+    doc, check = plan_document(lift.crane, "toppra", t, q, v, a, load_kg=lift.load,
                                sea_state=None if lift.sea is None else lift.sea.to_dict(), base=base,
-                               limits_active=result.limits_active,
+                               limits_active=[result.limits_active[k] for k in interval],
                                extra={"lift": lift.source, "segments": [
                                    {"name": name, "t_start_s": float(t0), "t_end_s": float(t1)}
-                                   for t0, t1, name in result.segment_times]})
+                                   for t0, t1, name in result.segment_times]},
+                               run={"solve_time_s": solve_time})
     return PlannedLift(doc, check, result)
 
 
@@ -287,7 +314,7 @@ def plan_lift_ocp(lift: Lift, objective: str = "time", duration: float | None = 
 
     warm = warm or plan_lift_toppra(lift)
     if not warm.result.feasible:
-        return PlannedLift({}, None, warm.result)
+        return PlannedLift.infeasible("ocp", warm.result)
     r = warm.result
     horizon = 3.0 * max(r.duration, duration or 0.0)
     record = _sea_record(lift, horizon)
@@ -298,17 +325,16 @@ def plan_lift_ocp(lift: Lift, objective: str = "time", duration: float | None = 
     result.message = "" if result.success else (f"IPOPT: {result.status}; violated: " + ", ".join(
         f"{name} by {excess:.3g}" for name, excess in result.violations[:5]))
     if not result.success:
-        return PlannedLift({}, None, result)
-    # the plan at 4 samples per interval: the exact motion of the transcription between its nodes
-    t = np.linspace(0.0, result.duration, 4 * N + 1)
-    q, v, a = result.sample(t)
+        return PlannedLift.infeasible("ocp", result)
+    # the exact motion of the transcription: 4 rows per interval, both sides of each node's jump
+    t, q, v, a, _ = motion_rows(result.sample, result.t, OCP_ROWS_PER_INTERVAL)
     base = None if record is None else record.sample(t)
     doc, check = plan_document(lift.crane, "ocp", t, q, v, a, load_kg=lift.load,
                                sea_state=None if lift.sea is None else lift.sea.to_dict(), base=base,
                                extra={"lift": lift.source, "objective": objective,
                                       "ocp": {"intervals": N, "iterations": result.iterations,
-                                              "solve_time_s": result.solve_time, "status": result.status,
-                                              "cylinder_work_J": result.energy}})
+                                              "status": result.status, "cylinder_work_J": result.energy}},
+                               run={"solve_time_s": result.solve_time})
     return PlannedLift(doc, check, result)
 
 
@@ -334,7 +360,7 @@ def compare_methods(lift: Lift, N: int = 100) -> dict:
     ocp = plan_lift_ocp(lift, "time", N=N, warm=toppra)
     out = {}
     for name, planned in (("toppra", toppra), ("ocp", ocp)):
-        if not planned.result.feasible:
+        if not planned.feasible:
             out[name] = {"feasible": False, "message": planned.result.message}
             continue
         check = planned.check

@@ -27,7 +27,8 @@ from liftplan.models.hydraulics import (Buckling, allowed_push, buckling_options
                                cylinder_flow, lengths_and_transmissions, loads_from_torques, select_size,
                                standard_sizes)
 
-PLAN_FORMAT = "liftplan.plan/1"
+PLAN_FORMAT = "liftplan.plan/2"     # written; read: PLAN_FORMATS
+PLAN_FORMATS = ("liftplan.plan/1", PLAN_FORMAT)
 ACTIVE = 0.98          # a limit at or above this utilisation is "active" (binding) at a sample
 TOLERANCE = 1e-9       # utilisation above 1 + TOLERANCE fails
 
@@ -55,10 +56,23 @@ def _validate_trajectory(crane: Crane, t, q, v, a, source: str | None = None):
             row = int(np.argwhere(bad)[0][0])
             raise LiftplanError(f"contains NaN or infinite values (first in row {row})", file=source, key=key,
                                 valid="finite numbers")
-    if t.size > 1 and np.any(np.diff(t) <= 0):
-        i = int(np.argmax(np.diff(t) <= 0))
-        raise LiftplanError(f"times must increase strictly; t[{i + 1}] = {t[i + 1]:g} s after t[{i}] = {t[i]:g} s",
-                            file=source, key="t", valid="strictly increasing times")
+    dt = np.diff(t)
+    if t.size > 1 and np.any(dt < 0):
+        i = int(np.argmax(dt < 0))
+        raise LiftplanError(f"times must not decrease; t[{i + 1}] = {t[i + 1]:g} s after t[{i}] = {t[i]:g} s",
+                            file=source, key="t", valid="increasing times (one repeat where the acceleration jumps)")
+    repeated = dt == 0
+    if repeated.any():
+        # a repeated time stores an acceleration jump: the position and speed are one there
+        q, v = arrays[0], arrays[1]
+        jumps = np.flatnonzero(repeated)
+        moved = ~(np.isclose(q[jumps], q[jumps + 1], rtol=0, atol=1e-12).all(axis=1)
+                  & np.isclose(v[jumps], v[jumps + 1], rtol=0, atol=1e-12).all(axis=1))
+        if np.any(repeated[1:] & repeated[:-1]) or moved.any():
+            i = int(jumps[np.argmax(moved)] if moved.any() else np.flatnonzero(repeated[1:] & repeated[:-1])[0])
+            raise LiftplanError(f"t[{i + 1}] = t[{i}] = {t[i]:g} s with a different q or v (or a third time)",
+                                file=source, key="t", valid="a time repeated once, at an acceleration jump, "
+                                                            "with the same q and v")
     return t, arrays[0], arrays[1], arrays[2]
 
 
@@ -259,7 +273,7 @@ def check_trajectory(crane: Crane, t, q, v, a, base=None, *, load_kg: float | No
     options = {"load_kg": float(mass), "daf": daf, "load_factor": load_factor, "pressure_Pa": sizes.pressure,
                "buckling_end_factor": {n: b.end_factor for n, b in buckling.items()},
                "buckling_safety_factor": {n: b.safety_factor for n, b in buckling.items()},
-               "base": None if base is None else type(base).__name__}
+               "base": "fixed" if base is None else "moving"}
     return CheckReport(crane, t, Q, ld, sizes, tuple(limits), float(pump_cap), options, source)
 
 
@@ -301,20 +315,13 @@ class Plan:
     load_kg: float | None
     base: BaseMotion | None
     raw: dict
+    notes: tuple[str, ...] = ()     # what the reader noticed (a crane file changed since planning, ...)
 
-
-def _resolve_crane(value, plan_path: Path) -> Crane:
-    if value is None or value == "":
-        return load_crane()
-    if not isinstance(value, str):
-        raise LiftplanError(f"crane must be a path, got {value!r}", file=str(plan_path), key="crane",
-                            valid="the path of a crane parameter file (.toml) or URDF")
-    p = Path(value)
-    for candidate in ([p] if p.is_absolute() else [plan_path.parent / p, Path.cwd() / p]):
-        if candidate.is_file():
-            return load_crane(candidate)
-    raise LiftplanError(f"no crane file '{value}' (looked beside the plan and in the working folder)",
-                        file=str(plan_path), key="crane", valid="the path of a crane parameter file (.toml) or URDF")
+    @property
+    def interpolation(self) -> str | None:
+        """How the samples are to be interpolated (`planner.planfile.INTERPOLATION`); None: not stated."""
+        value = self.raw.get("interpolation")
+        return value if isinstance(value, str) else None
 
 
 def read_plan(path, crane: Crane | None = None) -> Plan:
@@ -332,12 +339,17 @@ def read_plan(path, crane: Crane | None = None) -> Plan:
         raise LiftplanError(f"not JSON: {err.msg}", file=src, line=err.lineno) from None
     if not isinstance(raw, dict):
         raise LiftplanError("the plan must be a JSON object", file=src, valid=f'{{"format": "{PLAN_FORMAT}", ...}}')
-    if raw.get("format") != PLAN_FORMAT:
-        raise LiftplanError(f"format {raw.get('format')!r}", file=src, key="format", valid=f'"{PLAN_FORMAT}"')
+    if raw.get("format") not in PLAN_FORMATS:
+        raise LiftplanError(f"format {raw.get('format')!r}", file=src, key="format",
+                            valid=" or ".join(f'"{f}"' for f in PLAN_FORMATS))
     for key in ("joint_names", "t", "q", "v", "a"):
         if key not in raw:
             raise LiftplanError("missing key", file=src, key=key, valid="joint_names, t, q, v, a (DESIGN.md)")
-    crane = crane or _resolve_crane(raw.get("crane"), path)
+    notes: list[str] = []
+    if crane is None:
+        from .planfile import crane_of_plan
+
+        crane, notes = crane_of_plan(raw, path)
     names = raw["joint_names"]
     if not isinstance(names, list) or list(names) != list(crane.joint_names):
         theirs = names if isinstance(names, list) else [names]
@@ -362,14 +374,35 @@ def read_plan(path, crane: Crane | None = None) -> Plan:
         if not isinstance(raw["base_motion"], dict):
             raise LiftplanError("must be an object or null", file=src, key="base_motion")
         base = BaseMotion.from_dict(raw["base_motion"], source=f"{src}: base_motion")
-    return Plan(src, crane, t, q, v, a, None if load is None else float(load), base, raw)
+    return Plan(src, crane, t, q, v, a, None if load is None else float(load), base, raw, tuple(notes))
+
+
+def _with_midpoints(t, q, v, a, base):
+    """A trajectory whose interpolation is not stated, with a sample added halfway between each pair:
+    q and v by cubic Hermite interpolation, a linear (what a check can do without knowing the motion)."""
+    h = np.diff(t)[:, None]
+    q_mid = 0.5 * (q[:-1] + q[1:]) + h / 8 * (v[:-1] - v[1:])
+    v_mid = 1.5 * (q[1:] - q[:-1]) / np.where(h > 0, h, 1.0) - 0.25 * (v[:-1] + v[1:])
+    v_mid = np.where(h > 0, v_mid, v[:-1])
+    mid = 0.5 * (t[:-1] + t[1:])
+    order = np.argsort(np.r_[t, mid], kind="stable")
+    stack = lambda x, xm: np.r_[x, xm][order]
+    tt = np.r_[t, mid][order]
+    base = base.sample(tt) if isinstance(base, BaseMotion) else base
+    return tt, stack(q, q_mid), stack(v, v_mid), stack(a, 0.5 * (a[:-1] + a[1:])), base
 
 
 def check_plan(path, *, crane: Crane | None = None, **options) -> CheckReport:
-    """`liftplan check PLAN.json`: read and validate the plan, check it (options as `check_trajectory`)."""
-    plan = read_plan(path, crane)
+    """`liftplan check PLAN.json`: read and validate the plan, check it (options as `check_trajectory`).
+
+    A plan that states its interpolation (format 2: both sides of every acceleration jump stored) is
+    checked at its samples; one that does not (format 1, other tools) also halfway between them."""
+    plan = read_plan(path, crane) if not isinstance(path, Plan) else path
     options.setdefault("load_kg", plan.load_kg)
-    return check_trajectory(plan.crane, plan.t, plan.q, plan.v, plan.a, plan.base, source=plan.path, **options)
+    t, q, v, a, base = plan.t, plan.q, plan.v, plan.a, plan.base
+    if plan.interpolation is None and t.size > 1:
+        t, q, v, a, base = _with_midpoints(t, q, v, a, base)
+    return check_trajectory(plan.crane, t, q, v, a, base, source=plan.path, **options)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -389,7 +422,7 @@ def format_report(r: CheckReport) -> str:
     o = r.options
     lines = [f"load check of {r.source or 'a trajectory'}: crane {r.crane.name}, {r.t.size} samples over "
              f"{r.t[-1] - r.t[0]:.2f} s, load {o['load_kg']:.0f} kg, DAF {o['daf']:g}, load factor {o['load_factor']:g}, "
-             f"{r.sizes.pressure / 1e5:.0f} bar" + (", moving base" if o.get("base") else ", fixed base"),
+             f"{r.sizes.pressure / 1e5:.0f} bar" + (", moving base" if o.get("base") == "moving" else ", fixed base"),
              f"  {'cylinder':<18} {'push max':>9} {'of':>9} {'pull max':>9} {'of':>9} {'util':>6} {'at t':>8} "
              f"{'buckling':>9} {'flow max':>10}  where (max utilisation)"]
     for c in r.cylinder_summary():
@@ -440,16 +473,20 @@ def pose_to_pose(q0, q1, duration: float, samples: int = 201):
 # ----------------------------------------------------------------------------------------------
 
 def run_check(args) -> int:
-    """`liftplan check PLAN.json [--json] [--daf X] [--load-factor X] [--end-factor X] [--safety-factor X]`:
-    0 when every limit holds, 1 when one is exceeded (LiftplanError -> 2 in the CLI)."""
+    """`liftplan check PLAN.json [--crane FILE] [--json] [--daf X] [--load-factor X] [--end-factor X]
+    [--safety-factor X]`: 0 when every limit holds, 1 when one is exceeded (LiftplanError -> 2 in the CLI)."""
+    import sys
+
+    plan = read_plan(args.plan, load_crane(args.crane) if getattr(args, "crane", None) else None)
+    for note in plan.notes:
+        print(f"liftplan: note: {note}", file=sys.stderr)
     buckling = None
     if args.end_factor is not None or args.safety_factor is not None:
-        plan_crane = read_plan(args.plan).crane
-        own = buckling_options(plan_crane)
+        own = buckling_options(plan.crane)
         buckling = {n: Buckling(end_factor=args.end_factor if args.end_factor is not None else b.end_factor,
                                 safety_factor=args.safety_factor if args.safety_factor is not None else b.safety_factor)
                     for n, b in own.items()}
-    report = check_plan(args.plan, daf=args.daf, load_factor=args.load_factor, buckling=buckling)
+    report = check_plan(plan, daf=args.daf, load_factor=args.load_factor, buckling=buckling)
     if args.json:
         print(json.dumps(report.to_dict(), indent=2))
     else:

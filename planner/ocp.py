@@ -373,19 +373,35 @@ class LiftOCP:
             opti.set_initial(P, np.maximum(opti.value(power, opti.initial()), 0))
         if peak is not None:
             opti.set_initial(peak, max(float(np.max(opti.value(u, opti.initial()))) for u in self.force_use))
-        from .progress import Progress
+        from .progress import Progress, Step
 
+        # CasADi builds the NLP and its derivatives at the first solve of a problem: tens of seconds
+        preparing = Step("OCP: building the problem and its derivatives")
         bar = Progress(0, "OCP: IPOPT iterations")
-        opti.callback(lambda _: bar.update())
+        interrupted = []
+
+        def each_iteration(_):
+            try:
+                preparing.finish()
+                bar.update()
+            except KeyboardInterrupt:       # Ctrl-C or SIGTERM (the CLI's handler) while IPOPT runs
+                interrupted.append(True)
+                raise
+
+        opti.callback(each_iteration)
         t0 = time.perf_counter()
         try:
             sol = opti.solve()
             value, success, stats = sol.value, True, sol.stats()
         except RuntimeError:
             value, success, stats = opti.debug.value, False, opti.stats()
+        finally:
+            opti.callback()          # no callback left on the cached problem
+            preparing.finish()
+            bar.close()
+        if interrupted:              # IPOPT reports it as NonIpopt_Exception_Thrown: not a failed solve
+            raise KeyboardInterrupt
         elapsed = time.perf_counter() - t0
-        opti.callback()          # no callback left on the cached problem
-        bar.close()
         status = stats.get("return_status", "solver failed")
         Tv = float(value(self.T))
         Q, V, A = (np.asarray(value(x)).reshape(self.crane.nq, -1) for x in (self.Q, self.V, self.A))

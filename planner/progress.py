@@ -1,82 +1,57 @@
-"""A small progress indication on stderr for steps that take more than a second.
+"""Progress on stderr for steps that take longer than a moment, drawn by tqdm.
 
-    from liftplan.planner.progress import progress
+    from liftplan.planner.progress import progress, step
     for frame in progress(range(n), "scene frames"):
         ...
+    with step("OCP: building the problem"):
+        ...
 
-On a terminal the line is redrawn in place ("scene frames  42 % (99/235)"); when stderr is not a
-terminal (a log, CI) it prints at most one line per quarter and a final line, so logs stay short.
-Nothing at all is printed for work that ends within `delay` seconds, and nothing when the
-environment variable LIFTPLAN_PROGRESS is "0". Output goes to stderr so that stdout (tables,
-``--json``) stays machine-readable.
+Nothing is shown for work that ends within `delay` seconds (1 s for counted work, 2 s for a single
+step), nothing when the environment variable LIFTPLAN_PROGRESS is "0" (`liftplan -q`). On a terminal
+the bar is redrawn in place; into a log (stderr not a terminal) at most a line every 30 s and a final
+line, so logs stay short. Output goes to stderr so that stdout (tables, ``--json``) stays
+machine-readable.
 """
 from __future__ import annotations
 
 import os
 import sys
+import threading
 import time
+from contextlib import contextmanager
 from typing import Iterable, Iterator, TypeVar
 
 T = TypeVar("T")
 
 
-def _enabled() -> bool:
+def enabled() -> bool:
+    """Progress is shown unless LIFTPLAN_PROGRESS is "0"."""
     return os.environ.get("LIFTPLAN_PROGRESS", "1") != "0"
 
 
 class Progress:
-    """Progress of `total` steps of one task, reported to `stream` (default stderr).
-
-    ``delay`` (s): nothing is shown before the task has run that long, so fast work stays silent;
-    ``interval`` (s): the shortest time between two redraws on a terminal."""
+    """Progress of `total` steps of one task (0: open-ended, such as solver iterations), under `label`."""
 
     def __init__(self, total: int, label: str, *, stream=None, delay: float = 1.0, interval: float = 0.1):
-        self.total = max(int(total), 0)
-        self.label = label
-        self.stream = stream if stream is not None else sys.stderr
-        self.delay, self.interval = delay, interval
-        self.done = 0
-        self.start = time.monotonic()
-        self._last_draw = -1.0
-        self._last_quarter = -1
-        self._shown = False
-        self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self._enabled = _enabled()
+        from tqdm import tqdm
 
-    def _text(self) -> str:
-        if not self.total:      # open-ended work (solver iterations): the count and the time
-            return f"{self.label} {self.done} ({time.monotonic() - self.start:.1f} s)"
-        share = self.done / self.total if self.total else 1.0
-        return f"{self.label} {100 * share:3.0f} % ({self.done}/{self.total}, {time.monotonic() - self.start:.1f} s)"
+        stream = stream if stream is not None else sys.stderr
+        tty = bool(getattr(stream, "isatty", lambda: False)())
+        self.label = label
+        self._bar = tqdm(total=max(int(total), 0) or None, desc=label, file=stream, delay=delay,
+                         mininterval=interval if tty else 30.0, disable=not enabled(), leave=True,
+                         dynamic_ncols=tty, ascii=not tty, unit="it" if not total else " steps")
+
+    @property
+    def done(self) -> int:
+        return int(self._bar.n)
 
     def update(self, steps: int = 1) -> None:
-        """Count `steps` more steps as done and redraw when due."""
-        self.done = min(self.done + steps, self.total) if self.total else self.done + steps
-        if not self._enabled:
-            return
-        now = time.monotonic()
-        if now - self.start < self.delay:
-            return
-        if self._tty:
-            if now - self._last_draw >= self.interval:
-                self.stream.write("\r" + self._text())
-                self.stream.flush()
-                self._last_draw = now
-                self._shown = True
-        else:
-            quarter = int(4 * self.done / self.total) if self.total else 0
-            if quarter != self._last_quarter and quarter < 4:
-                self.stream.write(self._text() + "\n")
-                self.stream.flush()
-                self._last_quarter = quarter
-                self._shown = True
+        """Count `steps` more steps as done (redrawn when due)."""
+        self._bar.update(steps)
 
     def close(self) -> None:
-        """The final line, shown only when the task took longer than `delay`."""
-        if not self._enabled or not self._shown and time.monotonic() - self.start < self.delay:
-            return
-        self.stream.write(("\r" if self._tty else "") + self._text() + " done\n")
-        self.stream.flush()
+        self._bar.close()
 
     def __enter__(self) -> "Progress":
         return self
@@ -96,3 +71,40 @@ def progress(items: Iterable[T], label: str, total: int | None = None, **options
         for item in items:
             yield item
             bar.update()
+
+
+class Step:
+    """One step of unknown length: "label ..." once it has run `delay` seconds, "label done (x s)" when
+    `finish` is called after that; nothing for a step that finishes sooner."""
+
+    def __init__(self, label: str, *, stream=None, delay: float = 2.0):
+        self.label = label
+        self.stream = stream if stream is not None else sys.stderr
+        self.start = time.monotonic()
+        self._announced = threading.Event()
+        self._timer = threading.Timer(delay, self._announce)
+        self._timer.daemon = True
+        self._timer.start()
+
+    def _announce(self) -> None:
+        if enabled():
+            self.stream.write(f"{self.label} ...\n")
+            self.stream.flush()
+            self._announced.set()
+
+    def finish(self) -> None:
+        self._timer.cancel()
+        if self._announced.is_set():
+            self._announced.clear()
+            self.stream.write(f"{self.label} done ({time.monotonic() - self.start:.1f} s)\n")
+            self.stream.flush()
+
+
+@contextmanager
+def step(label: str, **options):
+    """`Step` as a `with` block."""
+    announcer = Step(label, **options)
+    try:
+        yield announcer
+    finally:
+        announcer.finish()

@@ -36,7 +36,6 @@ import html as html_lib
 import json
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -738,19 +737,14 @@ def _pyplot():
 
 
 def _save(fig, path: Path) -> Path:
-    """Save a figure as PNG through a temporary file and a rename."""
-    plt = _pyplot()
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
-    os.close(fd)
+    """Save a figure as PNG, atomically (`models.files.atomic_path`)."""
+    from liftplan.models.files import atomic_path
+
     try:
-        fig.savefig(tmp, dpi=110, format="png")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=110, format="png")
     finally:
-        plt.close(fig)
+        _pyplot().close(fig)
     return path
 
 

@@ -28,7 +28,7 @@ def planned(tmp_path_factory):
 def test_plan_writes_a_plan_that_check_passes(planned):
     out, result = planned
     doc = json.loads((out / "plan.json").read_text())
-    assert doc["format"] == "liftplan.plan/1" and doc["method"] == "toppra"
+    assert doc["format"] == "liftplan.plan/2" and doc["method"] == "toppra"
     n = len(doc["t"])
     assert len(doc["q"]) == n and len(doc["limits_active"]) == n and len(doc["base_motion"]["t"]) == n
     assert set(doc["cylinders"]) == {"column_cylinder", "boom_cylinder", "telescope_middle", "telescope_inner"}

@@ -166,7 +166,10 @@ def test_plan_with_base_motion(tmp_path, crane_path):
     motion = BaseMotion(t, np.zeros((11, 3)), np.tile(np.eye(3), (11, 1, 1)), np.zeros((11, 6)),
                         np.tile(state.acceleration, (11, 1)))
     path = write_plan(tmp_path / "sea.json", crane_path, t, q, v, a, base_motion=motion.to_dict())
-    assert np.allclose(check_plan(path).loads.force, check_trajectory(load_crane_default(), t, q, v, a, state).loads.force)
+    # a format-1 plan is also checked halfway between its samples: its own samples are every other row
+    checked = check_plan(path)
+    assert np.array_equal(checked.t[::2], t)
+    assert np.allclose(checked.loads.force[::2], check_trajectory(load_crane_default(), t, q, v, a, state).loads.force)
 
 
 def load_crane_default():
@@ -201,7 +204,7 @@ def test_plan_nan_and_times(tmp_path, crane_path):
         read_plan(path)
     t2 = t.copy()
     t2[5] = t2[4]
-    with pytest.raises(LiftplanError, match="increase strictly"):
+    with pytest.raises(LiftplanError, match=r"t\[5\] = t\[4\] = 4 s with a different q or v"):
         read_plan(write_plan(tmp_path / "t.json", crane_path, t2, *lift(10.0, 11)[1:]))
     with pytest.raises(LiftplanError, match="shape"):
         read_plan(write_plan(tmp_path / "s.json", crane_path, t[:5], *lift(10.0, 11)[1:]))

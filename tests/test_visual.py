@@ -215,5 +215,5 @@ def test_progress_is_quiet_for_fast_work_and_reports_slow_work():
         for _ in range(4):
             bar.update()
     text = stream.getvalue()
-    assert "slow" in text and "100 %" in text and text.endswith("done\n")
+    assert "slow" in text and "4/4" in text
     assert math.isfinite(len(text))

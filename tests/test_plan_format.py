@@ -1,0 +1,172 @@
+"""plan.json format 2: the check sees the true peak of the motion, plans travel between machines with their
+crane, format 1 is still read, files follow the umask and repeat byte for byte."""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from liftplan.planner.lift import plan_lift_ocp, plan_lift_toppra, read_lift, sea_motion
+from liftplan.planner.loads import check_plan, check_trajectory, read_plan
+from liftplan.planner.planfile import motion_rows, write_plan
+
+
+@pytest.fixture(scope="module")
+def lift():
+    return read_lift()
+
+
+@pytest.fixture(scope="module")
+def planned(lift):
+    """The default lift planned by both planners, calm and in the lift file's sea."""
+    calm = dataclasses.replace(lift, sea=None)
+    out = {}
+    for sea_name, the_lift in (("calm", calm), ("sea", lift)):
+        toppra = plan_lift_toppra(the_lift)
+        out["toppra", sea_name] = (the_lift, toppra)
+        out["ocp", sea_name] = (the_lift, plan_lift_ocp(the_lift, warm=toppra))
+    return out
+
+
+@pytest.mark.parametrize("method", ["toppra", "ocp"])
+@pytest.mark.parametrize("sea", ["calm", "sea"])
+def test_check_of_the_plan_file_finds_the_true_peak(planned, method, sea, tmp_path):
+    """The check of plan.json, as read back from the file, against a replay of the planner's exact motion
+    (toppra's parameterisation, the OCP's piecewise-constant accelerations) 20 x finer than the file, both
+    sides of every acceleration jump: every limit's peak within 0.5 % (issue 14, item 4)."""
+    lift, p = planned[method, sea]
+    assert p.feasible, p.message
+    path = write_plan(tmp_path / "plan.json", p.doc)
+    from_file = check_plan(path)
+    r = p.result
+    t, q, v, a, _ = motion_rows(r.sample, r.t, 20 * (2 if method == "toppra" else 4))
+    base = sea_motion(lift, t) if lift.sea is not None else None
+    exact = check_trajectory(lift.crane, t, q, v, a, base, load_kg=lift.load)
+    compared = 0
+    for limit in exact.limits:
+        if limit.utilisation_max < 0.05 or limit.name.endswith(".stroke"):
+            continue
+        seen = from_file.limit(limit.name).utilisation_max
+        assert seen == pytest.approx(limit.utilisation_max, rel=5e-3), limit.name
+        compared += 1
+    assert compared >= 5
+
+
+def test_a_check_at_one_side_of_each_jump_would_miss_the_peak(planned):
+    """Why plans store both sides: the default toppra plan sampled once per gridpoint (format 1's way)
+    understates some limit's peak by more than 10 % against the exact motion."""
+    lift, p = planned["toppra", "calm"]
+    r = p.result
+    one_sided = check_trajectory(lift.crane, r.t, r.q, r.v, r.a, None, load_kg=lift.load)
+    t, q, v, a, _ = motion_rows(r.sample, r.t, 20)
+    exact = check_trajectory(lift.crane, t, q, v, a, None, load_kg=lift.load)
+    under = max((x.utilisation_max - one_sided.limit(x.name).utilisation_max) / x.utilisation_max
+                for x in exact.limits if x.utilisation_max > 0.05)
+    assert under > 0.10
+
+
+def test_motion_rows_of_a_known_piecewise_motion():
+    """Rows of a motion with a known acceleration jump at t = 1 (a = 1 before, -1 after): the jump is
+    stored twice, before then after; q and v are those of the closed form."""
+    def sample(t):
+        t = np.asarray(t)
+        a = np.where(t < 1.0, 1.0, -1.0)
+        v = np.where(t < 1.0, t, 1.0 - (t - 1.0))
+        q = np.where(t < 1.0, t ** 2 / 2, 0.5 + (t - 1.0) - (t - 1.0) ** 2 / 2)
+        return q[:, None], v[:, None], a[:, None]
+
+    t, q, v, a, interval = motion_rows(sample, [0.0, 1.0, 2.0], 2)
+    assert t.tolist() == [0.0, 0.5, 1.0, 1.0, 1.5, 2.0]
+    assert a[:, 0].tolist() == [1.0, 1.0, 1.0, -1.0, -1.0, -1.0]
+    assert q[:, 0] == pytest.approx([0.0, 0.125, 0.5, 0.5, 0.875, 1.0])
+    assert interval.tolist() == [0, 0, 0, 1, 1, 1]
+
+
+def test_plan_travels_with_its_crane(planned, tmp_path):
+    """A plan copied alone to another folder is checked against the crane it embeds; an edited crane file
+    beside it is reported, and --crane checks against the file as it is now."""
+    lift, p = planned["toppra", "calm"]
+    crane_file = tmp_path / "mine" / "crane.toml"
+    crane_file.parent.mkdir()
+    shutil.copy(lift.crane.source, crane_file)
+    user = dataclasses.replace(lift, crane=lift.crane.__class__.__new__(lift.crane.__class__))
+    from liftplan.models.crane import load_crane
+    mine = load_crane(crane_file).with_load(lift.load)
+    doc = dict(p.doc, crane=str(crane_file), crane_file={"type": "toml", "sha256": mine.content_hash,
+                                                         "text": mine.source_text})
+    plan_path = write_plan(tmp_path / "mine" / "plan.json", doc)
+    assert json.loads(plan_path.read_text())["crane"] == "crane.toml"     # relative to the plan
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    copied = shutil.copy(plan_path, elsewhere / "plan.json")
+    plan = read_plan(copied)
+    assert "not found" in plan.notes[0]
+    assert check_plan(copied).ok
+    crane_file.write_text(crane_file.read_text().replace("pressure_bar = 230", "pressure_bar = 120"))
+    plan = read_plan(plan_path)
+    assert any("has changed since planning" in n for n in plan.notes)
+    assert check_plan(plan_path).ok            # the embedded crane, as planned
+    result = subprocess.run([sys.executable, "-m", "liftplan", "check", str(plan_path), "--crane", str(crane_file)],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 1, result.stdout + result.stderr      # 120 bar does not hold the lift
+    del user
+
+
+def test_builtin_crane_is_named_default_and_a_hand_edited_embedding_is_refused(planned, tmp_path):
+    _, p = planned["toppra", "calm"]
+    assert p.doc["crane"] == "default" and p.doc["format"] == "liftplan.plan/2"
+    doc = json.loads(json.dumps(p.doc))
+    doc["crane_file"]["text"] += "\n# edited\n"
+    path = write_plan(tmp_path / "p.json", doc)
+    result = subprocess.run([sys.executable, "-m", "liftplan", "check", str(path)], capture_output=True, text=True,
+                            timeout=120)
+    assert result.returncode == 2
+    assert "does not match its sha256" in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+def test_format_1_plans_are_read_and_checked_between_their_samples(planned, tmp_path, crane):
+    """A format-1 plan (no interpolation stated) is checked at its samples and halfway between them: a
+    plan with a single sample per toppra gridpoint gets a higher peak than at its samples alone."""
+    lift, p = planned["toppra", "calm"]
+    r = p.result
+    doc = {"format": "liftplan.plan/1", "method": "other-tool", "crane": lift.crane.source,
+           "joint_names": list(lift.crane.joint_names), "t": r.t.tolist(), "q": r.q.tolist(), "v": r.v.tolist(),
+           "a": r.a.tolist(), "load_kg": lift.load, "base_motion": None}
+    path = tmp_path / "v1.json"
+    path.write_text(json.dumps(doc))
+    report = check_plan(path)
+    at_samples = check_trajectory(lift.crane, r.t, r.q, r.v, r.a, None, load_kg=lift.load)
+    assert report.t.size == 2 * r.t.size - 1
+    assert report.worst.utilisation_max >= at_samples.worst.utilisation_max
+
+
+def test_output_files_follow_the_umask(planned, tmp_path):
+    _, p = planned["toppra", "calm"]
+    old = os.umask(0o027)
+    try:
+        path = write_plan(tmp_path / "plan.json", p.doc)
+    finally:
+        os.umask(old)
+    assert path.stat().st_mode & 0o777 == 0o640
+    old = os.umask(0o022)
+    try:
+        path = write_plan(tmp_path / "plan2.json", p.doc)
+    finally:
+        os.umask(old)
+    assert path.stat().st_mode & 0o777 == 0o644
+
+
+def test_same_inputs_same_plan_file(lift, tmp_path):
+    """Two runs of the same lift: plan.json identical byte for byte except the `run` block (solve time)."""
+    texts = []
+    for k in range(2):
+        doc = plan_lift_toppra(lift).doc
+        assert "solve_time_s" in doc["run"]
+        texts.append(json.dumps({**doc, "run": {}}))
+    assert texts[0] == texts[1]
