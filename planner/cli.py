@@ -147,6 +147,7 @@ def _plan_and_write(lift, method: str, out_plan, out_report=None, objective: str
         planned = plan_lift_ocp(lift, objective, duration)
     else:
         raise LiftplanError(f"unknown planning method '{method}'", key="--method", valid="toppra, ocp")
+    _raise_if_interrupted()
     if not planned.feasible:
         print(f"infeasible lift: {planned.message}")
         return 1, planned
@@ -186,6 +187,7 @@ def cmd_compare(args) -> int:
     from liftplan.planner.lift import compare_methods, read_lift
 
     result = compare_methods(read_lift(args.lift))
+    _raise_if_interrupted()
     if args.json:
         _print_json(result)
     else:
@@ -340,7 +342,7 @@ def build_parser() -> argparse.ArgumentParser:
     parsers["urdf"].add_argument("crane", help="crane parameter file (.toml)")
     parsers["urdf"].add_argument("-o", "--output", default=None, help="URDF to write; none: beside the .toml")
     parsers["bench"].add_argument("--json", action="store_true", help="one JSON object of flat keys area.figure")
-    parsers["bench"].add_argument("--area", action="append", help="only this area (repeatable)")
+    parsers["bench"].add_argument("--area", action="append", help="only this area (repeatable); none: every area")
     parsers["bench"].add_argument("--repeats", type=int, default=7, help="repeats per figure (their median is reported)")
     parsers["demo"].add_argument("--out", default="liftplan-demo", help="output folder")
     p = parsers["plan"]
@@ -355,13 +357,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--start-time", type=float, default=None,
                    help="where in the sea realisation the lift starts (s); none: the lift file's")
     p.add_argument("-o", "--output", default="plan.json", help="plan file to write")
-    p.add_argument("--report", default=None, help="also write a markdown report here")
+    p.add_argument("--report", default=None, help="also write a markdown report here; none: no report")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
     p = parsers["view"]
     p.add_argument("plan", help="plan.json (format: docs/formats.md)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--html", default=None, metavar="FILE",
-                   help="write a self-contained HTML file (opens with no server) instead of serving")
+                   help="write a self-contained HTML file (opens with no server); none: serve the scene live")
     g.add_argument("--open", action="store_true", help="open the live meshcat server in the default browser")
     p = parsers["compare"]
     p.add_argument("lift", nargs="?", default=None, help="lift description (TOML); none: the built-in lift")
@@ -378,13 +380,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="crane pedestal relative to the vessel's centre of gravity G (m; x fwd, y port, z up)"
                         + own)
     p.add_argument("--vessel", default=None, help="vessel: default (analytic barge), default-bem, or an RAO table; none: the built-in lift's")
-    p.add_argument("--plot", default=None, metavar="FILE", help="also draw the wave and response spectra (PNG)")
+    p.add_argument("--plot", default=None, metavar="FILE", help="also draw the wave and response spectra (PNG); none: no plot")
     p.add_argument("--json", action="store_true", help="machine-readable output (SI units)")
     # check: the logic is in planner/loads.py
     p = parsers["check"]
     p.add_argument("plan", help="plan.json (format: docs/formats.md)")
     p.add_argument("--crane", default=None, metavar="FILE",
-                   help="check against this crane file instead of the crane embedded in the plan")
+                   help="check against this crane file; none: the crane embedded in the plan")
     p.add_argument("--json", action="store_true", help="machine-readable report (SI units)")
     p.add_argument("--daf", type=float, default=1.0, help="dynamic amplification factor on the payload (>= 1)")
     p.add_argument("--load-factor", type=float, default=1.0, help="factor on every actuator load (>= 1)")
@@ -403,8 +405,21 @@ class _Terminated(KeyboardInterrupt):
     """SIGTERM, raised where Python runs next, so that the same clean-up as for Ctrl-C happens."""
 
 
-def _on_sigterm(signum, frame):
-    raise _Terminated()
+_received: list[int] = []      # signals received; a library that swallows the exception (IPOPT does) can't hide them
+
+
+def _on_signal(signum, frame):
+    _received.append(signum)
+    import signal
+
+    raise _Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+def _raise_if_interrupted() -> None:
+    """Raise the interrupt again when a signal arrived while a library held the exception (CasADi turns
+    Ctrl-C inside IPOPT into a failed solve): never report an interrupted run as an infeasible lift."""
+    if _received:
+        _on_signal(_received[-1], None)
 
 
 def _close_stdout_quietly() -> None:
@@ -425,12 +440,14 @@ def main(argv: list[str] | None = None) -> int:
     import signal
 
     args = build_parser().parse_args(argv)
-    signal.signal(signal.SIGINT, signal.default_int_handler)   # also where a shell started us ignoring it
     if args.quiet:
         os.environ["LIFTPLAN_PROGRESS"] = "0"
-    previous = signal.signal(signal.SIGTERM, _on_sigterm) if hasattr(signal, "SIGTERM") else None
+    _received.clear()
+    previous = {sig: signal.signal(sig, _on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        return args.func(args)
+        status = args.func(args)
+        _raise_if_interrupted()
+        return status
     except LiftplanError as err:
         print(f"liftplan: error: {err}", file=sys.stderr)
         return 2
@@ -441,8 +458,8 @@ def main(argv: list[str] | None = None) -> int:
         _close_stdout_quietly()
         return 141
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 if __name__ == "__main__":

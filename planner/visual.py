@@ -703,18 +703,21 @@ def serve(plan_path, open_browser: bool = False, *, block: bool = True, **option
 
     import meshcat
 
+    from . import meshcat_server
+
     recorded = build_scene(plan_path, **options)
-    live = meshcat.Visualizer()
+    server, zmq_url, web_url = meshcat_server.start()       # on 127.0.0.1 only
+    live = meshcat.Visualizer(zmq_url=zmq_url)
     recorded.window.replay(live.window)
     if open_browser:
         live.open()
     if block:
-        print(f"meshcat: {live.url()}  (Ctrl-C to stop)", flush=True)
+        print(f"meshcat: {web_url}  (Ctrl-C to stop)", flush=True)
         try:
             while True:
                 time.sleep(1.0)
-        except KeyboardInterrupt:
-            pass
+        finally:                # Ctrl-C or SIGTERM: the server goes with us
+            meshcat_server.stop(server)
     return live
 
 

@@ -4,10 +4,11 @@ Two checks: the page loads without JavaScript errors and builds the scene (an in
 records `error` events, unhandled promise rejections and console.error calls, steps the animation
 and renders twice, counts the meshes in the three.js scene and writes all of it into the DOM, which
 `--dump-dom` returns); and the WebGL canvas shows the scene: its screenshot differs from the screenshot of an empty meshcat scene's static HTML in a
-substantial share of pixels. Skipped, with the reason, only where no Chromium is installed.
+substantial share of pixels. Skipped only on request (LIFTPLAN_NO_BROWSER=1); a missing browser fails.
 """
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
@@ -28,8 +29,16 @@ def _browser() -> str | None:
 
 
 BROWSER = _browser()
-pytestmark = pytest.mark.skipif(BROWSER is None, reason="no Chromium browser installed (Debian: apt-get install "
-                                                        "chromium)")
+# Where no Chromium can be installed, LIFTPLAN_NO_BROWSER=1 skips these tests with that reason; without
+# the switch a missing browser fails them, so CI cannot pass without the browser test having run.
+NO_BROWSER = os.environ.get("LIFTPLAN_NO_BROWSER") == "1"
+pytestmark = pytest.mark.skipif(NO_BROWSER, reason="LIFTPLAN_NO_BROWSER=1: no browser on this machine")
+
+
+@pytest.fixture(autouse=True)
+def _browser_installed():
+    assert BROWSER is not None, ("no Chromium browser installed (Debian: apt-get install chromium); "
+                                 "set LIFTPLAN_NO_BROWSER=1 to skip the browser tests deliberately")
 
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
