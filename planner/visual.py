@@ -754,84 +754,225 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def _is_prismatic(crane, i: int) -> bool:
-    return crane.model.joints[i + 1].shortname()[len("JointModel"):].startswith("P")
+KN = 1e-3      # N -> kN
+LPM = 6e4      # m^3/s -> l/min
+# one style per line of a panel: colour, dash pattern and marker all differ, and the markers of
+# neighbouring lines sit at different samples, so lines that coincide (the two telescopes retracting
+# together) stay distinguishable
+LINE_STYLES = (("-", "o"), ("--", "s"), ("-.", "^"), (":", "D"), ((0, (6, 2, 1, 2, 1, 2)), "v"), ((0, (2, 1)), "P"))
+LEGEND_OUTSIDE = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0, "fontsize": 8}
+LEGEND_CORNERS = ("upper right", "upper left", "lower right", "lower left")
 
 
-def _segments(ax, plan) -> None:
+def _figure(rows: int, cols: int, height: float, width: float = 10.0, **subplots):
+    """A matplotlib Figure (not registered with pyplot, so none is left open) and its axes (rows, cols)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), layout="constrained")
+    return fig, fig.subplots(rows, cols, squeeze=False, **subplots)
+
+
+def legend_overlaps_data(ax, legend=None) -> bool:
+    """Whether the legend's box, as laid out, meets any line drawn in the axes (display coordinates; a
+    segment between two samples counts, not only the samples)."""
+    legend = legend if legend is not None else ax.get_legend()
+    box = legend.get_window_extent()
+    return any(line.get_transform().transform_path(line.get_path()).intersects_bbox(box, filled=False)
+               for line in ax.get_lines())
+
+
+def _place_legend(ax):
+    """The legend in the first corner of the axes that no line crosses, else outside the axes on the right."""
+    for loc in LEGEND_CORNERS:
+        legend = ax.legend(loc=loc, fontsize=8)
+        ax.figure.draw_without_rendering()
+        if not legend_overlaps_data(ax, legend):
+            return legend
+    return _legend_outside(ax)
+
+
+def _legend_outside(ax):
+    legend = ax.legend(**LEGEND_OUTSIDE)
+    legend.set_gid("outside")
+    return legend
+
+
+def _settle_legends(fig):
+    """After the layout has settled (legends moved outside shrink the axes), move any legend inside the
+    axes that now meets a line outside; returns the figure."""
+    for _ in range(3):
+        fig.draw_without_rendering()
+        moved = False
+        for ax in fig.axes:
+            legend = ax.get_legend()
+            if legend is not None and legend.get_gid() != "outside" and legend_overlaps_data(ax, legend):
+                _legend_outside(ax)
+                moved = True
+        if not moved:
+            break
+    return fig
+
+
+def _line_style(i: int, n_samples: int, n_lines: int) -> dict:
+    ls, marker = LINE_STYLES[i % len(LINE_STYLES)]
+    step = max(2, n_samples // 10)
+    return {"color": f"C{i % 10}", "ls": ls, "lw": 1.5, "marker": marker, "ms": 5,
+            "markevery": (int(i * step / max(n_lines, 1)) % step, step)}
+
+
+def _is_revolute(crane, i: int) -> bool:
+    from liftplan.models.crane import joint_motion_axis
+
+    return joint_motion_axis(crane.model, i + 1)[0]
+
+
+def plan_segments(plan) -> list[tuple[str, float, float]]:
+    """(name, start, end) (s) of the plan's `segments` that carry a name and finite times, in time order."""
+    out = []
     for seg in plan.raw.get("segments") or []:
         try:
-            ax.axvline(float(seg["t_start_s"]), color="0.6", lw=0.8, ls=":")
-        except (KeyError, TypeError, ValueError):
+            name, t0 = str(seg["name"]), float(seg["t_start_s"])
+            t1 = float(seg.get("t_end_s", plan.t[-1]))
+        except (KeyError, TypeError, ValueError, AttributeError):
             continue
+        if math.isfinite(t0) and math.isfinite(t1):
+            out.append((name, t0, t1))
+    return sorted(out, key=lambda s: s[1])
 
 
-def plot_joints(plan, path) -> Path:
-    """Joint positions and speeds over time (deg, deg/s for turning joints; mm, mm/s for telescopes)."""
-    plt = _pyplot()
+def _segments(ax, plan, names: bool = False) -> None:
+    """Segment boundaries as dotted lines; with `names`, each segment's name on its starting boundary
+    (a tick of a secondary x axis along the top, so no name covers the data)."""
+    segs = plan_segments(plan)
+    for b in sorted({s[1] for s in segs} | {s[2] for s in segs}):
+        ax.axvline(b, color="0.45", lw=0.8, ls=":", gid="segment-boundary")
+    if names and segs:
+        top = ax.secondary_xaxis("top")
+        top.set_xticks([s[1] for s in segs], labels=[s[0] for s in segs])
+        top.tick_params(axis="x", labelsize=8, direction="in", length=6)
+        for label in top.get_xticklabels():
+            label.set_horizontalalignment("left")
+        top.set_gid("segment-names")
+
+
+def _x_label(ax, label: str) -> None:
+    """The x label on the bottom row only (the axes above share its x axis and hide their tick labels)."""
+    spec = ax.get_subplotspec()
+    if spec is None or spec.is_last_row():
+        ax.set_xlabel(label)
+    ax.grid(alpha=0.3)
+
+
+def _time_axis(ax) -> None:
+    _x_label(ax, "time (s)")
+
+
+def joints_figure(plan):
+    """Joint angles (deg) and telescope extensions (mm) in separate rows, positions left, speeds right."""
     crane = plan.crane
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
-    for i, name in enumerate(crane.joint_names):
-        scale, unit = (1e3, "mm") if _is_prismatic(crane, i) else (180 / math.pi, "deg")
-        a1.plot(plan.t, plan.q[:, i] * scale, label=f"{name} ({unit})")
-        a2.plot(plan.t, plan.v[:, i] * scale, label=f"{name} ({unit}/s)")
-    a1.set_ylabel("position (deg or mm)")
-    a2.set_ylabel("speed (deg/s or mm/s)")
-    a2.set_xlabel("time (s)")
-    for ax in (a1, a2):
-        _segments(ax, plan)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, ncol=2)
-    a1.set_title(f"joint motions: {plan.raw.get('method', 'plan')}, {plan.t[-1] - plan.t[0]:.2f} s")
-    fig.tight_layout()
-    return _save(fig, Path(path))
+    groups = [([i for i in range(crane.nq) if _is_revolute(crane, i)], 180.0 / math.pi,
+               "joint angle (deg)", "angular speed (deg/s)"),
+              ([i for i in range(crane.nq) if not _is_revolute(crane, i)], 1e3,
+               "extension (mm)", "extension speed (mm/s)")]
+    groups = [g for g in groups if g[0]]
+    fig, axes = _figure(len(groups), 2, 2.9 * len(groups) + 1.0, width=12.0, sharex=True)
+    for row, (idx, scale, q_label, v_label) in zip(axes, groups):
+        aq, av = row
+        for n, i in enumerate(idx):
+            style = _line_style(n, plan.t.size, len(idx))
+            aq.plot(plan.t, plan.q[:, i] * scale, label=crane.joint_names[i], **style)
+            av.plot(plan.t, plan.v[:, i] * scale, label=crane.joint_names[i], **style)
+        aq.set_ylabel(q_label)
+        av.set_ylabel(v_label)
+        _legend_outside(av)
+    for k, ax in enumerate(axes.ravel()):
+        _time_axis(ax)
+        _segments(ax, plan, names=k < 2)
+    fig.suptitle(f"joint motions: {plan.raw.get('method', 'plan')}, {plan.t[-1] - plan.t[0]:.2f} s")
+    return fig
 
 
-def plot_cylinder_forces(plan, path) -> Path:
-    """Each cylinder's rod force against its push (+) and pull (-) capacity (kN)."""
-    plt = _pyplot()
+def buckling_allowance(plan) -> dict[str, np.ndarray]:
+    """Per cylinder, the push force (N) its rod may carry against buckling at its actual length along the
+    plan: `models.hydraulics.allowed_push` (F_K / safety factor) with the crane's own buckling options,
+    the allowance behind the `<cylinder>.buckling` limit of the plan's load check."""
+    from liftplan.models.hydraulics import CylinderSizes, allowed_push, buckling_options, lengths_and_transmissions
+
+    crane = plan.crane
+    lengths, _ = lengths_and_transmissions(crane, plan.q)
+    sizes, options = CylinderSizes.from_crane(crane), buckling_options(crane)
+    return {name: np.asarray(allowed_push(sizes.rod[k], lengths[:, k], options[name]), dtype=float)
+            for k, name in enumerate(sizes.names)}
+
+
+def _cylinder_blocks(plan) -> dict:
     blocks = plan.raw.get("cylinders") or {}
+    if not isinstance(blocks, dict):
+        raise LiftplanError("must be an object of cylinder blocks", file=plan.path, key="cylinders")
+    return blocks
+
+
+def cylinder_forces_figure(plan):
+    """Each cylinder's rod force (kN, + push, - pull) against its push and pull capacity and against the
+    buckling allowance at the rod's actual length (`buckling_allowance`)."""
+    blocks = _cylinder_blocks(plan)
+    allowance = buckling_allowance(plan)
     n = max(1, len(blocks))
-    fig, axes = plt.subplots(n, 1, figsize=(9, 2.2 * n + 0.8), sharex=True, squeeze=False)
-    for ax, (name, c) in zip(axes[:, 0], blocks.items()):
-        force = np.asarray(c["force_N"], dtype=float) / 1e3
-        ax.plot(plan.t, force, color="C0", label="rod force")
-        ax.axhline(c["capacity_push_N"] / 1e3, color="C3", ls="--", lw=1, label="push capacity")
-        ax.axhline(-c["capacity_pull_N"] / 1e3, color="C1", ls="--", lw=1, label="pull capacity")
-        ax.set_ylabel("kN")
-        ax.set_title(f"{name}: max utilisation {100 * float(c.get('utilisation_max', math.nan)):.0f} %", fontsize=9)
-        ax.grid(alpha=0.3)
-        _segments(ax, plan)
-    axes[0, 0].legend(fontsize=8, loc="upper right")
-    axes[-1, 0].set_xlabel("time (s)")
-    fig.tight_layout()
-    return _save(fig, Path(path))
+    fig, axes = _figure(n, 1, 2.3 * n + 1.0, sharex=True)
+    for k, (ax, (name, c)) in enumerate(zip(axes[:, 0], blocks.items())):
+        force = np.asarray(c["force_N"], dtype=float) * KN
+        push, pull = float(c["capacity_push_N"]) * KN, float(c["capacity_pull_N"]) * KN
+        ax.axhline(0.0, color="0.3", lw=0.6)
+        ax.plot(plan.t, force, color="C0", lw=1.8, label="rod force", gid="force")
+        ax.axhline(push, color="C3", ls="--", lw=1.2, label="push capacity (+)", gid="push")
+        ax.axhline(-pull, color="C1", ls="--", lw=1.2, label="pull capacity (-)", gid="pull")
+        if name in allowance:
+            ax.plot(plan.t, allowance[name] * KN, color="C4", ls="-.", lw=1.4,
+                    label="buckling limit at the rod's length (+)", gid="buckling")
+        # the buckling allowance of a short rod far exceeds the push capacity: keep the force readable
+        span = max(push, pull, float(np.nanmax(np.abs(force))) if force.size else 0.0)
+        ax.set_ylim(-1.15 * max(pull, float(np.nanmax(-force, initial=0.0))),
+                    1.15 * max(min(span, max(push, float(np.nanmax(force, initial=0.0)))), 0.05 * span))
+        ax.set_ylabel(f"{name}\nforce (kN), + push")
+        buckling = c.get("buckling_utilisation_max")
+        ax.set_title(f"{name}: max {100 * float(c.get('utilisation_max', math.nan)):.0f} % of capacity"
+                     + (f", {100 * float(buckling):.0f} % of buckling limit" if buckling is not None else ""),
+                     loc="left", fontsize=9)
+        _time_axis(ax)
+        _segments(ax, plan, names=k == 0)
+        _legend_outside(ax)
+    fig.suptitle("rod forces: + push (extends the rod), - pull")
+    return fig
 
 
-def plot_flows(plan, path) -> Path:
-    """Each cylinder's flow and their sum (the pump's) against the pump capacity (l/min)."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(9, 4.5))
-    for name, c in (plan.raw.get("cylinders") or {}).items():
+def flows_figure(plan):
+    """Each cylinder's flow and their sum (the pump's) against the pump capacity (l/min); the legend
+    outside the axes, so it never covers a plateau where the pump limit binds."""
+    fig, axes = _figure(1, 1, 4.8)
+    ax = axes[0, 0]
+    for i, (name, c) in enumerate(_cylinder_blocks(plan).items()):
         if "flow_m3s" in c:
-            ax.plot(plan.t, np.asarray(c["flow_m3s"], dtype=float) * 6e4, lw=1, label=name)
+            style = _line_style(i, plan.t.size, len(_cylinder_blocks(plan)))
+            style["lw"] = 1.0
+            ax.plot(plan.t, np.asarray(c["flow_m3s"], dtype=float) * LPM, label=name, **style)
     pump = plan.raw.get("pump") or {}
     if "flow_m3s" in pump:
-        ax.plot(plan.t, np.asarray(pump["flow_m3s"], dtype=float) * 6e4, color="k", lw=2, label="pump flow")
+        ax.plot(plan.t, np.asarray(pump["flow_m3s"], dtype=float) * LPM, color="k", lw=2.2, label="pump flow (sum)",
+                gid="pump-flow")
     if "capacity_m3s" in pump:
-        ax.axhline(pump["capacity_m3s"] * 6e4, color="C3", ls="--", label="pump capacity")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("flow (l/min)")
-    ax.set_title("hydraulic flows")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    _segments(ax, plan)
-    fig.tight_layout()
-    return _save(fig, Path(path))
+        ax.axhline(float(pump["capacity_m3s"]) * LPM, color="C3", ls="--", lw=1.2, label="pump capacity",
+                   gid="pump-capacity")
+    ax.set_ylabel("flow into the cylinder (l/min)")
+    ax.set_title("hydraulic flows (+ into the cylinder)")
+    _time_axis(ax)
+    _segments(ax, plan, names=True)
+    _place_legend(ax)
+    return _settle_legends(fig)
 
 
 def base_heave_roll_pitch(base, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Heave (m, the base origin's height), roll and pitch (rad, Z-Y-X Euler angles of the base axes)."""
+    """Height (m, the base origin's z in the earth frame O), roll and pitch (rad, Z-Y-X Euler angles of
+    the base axes)."""
     from scipy.spatial.transform import Rotation
 
     s = base.sample(np.clip(times, base.t[0], base.t[-1])) if len(base.t) > 1 else base.sample(times)
@@ -839,27 +980,49 @@ def base_heave_roll_pitch(base, times) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return s.position[:, 2], zyx[:, 2], zyx[:, 1]
 
 
-def plot_base_motion(plan, path) -> Path:
-    """Heave, roll and pitch of the crane base over the plan's time."""
-    plt = _pyplot()
-    heave, roll, pitch = base_heave_roll_pitch(plan.base, plan.t)
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
-    a1.plot(plan.t, heave, color="C0")
-    a1.set_ylabel("heave of the base (m)")
-    a2.plot(plan.t, np.degrees(roll), label="roll")
-    a2.plot(plan.t, np.degrees(pitch), label="pitch")
-    a2.set_ylabel("deg")
-    a2.set_xlabel("time (s)")
-    a2.legend(fontsize=8)
+def base_motion_figure(plan):
+    """The vessel's heave (G's vertical motion) and the crane base's vertical motion, each about its mean
+    over the plan (m), and roll and pitch (deg)."""
+    height, roll, pitch = base_heave_roll_pitch(plan.base, plan.t)
+    heave_g = vessel_poses(plan, plan.t)[:, 2, 3]
+    fig, axes = _figure(2, 1, 5.8, sharex=True)
+    a1, a2 = axes[:, 0]
+    a1.plot(plan.t, heave_g - heave_g.mean(), color="C0", lw=1.6, label="heave of G")
+    a1.plot(plan.t, height - height.mean(), color="C2", ls="--", lw=1.4, label="crane base (pedestal)")
+    a1.set_ylabel("vertical motion about\nthe mean (m)")
+    a2.plot(plan.t, np.degrees(roll), color="C1", lw=1.4, label="roll")
+    a2.plot(plan.t, np.degrees(pitch), color="C4", ls="--", lw=1.4, label="pitch")
+    a2.set_ylabel("angle (deg)")
     sea = _sea_state(plan)
-    title = "crane base motion" + (f": Hs {sea['hs_m']:g} m, Tp {sea['tp_s']:g} s, mu {sea['heading_deg']:g} deg, "
-                                   f"seed {sea['seed']}" if sea else "")
-    a1.set_title(title)
-    for ax in (a1, a2):
-        ax.grid(alpha=0.3)
-        _segments(ax, plan)
-    fig.tight_layout()
-    return _save(fig, Path(path))
+    title = "vessel and crane base motion" + (
+        f": Hs {sea['hs_m']:g} m, Tp {sea['tp_s']:g} s, wave direction {sea['heading_deg']:g} deg, "
+        f"seed {sea['seed']}" if sea else "")
+    fig.suptitle(title)
+    for k, ax in enumerate((a1, a2)):
+        _time_axis(ax)
+        _segments(ax, plan, names=k == 0)
+        _place_legend(ax)
+    return _settle_legends(fig)
+
+
+def plot_joints(plan, path) -> Path:
+    """joints.png: `joints_figure`."""
+    return _save(joints_figure(plan), Path(path))
+
+
+def plot_cylinder_forces(plan, path) -> Path:
+    """cylinder_forces.png: `cylinder_forces_figure`."""
+    return _save(cylinder_forces_figure(plan), Path(path))
+
+
+def plot_flows(plan, path) -> Path:
+    """flows.png: `flows_figure`."""
+    return _save(flows_figure(plan), Path(path))
+
+
+def plot_base_motion(plan, path) -> Path:
+    """base_motion.png: `base_motion_figure`."""
+    return _save(base_motion_figure(plan), Path(path))
 
 
 PLOT_FILES = {"joints": "joints.png", "forces": "cylinder_forces.png", "flows": "flows.png",
@@ -882,50 +1045,57 @@ def write_plots(plan, out_dir) -> list[Path]:
     return written
 
 
-def write_sea_plot(path, hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 180.0,
-                   speed: float = 0.0, pedestal=(0.0, 0.0, 0.0), vessel=None) -> Path:
-    """`liftplan sea --plot FILE`: the wave spectrum, the RAOs and the response spectra
-    S_r = |H|^2 S_zeta (Journee & Massie eq. 6.80) of heave, roll, pitch and the pedestal's vertical
-    motion, over the wave frequency."""
+def sea_figure(hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 180.0, speed: float = 0.0,
+               pedestal=(0.0, 0.0, 0.0), vessel=None):
+    """The wave spectrum, the RAO amplitudes (translations in m/m and rotations in deg/m on separate axes)
+    and the response spectra S_r = |H|^2 S_zeta (Journee & Massie eq. 6.80) of heave, roll, pitch and the
+    pedestal's vertical motion, over the wave frequency."""
     from liftplan.models.seakeeping.report import resolve_vessel
     from liftplan.models.seakeeping.response import point_translation_rao
     from liftplan.models.seakeeping.spectra import jonswap
 
-    path = Path(path)
-    folder = path.resolve().parent
-    if not folder.is_dir() or not os.access(folder, os.W_OK):
-        raise LiftplanError("cannot write here: the folder does not exist or is not writable", file=str(path))
     spectrum = jonswap(hs, tp, gamma)
     v = resolve_vessel(vessel, speed, heading_deg, spectrum.omega[-1])
     omega = spectrum.omega
     H = v.rao.interpolate(omega, [heading_deg])[:, 0, :]
     zp = point_translation_rao(H, np.asarray(pedestal, dtype=float))[:, 2]
     S = spectrum.density
-    plt = _pyplot()
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
-    (a, b), (c, d) = axes
-    a.plot(omega, S, color="k")
-    a.set_ylabel("S_zeta (m^2 s/rad)")
-    a.set_title(f"JONSWAP Hs {hs:g} m, Tp {tp:g} s, gamma {gamma:g}")
-    b.plot(omega, np.abs(H[:, 2]), label="heave (m/m)")
-    b.plot(omega, np.abs(zp), label="pedestal z (m/m)")
-    b.plot(omega, np.degrees(np.abs(H[:, 3])), label="roll (deg/m)")
-    b.plot(omega, np.degrees(np.abs(H[:, 4])), label="pitch (deg/m)")
-    b.set_title(f"RAOs: {v.name}, mu {heading_deg:g} deg")
-    b.legend(fontsize=8)
-    c.plot(omega, np.abs(H[:, 2]) ** 2 * S, label="heave")
-    c.plot(omega, np.abs(zp) ** 2 * S, label=f"pedestal z at {list(map(float, pedestal))} m")
-    c.set_ylabel("S_r (m^2 s/rad)")
-    c.legend(fontsize=8)
-    d.plot(omega, np.degrees(np.abs(H[:, 3])) ** 2 * S, label="roll")
-    d.plot(omega, np.degrees(np.abs(H[:, 4])) ** 2 * S, label="pitch")
-    d.set_ylabel("S_r (deg^2 s/rad)")
-    d.legend(fontsize=8)
-    for ax in axes.ravel():
-        ax.grid(alpha=0.3)
-    for ax in (c, d):
-        ax.set_xlabel("wave frequency omega (rad/s)")
-    a.set_xlim(0.0, min(float(omega[-1]), 4.0 * 2.0 * math.pi / tp))   # the band that holds the energy
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11, 9), layout="constrained")
+    ax = fig.subplot_mosaic([["wave", "wave"], ["rao_m", "rao_deg"], ["sr_m", "sr_deg"]], sharex=True)
+    where = f"pedestal z at {list(map(float, pedestal))} m"
+    ax["wave"].plot(omega, S, color="k")
+    ax["wave"].set_ylabel("S_zeta (m^2 s/rad)")
+    ax["wave"].set_title(f"wave spectrum: JONSWAP Hs {hs:g} m, Tp {tp:g} s, gamma {gamma:g}", fontsize=10)
+    ax["rao_m"].plot(omega, np.abs(H[:, 2]), color="C0", label="heave")
+    ax["rao_m"].plot(omega, np.abs(zp), color="C2", ls="--", label=where)
+    ax["rao_m"].set_ylabel("|RAO| of translations (m/m)")
+    ax["rao_deg"].plot(omega, np.degrees(np.abs(H[:, 3])), color="C1", label="roll")
+    ax["rao_deg"].plot(omega, np.degrees(np.abs(H[:, 4])), color="C4", ls="--", label="pitch")
+    ax["rao_deg"].set_ylabel("|RAO| of rotations (deg/m)")
+    for key in ("rao_m", "rao_deg"):
+        ax[key].set_title(f"RAOs: {v.name}, wave direction {heading_deg:g} deg", fontsize=10)
+    ax["sr_m"].plot(omega, np.abs(H[:, 2]) ** 2 * S, color="C0", label="heave")
+    ax["sr_m"].plot(omega, np.abs(zp) ** 2 * S, color="C2", ls="--", label=where)
+    ax["sr_m"].set_ylabel("S_r of translations (m^2 s/rad)")
+    ax["sr_deg"].plot(omega, np.degrees(np.abs(H[:, 3])) ** 2 * S, color="C1", label="roll")
+    ax["sr_deg"].plot(omega, np.degrees(np.abs(H[:, 4])) ** 2 * S, color="C4", ls="--", label="pitch")
+    ax["sr_deg"].set_ylabel("S_r of rotations (deg^2 s/rad)")
+    ax["wave"].set_xlim(0.0, min(float(omega[-1]), 4.0 * 2.0 * math.pi / tp))   # the band that holds the energy
     fig.suptitle("response spectra S_r = |H|^2 S_zeta (Journee & Massie eq. 6.80)")
-    fig.tight_layout()
-    return _save(fig, path)
+    for key, a in ax.items():
+        _x_label(a, "wave frequency omega (rad/s)")
+        if key != "wave":
+            _place_legend(a)
+    return _settle_legends(fig)
+
+
+def write_sea_plot(path, hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 180.0,
+                   speed: float = 0.0, pedestal=(0.0, 0.0, 0.0), vessel=None) -> Path:
+    """`liftplan sea --plot FILE`: `sea_figure` as a PNG."""
+    path = Path(path)
+    folder = path.resolve().parent
+    if not folder.is_dir() or not os.access(folder, os.W_OK):
+        raise LiftplanError("cannot write here: the folder does not exist or is not writable", file=str(path))
+    return _save(sea_figure(hs, tp, gamma, heading_deg, speed, pedestal, vessel), path)
