@@ -224,10 +224,7 @@ def cylinder_utilisation(plan, times) -> dict[str, np.ndarray]:
     """Utilisation (F,) of each cylinder at `times`: force / push capacity when pushing, -force / pull
     capacity when pulling, from plan.json's `cylinders` blocks (cylinders without one are absent)."""
     out = {}
-    blocks = plan.raw.get("cylinders") or {}
-    if not isinstance(blocks, dict):
-        raise LiftplanError("must be an object of cylinder blocks", file=plan.path, key="cylinders")
-    for name, c in blocks.items():
+    for name, c in _cylinder_blocks(plan).items():
         try:
             force = np.asarray(c["force_N"], dtype=float)
             push, pull = float(c["capacity_push_N"]), float(c["capacity_pull_N"])
@@ -241,6 +238,41 @@ def cylinder_utilisation(plan, times) -> dict[str, np.ndarray]:
         with np.errstate(divide="ignore", invalid="ignore"):
             out[name] = np.where(f >= 0, f / push, -f / pull)
     return out
+
+
+def buckling_allowance(plan) -> dict[str, np.ndarray]:
+    """Per cylinder, the push force (N) its rod may carry against buckling at its actual length along the
+    plan: `models.hydraulics.allowed_push` (F_K / safety factor) with the crane's own buckling options,
+    the allowance behind the `<cylinder>.buckling` limit of the plan's load check."""
+    from liftplan.models.hydraulics import CylinderSizes, allowed_push, buckling_options, lengths_and_transmissions
+
+    crane = plan.crane
+    lengths, _ = lengths_and_transmissions(crane, plan.q)
+    sizes, options = CylinderSizes.from_crane(crane), buckling_options(crane)
+    return {name: np.asarray(allowed_push(sizes.rod[k], lengths[:, k], options[name]), dtype=float)
+            for k, name in enumerate(sizes.names)}
+
+
+def cylinder_buckling_utilisation(plan, times) -> dict[str, np.ndarray]:
+    """Buckling utilisation (F,) of each cylinder at `times`: push force (plan.json `force_N`, pulling
+    counts 0) over `buckling_allowance`, the `<cylinder>.buckling` limit of `planner.loads`."""
+    blocks = _cylinder_blocks(plan)
+    if not blocks:
+        return {}
+    allowance = buckling_allowance(plan)
+    out = {}
+    for name, c in blocks.items():
+        force = np.asarray(c.get("force_N"), dtype=float)
+        if name in allowance and force.shape == plan.t.shape:
+            out[name] = np.interp(times, plan.t, np.maximum(force, 0.0) / allowance[name])
+    return out
+
+
+def _cylinder_blocks(plan) -> dict:
+    blocks = plan.raw.get("cylinders") or {}
+    if not isinstance(blocks, dict):
+        raise LiftplanError("must be an object of cylinder blocks", file=plan.path, key="cylinders")
+    return blocks
 
 
 # ----------------------------------------------------------------------------------------------
@@ -500,9 +532,67 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 }})();
 </script>
 <script type="application/json" id="liftplan-scene">{metadata}</script>
+<div id="liftplan-overlay"><div id="liftplan-time"></div><table id="liftplan-utilisation"></table></div>
+<script>
+// the plan time and each cylinder's utilisation at the animation's current time (planner.visual.overlay_data)
+(function () {{
+  var o = JSON.parse(document.getElementById("liftplan-scene").textContent).overlay;
+  var box = document.getElementById("liftplan-overlay");
+  if (!o || !o.t_s.length) {{ box.style.display = "none"; return; }}
+  var names = Object.keys(o.cylinders), table = document.getElementById("liftplan-utilisation"), cells = {{}};
+  table.innerHTML = "<tr><th></th><th>force</th><th>buckling</th></tr>";
+  names.forEach(function (name) {{
+    var row = table.insertRow(), c = [row.insertCell(), row.insertCell(), row.insertCell()];
+    c[0].textContent = name;
+    cells[name] = c;
+  }});
+  function at(a, x) {{   // linear between frames, as the animation blends them
+    if (!a) return null;
+    var k = Math.min(Math.floor(x), a.length - 1), k1 = Math.min(k + 1, a.length - 1), s = x - k;
+    return a[k] === null || a[k1] === null ? null : a[k] + s * (a[k1] - a[k]);
+  }}
+  function colour(u) {{
+    var st = o.stops, v = Math.max(0, u), i = 1;
+    while (i < st.length - 1 && v > st[i][0]) i++;
+    var s = Math.min(1, (v - st[i - 1][0]) / (st[i][0] - st[i - 1][0]));
+    var rgb = st[i - 1][1].map(function (c0, j) {{ return Math.round(255 * (c0 + s * (st[i][1][j] - c0))); }});
+    return "rgb(" + rgb.join(",") + ")";
+  }}
+  function show(cell, u) {{
+    cell.textContent = u === null ? "-" : Math.round(100 * u) + " %";
+    cell.style.background = u === null ? "" : colour(u);
+  }}
+  function clipTime() {{
+    var actions = window.viewer && viewer.animator ? viewer.animator.actions : [], t = 0;
+    for (var i = 0; i < actions.length; i++) t = Math.max(t, actions[i].time);
+    return t;
+  }}
+  function update(clip) {{
+    var x = Math.max(0, Math.min(o.t_s.length - 1, (clip === undefined ? clipTime() : clip) * o.fps));
+    var t = at(o.t_s, x), segment = "", out = {{t_s: t, cylinders: {{}}}};
+    o.segments.forEach(function (s) {{ if (t >= s[1] - 1e-9 && t <= s[2] + 1e-9 && !segment) segment = s[0]; }});
+    document.getElementById("liftplan-time").textContent =
+      "t = " + t.toFixed(2) + " s of " + o.duration_s.toFixed(2) + " s" + (segment ? "  \\u00b7  " + segment : "");
+    names.forEach(function (name) {{
+      var f = at(o.cylinders[name].force, x), b = at(o.cylinders[name].buckling, x);
+      show(cells[name][1], f);
+      show(cells[name][2], b);
+      out.cylinders[name] = {{force: f, buckling: b}};
+    }});
+    out.segment = segment;
+    return out;
+  }}
+  window.liftplanOverlay = {{update: update}};
+  (function loop() {{ update(); requestAnimationFrame(loop); }})();
+}})();
+</script>
 <style>
 body {{ margin: 0; }}
 #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
+#liftplan-overlay {{ position: absolute; top: 10px; left: 10px; padding: 6px 9px; background: rgba(255,255,255,0.85);
+  font: 13px/1.35 monospace; color: #111; border-radius: 4px; pointer-events: none; }}
+#liftplan-overlay td, #liftplan-overlay th {{ padding: 1px 6px; text-align: right; }}
+#liftplan-overlay td:first-child {{ text-align: left; }}
 </style>
 </body>
 </html>
@@ -572,6 +662,9 @@ def build_scene(plan, vis=None, *, fps: int = DEFAULT_FPS, sea_grid=SEA_GRID,
     lengths = {c.name: np.linalg.norm(motion.cylinder_ends[:, i, 1] - motion.cylinder_ends[:, i, 0], axis=1)
                for i, c in enumerate(crane.cylinders)}
     util = cylinder_utilisation(plan, times)
+    buckling = cylinder_buckling_utilisation(plan, times)
+    # a barrel shows its cylinder's governing utilisation: force against capacity or push against buckling
+    governing = {name: np.fmax(u, buckling[name]) if name in buckling else u for name, u in util.items()}
 
     root = vis["liftplan"]
     # the orbit camera turns about the world origin: put the crane's mean position there
@@ -649,7 +742,7 @@ def build_scene(plan, vis=None, *, fps: int = DEFAULT_FPS, sea_grid=SEA_GRID,
                 fc["cylinders"][shape.name]["rod"].set_transform(_segment_pose(p1 - shape.rod_length * u, p1))
                 if shape.name in util:
                     fc["cylinders"][shape.name]["barrel"]["<object>"].set_property(
-                        "material.color", "color", list(utilisation_colour(util[shape.name][k])))
+                        "material.color", "color", list(utilisation_colour(governing[shape.name][k])))
             if motion.hook is not None:
                 fc["hook"].set_transform(motion.hook[k])
     if not calm:
@@ -679,8 +772,25 @@ def build_scene(plan, vis=None, *, fps: int = DEFAULT_FPS, sea_grid=SEA_GRID,
             "sea": None if calm else {k: _sea_state(plan).get(k) for k in ("hs_m", "tp_s", "heading_deg", "seed")},
             "hull": {"length_m": hull.length, "beam_m": hull.beam, "draft_m": hull.draft},
             "pedestal_m": pedestal.tolist(), "links": [p.name for p in parts],
-            "cylinders": {s.name: float(np.nanmax(util[s.name])) if s.name in util else None for s in shapes}}
+            "cylinders": {s.name: float(np.nanmax(util[s.name])) if s.name in util else None for s in shapes},
+            "overlay": overlay_data(plan, times, fps, util, buckling)}
     return vis
+
+
+def _rounded(x, digits: int = 4) -> list:
+    return [None if not math.isfinite(v) else round(float(v), digits) for v in np.asarray(x, dtype=float)]
+
+
+def overlay_data(plan, times, fps: int, util: dict, buckling: dict) -> dict:
+    """What plan.html's overlay shows as the animation runs (the page's script reads it, frame k at clip
+    time k / fps): the plan time of each frame (s), the segments, and per cylinder the force utilisation
+    (force over capacity in its direction) and the buckling utilisation at each frame, with the colour
+    stops of the barrels."""
+    return {"fps": fps, "t_s": _rounded(times), "duration_s": float(plan.t[-1] - plan.t[0]),
+            "segments": [[name, t0, t1] for name, t0, t1 in plan_segments(plan)],
+            "stops": [[u, list(c)] for u, c in UTILISATION_STOPS],
+            "cylinders": {name: {"force": _rounded(u), "buckling": _rounded(buckling[name]) if name in buckling
+                                 else None} for name, u in util.items()}}
 
 
 def export_html(plan, html_path, **options) -> Path:
@@ -890,26 +1000,6 @@ def joints_figure(plan):
         _segments(ax, plan, names=k < 2)
     fig.suptitle(f"joint motions: {plan.raw.get('method', 'plan')}, {plan.t[-1] - plan.t[0]:.2f} s")
     return fig
-
-
-def buckling_allowance(plan) -> dict[str, np.ndarray]:
-    """Per cylinder, the push force (N) its rod may carry against buckling at its actual length along the
-    plan: `models.hydraulics.allowed_push` (F_K / safety factor) with the crane's own buckling options,
-    the allowance behind the `<cylinder>.buckling` limit of the plan's load check."""
-    from liftplan.models.hydraulics import CylinderSizes, allowed_push, buckling_options, lengths_and_transmissions
-
-    crane = plan.crane
-    lengths, _ = lengths_and_transmissions(crane, plan.q)
-    sizes, options = CylinderSizes.from_crane(crane), buckling_options(crane)
-    return {name: np.asarray(allowed_push(sizes.rod[k], lengths[:, k], options[name]), dtype=float)
-            for k, name in enumerate(sizes.names)}
-
-
-def _cylinder_blocks(plan) -> dict:
-    blocks = plan.raw.get("cylinders") or {}
-    if not isinstance(blocks, dict):
-        raise LiftplanError("must be an object of cylinder blocks", file=plan.path, key="cylinders")
-    return blocks
 
 
 def cylinder_forces_figure(plan):

@@ -90,21 +90,31 @@ def test_animation_tracks(exported, plan):
 
 
 def test_sea_surface_is_the_plans_realisation(plan):
-    """The surface's elevation at G is the seeded realisation's wave at G (the same components as the
-    plan's base motion), and travels with the waves elsewhere."""
-    from liftplan.models.seakeeping.response import realise
-    from liftplan.models.seakeeping.spectra import jonswap
+    """The drawn sea is the wave that moved the vessel in the plan. Each regular component of the surface,
+    carried through the barge's heave RAO (Journee & Massie eq. 6.9-6.11: heave = Re H_3 zeta_a e^{i(omega_e t
+    + eps)}, summed), gives the heave of G in the plan's own base_motion record (G = B - R P, eq. 6.14); and
+    the surface at G is the sum of the components themselves (eq. 6.9 at x = y = 0). Nothing here restates
+    how long a record the planner realises: a surface drawn from another record than the plan's fails."""
+    from liftplan.models.seakeeping.vessel import default_barge
 
     sea = plan.raw["sea_state"]
-    times = np.arange(0, 60) * 0.1
+    assert sea["vessel"] is None and sea["speed_m_s"] == 0.0          # the built-in barge, no forward speed
+    comps, start = visual._components(plan)
+    times = plan.t[::8]
     verts, normals, faces = visual.sea_surface(plan, times, grid=(5, 5), extent=(40.0, 40.0))
     centre = 12                                                   # the middle vertex of a 5 x 5 grid: (0, 0)
     assert np.allclose(verts[0, centre, :2], 0.0)
-    duration = sea["start_time_s"] + plan.t[-1] + 10.0
-    r = realise(jonswap(sea["hs_m"], sea["tp_s"], sea["gamma"]), None, sea["heading_deg"], duration, 0.05,
-                sea["seed"], 300, speed=sea["speed_m_s"])
-    idx = np.rint((times + sea["start_time_s"]) / 0.05).astype(int)
-    np.testing.assert_allclose(verts[:, centre, 2], r.elevation[idx], atol=1e-9)
+    zeta = comps.amplitude * np.exp(1j * comps.phase)             # complex amplitude of each component at G
+    E = np.exp(1j * np.outer(times + start, comps.omega_e))
+    np.testing.assert_allclose(verts[:, centre, 2], (E @ zeta).real, atol=1e-9)
+    barge = default_barge()
+    omega, which = np.unique(comps.omega, return_inverse=True)   # snapped to FFT bins: some coincide
+    H3 = barge.rao_table(omega, [sea["heading_deg"]]).interpolate(omega, [sea["heading_deg"]])[which, 0, 2]
+    heave = (E @ (zeta * H3)).real
+    base = plan.base.sample(times)
+    g_heave = base.position[:, 2] - np.einsum("mij,j->mi", base.rotation, sea["pedestal_m"])[:, 2] - barge.zg
+    assert np.ptp(g_heave) > 0.1
+    np.testing.assert_allclose(heave, g_heave, atol=2e-3)
     assert np.ptp(verts[:, :, 2]) > 0.3                          # Hs 2 m
     assert np.allclose(np.linalg.norm(normals, axis=2), 1.0) and faces.shape == (2 * 4 * 4, 3)
 
