@@ -171,6 +171,234 @@ def test_plots(plan, tmp_path):
     assert not list(tmp_path.glob(".*.tmp")) and not list(tmp_path.glob(".*png"))
 
 
+@pytest.fixture(scope="module")
+def report(plan_path):
+    """The load check of the plan (`liftplan check`): the limits the plots must show."""
+    from liftplan.planner.loads import check_plan
+
+    return check_plan(plan_path)
+
+
+def _drawn(fig):
+    """Lay the figure out as it is saved (Agg), so extents are those of the PNG."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig).draw()
+    return fig
+
+
+def _line(ax, label):
+    found = [ln for ln in ax.get_lines() if ln.get_label() == label]
+    assert len(found) == 1, (label, [ln.get_label() for ln in ax.get_lines()])
+    return found[0]
+
+
+def test_joints_figure_separates_angles_and_extensions(plan):
+    fig = visual.joints_figure(plan)
+    axes = fig.axes
+    angle = [ax for ax in axes if ax.get_ylabel() == "joint angle (deg)"]
+    ext = [ax for ax in axes if ax.get_ylabel() == "extension (mm)"]
+    speed = [ax for ax in axes if ax.get_ylabel() == "angular speed (deg/s)"]
+    ext_speed = [ax for ax in axes if ax.get_ylabel() == "extension speed (mm/s)"]
+    assert len(angle) == len(ext) == len(speed) == len(ext_speed) == 1
+    names = plan.crane.joint_names
+    revolute = ["slew", "alpha", "phi"]                    # the default crane (models.crane's layout)
+    assert [ln.get_label() for ln in angle[0].get_lines() if not ln.get_label().startswith("_")] == revolute
+    assert [ln.get_label() for ln in ext[0].get_lines() if not ln.get_label().startswith("_")] == \
+        ["tele_middle", "tele_inner"]
+    # plotted in the unit the label says: the telescopes retract by their 1800 mm stroke, alpha turns 0 -> 40 deg
+    tele = _line(ext[0], "tele_inner").get_ydata()
+    assert tele[0] == pytest.approx(1800.0) and tele[-1] == pytest.approx(0.0, abs=1e-6)
+    alpha = _line(angle[0], "alpha").get_ydata()
+    assert alpha[-1] - alpha[0] == pytest.approx(40.0, abs=1e-6)
+    np.testing.assert_allclose(_line(speed[0], "phi").get_ydata(), plan.v[:, names.index("phi")] * 180 / math.pi)
+    # lines that coincide (both telescopes retract together) differ in dash pattern and marker, and their
+    # markers sit at different samples
+    for ax in axes:
+        lines = [ln for ln in ax.get_lines() if not ln.get_label().startswith("_")]
+        styles = [(str(ln.get_linestyle()), ln.get_marker()) for ln in lines]
+        assert len(set(styles)) == len(styles), styles
+        starts = [ln.get_markevery()[0] for ln in lines]
+        assert len(set(starts)) == len(starts), starts
+    np.testing.assert_allclose(_line(ext[0], "tele_middle").get_ydata(), tele)     # they do coincide
+
+
+def _segment_names(ax):
+    tops = [child for child in ax.child_axes if child.get_gid() == "segment-names"]
+    if not tops:
+        return None
+    (top,) = tops
+    return list(top.get_xticks()), [label.get_text() for label in top.get_xticklabels()]
+
+
+def test_segment_names_sit_on_the_segment_boundaries(plan):
+    segments = plan.raw["segments"]
+    assert len(segments) == 2
+    starts = [s["t_start_s"] for s in segments]
+    for fig in (visual.joints_figure(plan), visual.cylinder_forces_figure(plan), visual.flows_figure(plan),
+                visual.base_motion_figure(plan)):
+        _drawn(fig)
+        top = fig.axes[0]
+        ticks, labels = _segment_names(top)
+        np.testing.assert_allclose(ticks, starts)
+        assert labels == [s["name"] for s in segments]
+        for ax in fig.axes:
+            if ax.get_gid() == "segment-names" or not ax.get_lines():
+                continue
+            boundaries = sorted(ln.get_xdata()[0] for ln in ax.get_lines() if ln.get_gid() == "segment-boundary")
+            np.testing.assert_allclose(boundaries, starts + [segments[-1]["t_end_s"]])
+
+
+def test_cylinder_forces_show_push_pull_and_buckling_limits(plan, report):
+    """Every panel draws the rod force, the push and pull capacity and the buckling limit at the rod's
+    actual length, all as the load check (`planner.loads.check_plan`) has them; + is push."""
+    fig = visual.cylinder_forces_figure(plan)
+    ld = report.loads
+    assert len(fig.axes) - sum(ax.get_gid() == "segment-names" for ax in fig.axes) == len(ld.names) == 4
+    assert "+ push" in fig.get_suptitle() and "- pull" in fig.get_suptitle()
+    for k, name in enumerate(ld.names):
+        ax = next(ax for ax in fig.axes if ax.get_ylabel().startswith(name))
+        assert "(kN)" in ax.get_ylabel() and "+ push" in ax.get_ylabel()
+        lines = {ln.get_gid(): ln for ln in ax.get_lines() if ln.get_gid()}
+        np.testing.assert_allclose(lines["force"].get_ydata(), ld.force[:, k] / 1e3, rtol=1e-9, atol=1e-9)
+        assert lines["push"].get_ydata()[0] == pytest.approx(report.sizes.push_capacity[k] / 1e3)
+        assert lines["pull"].get_ydata()[0] == pytest.approx(-report.sizes.pull_capacity[k] / 1e3)
+        # the buckling line is the allowance of the check: at its worst sample, and wherever the rod pushes
+        # (allowance = push force / buckling utilisation)
+        worst = report.limit(f"{name}.buckling")
+        buckling = lines["buckling"].get_ydata()
+        assert buckling[worst.index] == pytest.approx(worst.limit / 1e3, rel=1e-9)
+        pushing = ld.force[:, k] > 1e3
+        assert pushing.sum() > 10
+        np.testing.assert_allclose(buckling[pushing], ld.force[pushing, k] / ld.buckling_utilisation[pushing, k] / 1e3,
+                                   rtol=1e-9)
+    # where it binds: the inner telescope's buckling allowance lies far below its push capacity
+    k = ld.names.index("telescope_inner")
+    ax = next(ax for ax in fig.axes if ax.get_ylabel().startswith("telescope_inner"))
+    assert max(ln.get_ydata().max() for ln in ax.get_lines() if ln.get_gid() == "buckling") < \
+        0.5 * report.sizes.push_capacity[k] / 1e3
+
+
+def _legend_free(ax) -> bool:
+    """No line of the axes (as drawn, segments between samples included) enters the legend's box."""
+    legend = ax.get_legend()
+    box = legend.get_window_extent()
+    return not any(ln.get_transform().transform_path(ln.get_path()).intersects_bbox(box, filled=False)
+                   for ln in ax.get_lines())
+
+
+def _all_figures(plan):
+    return [visual.joints_figure(plan), visual.cylinder_forces_figure(plan), visual.flows_figure(plan),
+            visual.base_motion_figure(plan),
+            visual.sea_figure(2.0, 8.0, heading_deg=150.0, pedestal=(20, 5, 5))]
+
+
+def test_no_legend_covers_the_data(plan, report):
+    figures = _all_figures(plan)
+    legends = 0
+    for fig in figures:
+        _drawn(fig)
+        for ax in fig.axes:
+            if ax.get_legend() is not None:
+                legends += 1
+                assert _legend_free(ax), (fig.get_suptitle(), ax.get_ylabel())
+    assert legends >= 12
+    # flows: the pump flow plateau at the pump capacity (where the pump limit binds) is in the data
+    ax = figures[2].axes[0]
+    cap = next(ln for ln in ax.get_lines() if ln.get_gid() == "pump-capacity").get_ydata()[0]
+    assert cap == pytest.approx(report.pump_capacity * 6e4)
+    pump = next(ln for ln in ax.get_lines() if ln.get_gid() == "pump-flow").get_ydata()
+    assert np.mean(pump > 0.99 * cap) > 0.2
+    # a free corner is used where there is one (the RAO panels), else the legend goes outside the axes
+    sea = figures[4]
+    inside = [ax for ax in sea.axes if ax.get_legend() is not None and ax.get_legend().get_gid() != "outside"]
+    assert inside
+    for ax in inside:
+        assert ax.bbox.contains(*ax.get_legend().get_window_extent().get_points().mean(axis=0))
+
+
+def test_base_motion_is_heave_about_the_mean(plan):
+    fig = visual.base_motion_figure(plan)
+    top, bottom = [ax for ax in fig.axes if ax.get_gid() != "segment-names"]
+    assert top.get_ylabel().replace("\n", " ") == "vertical motion about the mean (m)"
+    assert bottom.get_ylabel() == "angle (deg)"
+    # heave of G: the base origin less R P (eq. 6.14), about its mean
+    P = np.asarray(plan.raw["sea_state"]["pedestal_m"])
+    zg = plan.base.position[:, 2] - np.einsum("mij,j->mi", plan.base.rotation, P)[:, 2]
+    heave = _line(top, "heave of G").get_ydata()
+    np.testing.assert_allclose(heave, zg - zg.mean(), atol=1e-9)
+    base = _line(top, "crane base (pedestal)").get_ydata()
+    np.testing.assert_allclose(base, plan.base.position[:, 2] - plan.base.position[:, 2].mean(), atol=1e-9)
+    # roll and pitch in degrees: the rotation of the body y axis about x, of the x axis about y (small angles)
+    R = plan.base.rotation
+    np.testing.assert_allclose(_line(bottom, "roll").get_ydata(), np.degrees(np.arctan2(R[:, 2, 1], R[:, 2, 2])),
+                               atol=1e-9)
+    np.testing.assert_allclose(_line(bottom, "pitch").get_ydata(), np.degrees(-np.arcsin(R[:, 2, 0])), atol=1e-9)
+
+
+UNIT = re.compile(r"\((m|mm|deg|kN|s|l/min|m/m|deg/m|deg/s|mm/s|rad/s|m\^2 s/rad|deg\^2 s/rad)\)")
+
+
+def test_every_axis_has_units(plan):
+    for fig in _all_figures(plan):
+        _drawn(fig)
+        for ax in fig.axes:
+            if ax.get_gid() == "segment-names":
+                continue
+            assert UNIT.search(ax.get_ylabel()), (fig.get_suptitle(), ax.get_ylabel())
+            shows_ticks = any(t.get_visible() and t.get_text() for t in ax.get_xticklabels())
+            if shows_ticks:
+                assert UNIT.search(ax.get_xlabel()), (fig.get_suptitle(), ax.get_ylabel(), ax.get_xlabel())
+
+
+def test_sea_plot_rao_translations_and_rotations_on_separate_axes():
+    """The RAO panel: heave and the pedestal's vertical motion in m/m on one axes, roll and pitch in deg/m
+    on another. Long waves lift the barge with them (heave RAO -> 1 as omega -> 0, Journee & Massie 6.3)."""
+    from liftplan.models.seakeeping.vessel import default_barge
+
+    fig = visual.sea_figure(2.0, 8.0, heading_deg=150.0, pedestal=(20, 5, 5))
+    by_label = {ax.get_ylabel(): ax for ax in fig.axes}
+    m = by_label["|RAO| of translations (m/m)"]
+    deg = by_label["|RAO| of rotations (deg/m)"]
+    assert {ln.get_label() for ln in m.get_lines()} == {"heave", "pedestal z at [20.0, 5.0, 5.0] m"}
+    assert {ln.get_label() for ln in deg.get_lines()} == {"roll", "pitch"}
+    omega, heave = _line(m, "heave").get_xydata().T
+    assert omega[0] < 0.2 and heave[0] == pytest.approx(1.0, abs=0.02)
+    # in degrees per metre: the barge's own roll and pitch RAOs (rad/m) at the plotted frequencies, times
+    # 180/pi (within the plot's interpolation of a 600-frequency table across the roll resonance)
+    exact = default_barge().rao_table(omega, [150.0]).interpolate(omega, [150.0])[:, 0, :]
+    for dof, name in ((3, "roll"), (4, "pitch")):
+        want = np.degrees(np.abs(exact[:, dof]))
+        assert np.abs(_line(deg, name).get_ydata() - want).max() < 0.05 * want.max()
+    assert {"S_r of translations (m^2 s/rad)", "S_r of rotations (deg^2 s/rad)"} <= set(by_label)
+
+
+def test_html_overlay_shows_time_and_utilisation(exported, report):
+    """plan.html carries, per animation frame, the plan time and each cylinder's force and buckling
+    utilisation (what its overlay shows as the animation runs), equal to the load check's at that time."""
+    text, _ = exported
+    assert '<div id="liftplan-overlay">' in text and "window.liftplanOverlay" in text
+    meta = json.loads(re.search(r'id="liftplan-scene">(.*?)</script>', text, re.S).group(1))
+    o = meta["overlay"]
+    t = np.asarray(o["t_s"])
+    assert o["fps"] == meta["fps"] and len(t) == meta["frames"]
+    np.testing.assert_allclose(t[:-1], report.t[0] + np.arange(len(t) - 1) / o["fps"], atol=1e-4)
+    assert t[-1] == pytest.approx(report.t[-1], abs=1e-4)
+    t = np.append(report.t[0] + np.arange(len(t) - 1) / o["fps"], report.t[-1])   # unrounded, for steep parts
+    assert [s[0] for s in o["segments"]] == ["retract sections", "synchronous boom and column"]
+    ld = report.loads
+    for k, name in enumerate(ld.names):
+        c = o["cylinders"][name]
+        # force over the capacity in its direction, the force taken linearly between samples (so a force
+        # changing sign between two samples passes zero, as the barrel colour does)
+        f = np.interp(t, report.t, ld.force[:, k])
+        cap = np.where(f >= 0, report.sizes.push_capacity[k], report.sizes.pull_capacity[k])
+        np.testing.assert_allclose(c["force"], np.abs(f) / cap, atol=2e-4)
+        np.testing.assert_allclose(c["buckling"], np.interp(t, report.t, ld.buckling_utilisation[:, k]), atol=2e-4)
+    worst = report.limit("telescope_inner.buckling")
+    assert max(o["cylinders"]["telescope_inner"]["buckling"]) == pytest.approx(worst.utilisation_max, abs=0.05)
+
+
 def test_bad_input(plan_path, tmp_path):
     with pytest.raises(LiftplanError, match="not writable"):
         visual.export_html(plan_path, tmp_path / "missing" / "plan.html")
@@ -226,4 +454,11 @@ def test_progress_is_quiet_for_fast_work_and_reports_slow_work():
             bar.update()
     text = stream.getvalue()
     assert "slow" in text and "100 %" in text and text.endswith("done\n")
-    assert math.isfinite(len(text))
+    # not a terminal: one line when each quarter is reached and the final one, not a line per step
+    stream = io.StringIO()
+    with Progress(100, "quarters", stream=stream, delay=0.0) as bar:
+        for _ in range(100):
+            bar.update()
+    lines = stream.getvalue().splitlines()
+    assert [int(re.search(r"(\d+) %", line).group(1)) for line in lines] == [1, 25, 50, 75, 100]
+    assert lines[-1].startswith("quarters 100 % (100/100,") and lines[-1].endswith(" done")
