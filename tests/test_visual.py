@@ -179,6 +179,14 @@ def report(plan_path):
     return check_plan(plan_path)
 
 
+@pytest.fixture(scope="module")
+def figures(plan):
+    """Every figure of the plan and the sea plot of its sea state, laid out as saved."""
+    return {"joints": _drawn(visual.joints_figure(plan)), "forces": _drawn(visual.cylinder_forces_figure(plan)),
+            "flows": _drawn(visual.flows_figure(plan)), "base": _drawn(visual.base_motion_figure(plan)),
+            "sea": _drawn(visual.sea_figure(2.0, 8.0, heading_deg=150.0, pedestal=(20, 5, 5)))}
+
+
 def _drawn(fig):
     """Lay the figure out as it is saved (Agg), so extents are those of the PNG."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -193,8 +201,8 @@ def _line(ax, label):
     return found[0]
 
 
-def test_joints_figure_separates_angles_and_extensions(plan):
-    fig = visual.joints_figure(plan)
+def test_joints_figure_separates_angles_and_extensions(plan, figures):
+    fig = figures["joints"]
     axes = fig.axes
     angle = [ax for ax in axes if ax.get_ylabel() == "joint angle (deg)"]
     ext = [ax for ax in axes if ax.get_ylabel() == "extension (mm)"]
@@ -231,13 +239,12 @@ def _segment_names(ax):
     return list(top.get_xticks()), [label.get_text() for label in top.get_xticklabels()]
 
 
-def test_segment_names_sit_on_the_segment_boundaries(plan):
+def test_segment_names_sit_on_the_segment_boundaries(plan, figures):
     segments = plan.raw["segments"]
     assert len(segments) == 2
     starts = [s["t_start_s"] for s in segments]
-    for fig in (visual.joints_figure(plan), visual.cylinder_forces_figure(plan), visual.flows_figure(plan),
-                visual.base_motion_figure(plan)):
-        _drawn(fig)
+    for key in ("joints", "forces", "flows", "base"):
+        fig = figures[key]
         top = fig.axes[0]
         ticks, labels = _segment_names(top)
         np.testing.assert_allclose(ticks, starts)
@@ -249,10 +256,10 @@ def test_segment_names_sit_on_the_segment_boundaries(plan):
             np.testing.assert_allclose(boundaries, starts + [segments[-1]["t_end_s"]])
 
 
-def test_cylinder_forces_show_push_pull_and_buckling_limits(plan, report):
+def test_cylinder_forces_show_push_pull_and_buckling_limits(figures, report):
     """Every panel draws the rod force, the push and pull capacity and the buckling limit at the rod's
     actual length, all as the load check (`planner.loads.check_plan`) has them; + is push."""
-    fig = visual.cylinder_forces_figure(plan)
+    fig = figures["forces"]
     ld = report.loads
     assert len(fig.axes) - sum(ax.get_gid() == "segment-names" for ax in fig.axes) == len(ld.names) == 4
     assert "+ push" in fig.get_suptitle() and "- pull" in fig.get_suptitle()
@@ -287,38 +294,32 @@ def _legend_free(ax) -> bool:
                    for ln in ax.get_lines())
 
 
-def _all_figures(plan):
-    return [visual.joints_figure(plan), visual.cylinder_forces_figure(plan), visual.flows_figure(plan),
-            visual.base_motion_figure(plan),
-            visual.sea_figure(2.0, 8.0, heading_deg=150.0, pedestal=(20, 5, 5))]
 
 
-def test_no_legend_covers_the_data(plan, report):
-    figures = _all_figures(plan)
+def test_no_legend_covers_the_data(figures, report):
     legends = 0
-    for fig in figures:
-        _drawn(fig)
+    for fig in figures.values():
         for ax in fig.axes:
             if ax.get_legend() is not None:
                 legends += 1
                 assert _legend_free(ax), (fig.get_suptitle(), ax.get_ylabel())
     assert legends >= 12
     # flows: the pump flow plateau at the pump capacity (where the pump limit binds) is in the data
-    ax = figures[2].axes[0]
+    ax = figures["flows"].axes[0]
     cap = next(ln for ln in ax.get_lines() if ln.get_gid() == "pump-capacity").get_ydata()[0]
     assert cap == pytest.approx(report.pump_capacity * 6e4)
     pump = next(ln for ln in ax.get_lines() if ln.get_gid() == "pump-flow").get_ydata()
     assert np.mean(pump > 0.99 * cap) > 0.2
     # a free corner is used where there is one (the RAO panels), else the legend goes outside the axes
-    sea = figures[4]
+    sea = figures["sea"]
     inside = [ax for ax in sea.axes if ax.get_legend() is not None and ax.get_legend().get_gid() != "outside"]
     assert inside
     for ax in inside:
         assert ax.bbox.contains(*ax.get_legend().get_window_extent().get_points().mean(axis=0))
 
 
-def test_base_motion_is_heave_about_the_mean(plan):
-    fig = visual.base_motion_figure(plan)
+def test_base_motion_is_heave_about_the_mean(plan, figures):
+    fig = figures["base"]
     top, bottom = [ax for ax in fig.axes if ax.get_gid() != "segment-names"]
     assert top.get_ylabel().replace("\n", " ") == "vertical motion about the mean (m)"
     assert bottom.get_ylabel() == "angle (deg)"
@@ -339,9 +340,8 @@ def test_base_motion_is_heave_about_the_mean(plan):
 UNIT = re.compile(r"\((m|mm|deg|kN|s|l/min|m/m|deg/m|deg/s|mm/s|rad/s|m\^2 s/rad|deg\^2 s/rad)\)")
 
 
-def test_every_axis_has_units(plan):
-    for fig in _all_figures(plan):
-        _drawn(fig)
+def test_every_axis_has_units(figures):
+    for fig in figures.values():
         for ax in fig.axes:
             if ax.get_gid() == "segment-names":
                 continue
@@ -351,12 +351,12 @@ def test_every_axis_has_units(plan):
                 assert UNIT.search(ax.get_xlabel()), (fig.get_suptitle(), ax.get_ylabel(), ax.get_xlabel())
 
 
-def test_sea_plot_rao_translations_and_rotations_on_separate_axes():
+def test_sea_plot_rao_translations_and_rotations_on_separate_axes(figures):
     """The RAO panel: heave and the pedestal's vertical motion in m/m on one axes, roll and pitch in deg/m
     on another. Long waves lift the barge with them (heave RAO -> 1 as omega -> 0, Journee & Massie 6.3)."""
     from liftplan.models.seakeeping.vessel import default_barge
 
-    fig = visual.sea_figure(2.0, 8.0, heading_deg=150.0, pedestal=(20, 5, 5))
+    fig = figures["sea"]
     by_label = {ax.get_ylabel(): ax for ax in fig.axes}
     m = by_label["|RAO| of translations (m/m)"]
     deg = by_label["|RAO| of rotations (deg/m)"]
