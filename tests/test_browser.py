@@ -58,6 +58,28 @@ window.addEventListener("load", function () {
 </script>"""
 
 
+# Seeks the animation to SEEK_S of clip time, lets the overlay read the animation's time and writes what it
+# shows (its text, and the numbers behind it) into the DOM.
+OVERLAY_PROBE = """<script>
+window.addEventListener("load", function () {
+  var out = document.createElement("pre");
+  out.id = "overlay-probe";
+  try {
+    viewer.animator.seek(SEEK_S);
+    var shown = liftplanOverlay.update();
+    var rows = [];
+    var table = document.getElementById("liftplan-utilisation");
+    for (var i = 1; i < table.rows.length; i++) {
+      var c = table.rows[i].cells;
+      rows.push([c[0].textContent, c[1].textContent, c[2].textContent, c[1].style.background]);
+    }
+    out.textContent = JSON.stringify({time: document.getElementById("liftplan-time").textContent, rows: rows,
+                                      shown: shown});
+  } catch (e) { out.textContent = JSON.stringify({error: String(e)}); }
+  document.body.appendChild(out); });
+</script>"""
+
+
 def _run(args: list[str], tmp: Path) -> subprocess.CompletedProcess:
     profile = tmp / f"profile-{len(list(tmp.glob('profile-*')))}"
     return subprocess.run([BROWSER, *FLAGS, f"--user-data-dir={profile}", *args], capture_output=True, text=True,
@@ -113,3 +135,37 @@ def test_screenshot_shows_the_scene(pages):
     r, g, b = scene[..., 0], scene[..., 1], scene[..., 2]
     assert ((r > 180) & (g > 140) & (b < 80)).sum() > 200, "no crane-yellow pixels"
     assert ((b > r + 40) & (b > 80) & (changed)).sum() > 2000, "no sea-blue pixels"
+
+
+def test_overlay_shows_the_time_and_utilisation_as_the_animation_runs(pages):
+    """The overlay reads the animation's own clock: seeked to frame 150 (5 s at 30 fps), it shows t = 5.00 s,
+    the segment then running and each cylinder's force and buckling utilisation of the load check at 5 s."""
+    import html
+    import json
+
+    from liftplan.planner.loads import check_plan
+
+    fps, frame = visual.DEFAULT_FPS, 150
+    text = (pages / "plan.html").read_text()
+    probed = pages / "overlay.html"
+    probed.write_text(text.replace("<head>", "<head>" + OVERLAY_PROBE.replace("SEEK_S", repr(frame / fps)), 1))
+    r = _run(["--dump-dom", probed.as_uri()], pages)
+    found = re.search(r'<pre id="overlay-probe">(.*?)</pre>', r.stdout, re.S)
+    assert found, f"the page did not finish loading: {r.stderr[-2000:]}"
+    shown = json.loads(html.unescape(found.group(1)))
+    assert "error" not in shown, shown
+    report = check_plan(pages / "plan.json")
+    t = report.t[0] + frame / fps
+    assert shown["shown"]["t_s"] == pytest.approx(t, abs=1e-3)
+    assert shown["time"].startswith(f"t = {t:.2f} s of {report.t[-1] - report.t[0]:.2f} s")
+    assert shown["time"].endswith("synchronous boom and column")
+    ld = report.loads
+    assert [row[0] for row in shown["rows"]] == list(ld.names)
+    for k, (name, force_text, buckling_text, background) in enumerate(shown["rows"]):
+        f = np.interp(t, report.t, ld.force[:, k])
+        force = abs(f) / (report.sizes.push_capacity[k] if f >= 0 else report.sizes.pull_capacity[k])
+        buckling = np.interp(t, report.t, ld.buckling_utilisation[:, k])
+        assert abs(float(force_text.rstrip(" %")) - 100 * force) <= 0.6, (name, force_text, force)
+        assert abs(float(buckling_text.rstrip(" %")) - 100 * buckling) <= 0.6, (name, buckling_text, buckling)
+        assert background.startswith("rgb(")
+    assert max(float(row[1].rstrip(" %")) for row in shown["rows"]) > 20     # the lift loads the cylinders
