@@ -453,12 +453,13 @@ def test_progress_is_quiet_for_fast_work_and_reports_slow_work():
         for _ in range(4):
             bar.update()
     text = stream.getvalue()
-    assert "slow" in text and "100 %" in text and text.endswith("done\n")
-    # not a terminal: one line when each quarter is reached and the final one, not a line per step
+    assert "slow" in text and "4/4" in text
+    # into a log (not a terminal): the first and the final state of a fast task, not a line per step, and the
+    # final line is kept
     stream = io.StringIO()
-    with Progress(100, "quarters", stream=stream, delay=0.0) as bar:
+    with Progress(100, "many", stream=stream, delay=0.0) as bar:
         for _ in range(100):
             bar.update()
-    lines = stream.getvalue().splitlines()
-    assert [int(re.search(r"(\d+) %", line).group(1)) for line in lines] == [1, 25, 50, 75, 100]
-    assert lines[-1].startswith("quarters 100 % (100/100,") and lines[-1].endswith(" done")
+    draws = [d for d in stream.getvalue().replace("\r", "\n").splitlines() if d.strip()]
+    assert 1 <= len(draws) <= 3, draws
+    assert draws[-1].startswith("many: 100%") and "100/100" in draws[-1] and stream.getvalue().endswith("\n")
