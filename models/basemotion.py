@@ -26,6 +26,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from .errors import LiftplanError
+from .files import number_array
 
 STANDARD_GRAVITY = 9.80665  # m/s^2
 
@@ -133,10 +134,27 @@ class BaseMotion:
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "base_motion") -> "BaseMotion":
-        try:
-            quat = np.asarray(data["quaternion_xyzw"], dtype=float)
-            rotation = Rotation.from_quat(quat).as_matrix() if quat.ndim == 2 else quat
-            return cls(data["t"], data["position"], rotation, data["velocity"], data["acceleration"], source=source)
-        except KeyError as err:
-            raise LiftplanError("missing key", file=source, key=str(err.args[0]),
-                                valid="t, position, quaternion_xyzw, velocity, acceleration") from None
+        """The base motion of a plan.json block (`to_dict`); every key checked for type, shape and finiteness,
+        each quaternion for unit norm (1e-6, then normalised), before anything is built from it."""
+        keys = ("t", "position", "quaternion_xyzw", "velocity", "acceleration")
+        if not isinstance(data, dict):
+            raise LiftplanError("must be an object", file=source, valid=", ".join(keys))
+        arrays = {}
+        for key in keys:
+            if key not in data:
+                raise LiftplanError("missing key", file=source, key=key, valid=", ".join(keys))
+            arrays[key] = number_array(data[key], source, key)
+        m = arrays["t"].shape[0] if arrays["t"].ndim == 1 else -1
+        shapes = {"t": (m,), "position": (m, 3), "quaternion_xyzw": (m, 4), "velocity": (m, 6),
+                  "acceleration": (m, 6)}
+        for key, shape in shapes.items():
+            if m < 1 or arrays[key].shape != shape:
+                raise LiftplanError(f"shape {list(arrays[key].shape)}, expected {list(shape)}", file=source, key=key)
+        norms = np.linalg.norm(arrays["quaternion_xyzw"], axis=1)
+        if np.any(np.abs(norms - 1.0) > 1e-6):
+            i = int(np.argmax(np.abs(norms - 1.0)))
+            raise LiftplanError(f"quaternion {i} has norm {norms[i]:.6g}", file=source, key="quaternion_xyzw",
+                                valid="unit quaternions x, y, z, w")
+        rotation = Rotation.from_quat(arrays["quaternion_xyzw"] / norms[:, None]).as_matrix()
+        return cls(arrays["t"], arrays["position"], rotation, arrays["velocity"], arrays["acceleration"],
+                   source=source)

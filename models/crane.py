@@ -29,7 +29,7 @@ import pinocchio as pin
 
 from .basemotion import STANDARD_GRAVITY
 from .errors import LiftplanError
-from .files import write_atomic  # noqa: F401  (re-exported: planners write through it)
+from .files import read_user_text, write_atomic  # noqa: F401  (write_atomic re-exported: planners write through it)
 from .params import read_parameters
 
 ACTUATED_JOINT_TYPES = ("revolute", "continuous", "prismatic")
@@ -327,10 +327,14 @@ def joint_motion_axis(model: pin.Model, j: int) -> tuple[bool, np.ndarray]:
 
 
 def _parse_xml(text: str, source: str) -> ET.Element:
+    if "<!ENTITY" in text or "<!DOCTYPE" in text:   # entity expansion is a memory bomb; URDFs need none
+        raise LiftplanError("the URDF declares a DOCTYPE or entities", file=source, valid="plain XML")
     try:
         root = ET.fromstring(text)
     except ET.ParseError as err:
         raise LiftplanError(f"malformed URDF (XML): {err}", file=source, line=err.position[0]) from None
+    except RecursionError:
+        raise LiftplanError("malformed URDF (XML): nested too deeply", file=source) from None
     if root.tag != "robot":
         raise LiftplanError(f"the root element is <{root.tag}>", file=source, valid="<robot>")
     return root
@@ -354,14 +358,131 @@ def _normalise_joints(root: ET.Element, source: str) -> None:
             limit.set("velocity", limit.get("velocity", "0"))
 
 
+MAX_URDF_MAGNITUDE = 1e9   # the largest |number| in a URDF (m, rad, kg, kg m^2, m/s, N): beyond it is a typo
+
+
+def _urdf_numbers(element: ET.Element, attribute: str, count: int, source: str, where: str,
+                  default: str | None = None) -> np.ndarray:
+    """`count` finite numbers from an attribute, checked before Pinocchio (which reads a bad one as 0)."""
+    text = element.get(attribute, default)
+    if text is None:
+        raise LiftplanError(f"{where}: attribute '{attribute}' is missing", file=source,
+                            valid=f"{count} number{'s' if count > 1 else ''}")
+    try:
+        values = np.array([float(x) for x in text.split()])
+    except ValueError:
+        values = None
+    if values is None or values.size != count or not np.all(np.isfinite(values)) \
+            or np.any(np.abs(values) > MAX_URDF_MAGNITUDE):
+        raise LiftplanError(f"{where}: {attribute}=\"{text[:40]}\"", file=source,
+                            valid=f"{count} finite number{'s' if count > 1 else ''} of magnitude <= "
+                                  f"{MAX_URDF_MAGNITUDE:g}")
+    return values
+
+
+def _check_urdf_values(root: ET.Element, source: str) -> None:
+    """The values Pinocchio and urdfdom coerce silently (a non-number as 0, a negative mass, an indefinite
+    inertia, a zero axis, lower > upper) checked first, each error naming the link or joint."""
+    for link in root.findall("link"):
+        name = link.get("name", "?")
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        where = f"link '{name}'"
+        origin = inertial.find("origin")
+        if origin is not None:
+            _urdf_numbers(origin, "xyz", 3, source, f"{where} inertial origin", "0 0 0")
+            _urdf_numbers(origin, "rpy", 3, source, f"{where} inertial origin", "0 0 0")
+        mass_el = inertial.find("mass")
+        if mass_el is None:
+            raise LiftplanError(f"{where}: <inertial> without <mass>", file=source, valid='<mass value="kg"/>')
+        mass = float(_urdf_numbers(mass_el, "value", 1, source, f"{where} mass")[0])
+        if mass < 0:
+            raise LiftplanError(f"{where}: mass {mass:g} kg is negative", file=source, valid=">= 0 kg")
+        el = inertial.find("inertia")
+        if el is None:
+            continue
+        keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+        i = {k: float(_urdf_numbers(el, k, 1, source, f"{where} inertia", "0")[0]) for k in keys}
+        matrix = np.array([[i["ixx"], i["ixy"], i["ixz"]], [i["ixy"], i["iyy"], i["iyz"]],
+                           [i["ixz"], i["iyz"], i["izz"]]])
+        eig = np.linalg.eigvalsh(matrix)
+        if eig[0] < -1e-9 * max(1.0, abs(eig[-1])):
+            raise LiftplanError(f"{where}: the inertia matrix is not positive semi-definite (smallest principal "
+                                f"moment {eig[0]:.3g} kg m^2)", file=source,
+                                valid="ixx, iyy, izz >= 0 with the products of inertia of a real body")
+    for joint in root.findall("joint"):
+        name, kind = joint.get("name", "?"), joint.get("type")
+        where = f"joint '{name}'"
+        origin = joint.find("origin")
+        if origin is not None:
+            _urdf_numbers(origin, "xyz", 3, source, f"{where} origin", "0 0 0")
+            _urdf_numbers(origin, "rpy", 3, source, f"{where} origin", "0 0 0")
+        if kind not in ACTUATED_JOINT_TYPES:
+            continue
+        axis = joint.find("axis")
+        if axis is not None:
+            xyz = _urdf_numbers(axis, "xyz", 3, source, f"{where} axis", "1 0 0")
+            if np.linalg.norm(xyz) < 1e-9:
+                raise LiftplanError(f"{where}: the axis is zero", file=source, valid="a non-zero vector such as 0 0 1")
+        limit = joint.find("limit")
+        if limit is None:
+            if kind == "continuous":
+                continue
+            raise LiftplanError(f"{where}: a {kind} joint needs a <limit>", file=source,
+                                valid='<limit lower="..." upper="..." velocity="..." effort="..."/>')
+        for attribute in ("velocity", "effort"):
+            x = float(_urdf_numbers(limit, attribute, 1, source, f"{where} limit", "0")[0])
+            if x < 0:
+                raise LiftplanError(f"{where}: limit {attribute} {x:g} is negative", file=source, valid=">= 0")
+        if kind != "continuous":
+            lower = float(_urdf_numbers(limit, "lower", 1, source, f"{where} limit", "0")[0])
+            upper = float(_urdf_numbers(limit, "upper", 1, source, f"{where} limit", "0")[0])
+            if not lower < upper:
+                raise LiftplanError(f"{where}: limit lower {lower:g} is not below upper {upper:g}", file=source,
+                                    valid="lower < upper")
+
+
+def _build_model(xml: str, source: str) -> pin.Model:
+    """pin.buildModelFromXML with urdfdom's console messages (written to the process's stderr, several lines
+    each) captured and summarised into the one-line error."""
+    import os
+    import tempfile
+
+    with tempfile.TemporaryFile(mode="w+b") as capture:
+        try:
+            saved = os.dup(2)
+        except OSError:
+            saved = None
+        if saved is not None:
+            import sys
+
+            sys.stderr.flush()
+            os.dup2(capture.fileno(), 2)
+        try:
+            model = pin.buildModelFromXML(xml)
+            err = None
+        except (RuntimeError, ValueError) as exc:
+            model, err = None, exc
+        finally:
+            if saved is not None:
+                os.dup2(saved, 2)
+                os.close(saved)
+        capture.seek(0)
+        said = capture.read(20000).decode("utf-8", "replace")
+    if err is not None:
+        lines = [x.strip() for x in said.splitlines() if x.strip().startswith("Error:")]
+        detail = "; ".join(x[len("Error:"):].strip() for x in lines[:2]) or " ".join(str(err).split())
+        raise LiftplanError(f"Pinocchio cannot read this URDF: {detail[:300]}", file=source)
+    return model
+
+
 def _crane_from_xml(text: str, source: str, params: dict | None = None) -> Crane:
     root = _parse_xml(text, source)
+    _check_urdf_values(root, source)
     _normalise_joints(root, source)
     xml = ET.tostring(root, encoding="unicode")
-    try:
-        model = pin.buildModelFromXML(xml)
-    except (RuntimeError, ValueError) as err:
-        raise LiftplanError(f"Pinocchio cannot read this URDF: {err}", file=source) from None
+    model = _build_model(xml, source)
     model.gravity = pin.Motion(np.array([0.0, 0.0, -STANDARD_GRAVITY, 0.0, 0.0, 0.0]))
     if model.nq != model.nv:
         raise LiftplanError("only 1-DOF joints are supported", file=source, valid="revolute, continuous, prismatic")
@@ -460,11 +581,7 @@ def load_crane(path: str | Path | None = None) -> Crane:
         return _crane_from_xml(urdf_from_parameters(params, str(path)), str(path), params)
     if path.suffix != ".urdf":
         raise LiftplanError("unknown crane file type", file=str(path), valid="a parameter file .toml or a .urdf")
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise LiftplanError(f"cannot read the URDF: {err.strerror}", file=str(path)) from None
-    return _crane_from_xml(text, str(path))
+    return _crane_from_xml(read_user_text(path, "URDF"), str(path))
 
 
 def crane_summary(crane: Crane) -> dict:

@@ -1,33 +1,189 @@
-"""Reading the TOML files people write and writing outputs atomically (DESIGN.md, "Errors and bad input")."""
+"""Reading the files people write and writing outputs atomically (DESIGN.md, "Errors and bad input").
+
+Every reader of a user file starts with `read_user_text`: unreadable files, files above `MAX_FILE_BYTES`
+and text that is not UTF-8 are a `LiftplanError` naming the file. `json_text` is the one JSON writer of
+command output: strict JSON, a non-finite number becomes null.
+"""
 from __future__ import annotations
 
+import json
+import math
 import os
 import tempfile
+import time
 import tomllib
 from pathlib import Path
 
 from .errors import LiftplanError
 
+MAX_FILE_BYTES = 64 * 2 ** 20    # the largest user file read (the demo's plan.json is 0.3 MB)
+MAX_NESTING = 64                 # the deepest JSON nesting accepted (plan.json needs 3)
+
+
+def read_user_text(path: str | Path, what: str) -> str:
+    """The text of a user file (UTF-8, a BOM allowed); OSError, size and decoding errors name the file."""
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise LiftplanError(f"the {what} is {size / 2 ** 20:.0f} MiB", file=str(path),
+                                valid=f"at most {MAX_FILE_BYTES // 2 ** 20} MiB")
+        data = path.read_bytes()
+    except OSError as err:
+        raise LiftplanError(f"cannot read the {what}: {err.strerror or err}", file=str(path)) from None
+    except ValueError:           # a NUL in the path
+        raise LiftplanError(f"cannot read the {what}: the file name contains a NUL character",
+                            file=repr(str(path))) from None
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        line = data[:err.start].count(b"\n") + 1
+        raise LiftplanError(f"the {what} is not UTF-8 text (byte 0x{data[err.start]:02x} at offset {err.start})",
+                            file=str(path), line=line, valid="a UTF-8 text file") from None
+    if "\x00" in text:
+        line = text[:text.index("\x00")].count("\n") + 1
+        raise LiftplanError(f"the {what} contains a NUL character: not a text file", file=str(path), line=line)
+    return text
+
 
 def read_toml(path: str | Path, what: str) -> dict:
     """The parsed TOML file; unreadable or malformed files are a `LiftplanError` naming the file (and line)."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise LiftplanError(f"cannot read the {what}: {err.strerror}", file=str(path)) from None
+    text = read_user_text(path, what)
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise LiftplanError(f"not valid TOML: {err}", file=str(path), line=getattr(err, "lineno", None)) from None
+        message = str(err).splitlines()[0] if str(err) else "syntax error"
+        raise LiftplanError(f"not valid TOML: {message}", file=str(path), line=getattr(err, "lineno", None)) from None
+    except RecursionError:
+        raise LiftplanError("not valid TOML: nested too deeply", file=str(path)) from None
+
+
+def _depth_ok(text: str, limit: int = MAX_NESTING) -> bool:
+    """Whether the brackets of a JSON text nest at most `limit` deep (counted outside strings)."""
+    depth, in_string, escape = 0, False, False
+    for ch in text:
+        if in_string:
+            if escape:
+                escape = False
+            elif ch == "\\":
+                escape = True
+            elif ch == '"':
+                in_string = False
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            if depth > limit:
+                return False
+        elif ch in "]}":
+            depth -= 1
+    return True
+
+
+def read_json(path: str | Path, what: str):
+    """The parsed JSON file; errors name the file and line. NaN and Infinity (which Python's json writes) are
+    read, so that the reader's checks name the key holding them."""
+    path = Path(path)
+    text = read_user_text(path, what)
+    if not _depth_ok(text):
+        raise LiftplanError(f"not JSON that a {what} can be: nested deeper than {MAX_NESTING} levels", file=str(path),
+                            valid="the format of DESIGN.md")
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as err:
+        raise LiftplanError(f"not JSON: {err.msg}", file=str(path), line=err.lineno) from None
+    except ValueError as err:      # an integer too long to convert
+        raise LiftplanError(f"not JSON: {str(err).splitlines()[0]}", file=str(path),
+                            valid="numbers of at most 4300 digits") from None
+    except RecursionError:
+        raise LiftplanError(f"not JSON that a {what} can be: nested too deeply", file=str(path)) from None
+
+
+def number_array(value, file: str | None, key: str):
+    """A JSON array of numbers (nested lists of one shape) as a finite float numpy array; anything else,
+    strings, nulls, booleans and ragged rows included, is a LiftplanError naming the key."""
+    import numpy as np
+
+    def numeric(x) -> bool:
+        if isinstance(x, list):
+            return all(numeric(y) for y in x)
+        return not isinstance(x, bool) and isinstance(x, (int, float))
+
+    if not isinstance(value, list) or not numeric(value):
+        raise LiftplanError("must be an array of numbers (an array of arrays for a table)", file=file, key=key,
+                            valid="numbers in SI units, no strings or nulls")
+    try:
+        with np.errstate(all="ignore"):
+            arr = np.asarray(value, dtype=float)
+    except (ValueError, OverflowError):
+        raise LiftplanError("rows of different lengths", file=file, key=key, valid="rows of one length") from None
+    if not np.all(np.isfinite(arr)):
+        row = int(np.argwhere(~np.isfinite(arr))[0][0]) if arr.ndim else 0
+        raise LiftplanError(f"contains NaN or infinite values (first in row {row})", file=file, key=key,
+                            valid="finite numbers")
+    return arr
+
+
+def finite_or_none(obj):
+    """`obj` with every non-finite float (NaN, +-inf) replaced by None, recursively (strict JSON output)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: finite_or_none(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [finite_or_none(v) for v in obj]
+    if hasattr(obj, "dtype") and hasattr(obj, "tolist"):     # numpy scalars and arrays
+        return finite_or_none(obj.tolist())
+    return obj
+
+
+def json_text(obj, indent: int | None = 2) -> str:
+    """Strict JSON text of command output: a non-finite number (NaN, an infinite capacity) is written null."""
+    return json.dumps(finite_or_none(obj), indent=indent, allow_nan=False)
+
+
+STALE_AFTER_S = 3600.0   # a temporary file of ours with no live owner we can name is stale after this
+
+
+def _remove_stale_temporaries(path: Path) -> None:
+    """Remove `.NAME.<pid>.<random>.tmp` files beside `path` left by a killed writer: those whose process is
+    gone (same host), and any of our pattern older than STALE_AFTER_S."""
+    folder = path.parent if str(path.parent) else Path(".")
+    prefix = f".{path.name}."
+    try:
+        entries = [e for e in os.scandir(folder) if e.name.startswith(prefix) and e.name.endswith(".tmp")]
+    except OSError:
+        return
+    now = time.time()
+    for entry in entries:
+        middle = entry.name[len(prefix):-len(".tmp")]
+        pid_text = middle.split(".", 1)[0]
+        alive = True
+        if pid_text.isdigit():
+            try:
+                os.kill(int(pid_text), 0)
+            except ProcessLookupError:
+                alive = False
+            except (PermissionError, OverflowError, OSError):
+                pass
+        try:
+            old = now - entry.stat(follow_symlinks=False).st_mtime > STALE_AFTER_S
+            if (not alive or old) and entry.is_file(follow_symlinks=False):
+                os.unlink(entry.path)
+        except OSError:
+            pass
 
 
 def write_atomic(path: str | Path, text: str, newline: str | None = None) -> None:
-    """Write text to path through a temporary file and a rename: no half-written file."""
+    """Write text to path through a temporary file and a rename: no half-written file. Temporary files
+    of the same pattern left by a killed earlier write to the same place are removed first."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.", suffix=".tmp")
+    _remove_stale_temporaries(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.{os.getpid()}.",
+                               suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", newline=newline) as fh:
+        with os.fdopen(fd, "w", encoding="utf-8", newline=newline) as fh:
             fh.write(text)
         os.replace(tmp, path)
     except BaseException:

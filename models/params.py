@@ -25,6 +25,9 @@ UNIT_NAMES = {"mm": "millimetres", "m": "metres", "kg": "kilograms", "kgm2": "kg
               "Nm": "newton metres", "N": "newtons", "s": "seconds"}
 
 
+MAX_MAGNITUDE = 1e9    # the largest |number| in a parameter file, in the key's own unit: beyond it is a typo
+
+
 @dataclass(frozen=True)
 class Field:
     """One key of the schema: its kind, its unit and the check its value must pass."""
@@ -108,6 +111,8 @@ def _check_value(value: Any, field: Field, file: str, key: str) -> Any:
     def number(x: Any) -> float:
         if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
             raise bad("must be a finite number", "a number such as 1200.0")
+        if abs(x) > MAX_MAGNITUDE:
+            raise bad("is out of range", f"|value| <= {MAX_MAGNITUDE:g} in the key's unit")
         return float(x)
 
     if field.kind.startswith("choice:"):

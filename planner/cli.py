@@ -16,7 +16,10 @@ from liftplan.models.errors import LiftplanError
 
 
 def _print_json(obj) -> None:
-    print(json.dumps(obj, indent=2, sort_keys=False))
+    """Strict JSON on stdout: non-finite numbers are null (models.files.json_text)."""
+    from liftplan.models.files import json_text
+
+    print(json_text(obj))
 
 
 def _format_info(s: dict) -> str:
@@ -73,7 +76,9 @@ def cmd_bench(args) -> int:
 
     figures = run(args.area, repeats=args.repeats)
     if args.json:
-        print(json.dumps(figures))
+        from liftplan.models.files import json_text
+
+        print(json_text(figures, indent=None))
     else:
         width = max(map(len, figures))
         for key, value in figures.items():
@@ -156,9 +161,10 @@ def cmd_plan(args) -> int:
     if args.start_time is not None:
         if lift.sea is None:
             raise LiftplanError("--start-time needs a sea state in the lift file", key="--start-time")
-        if not args.start_time >= 0:
-            raise LiftplanError(f"--start-time {args.start_time}", key="--start-time", valid=">= 0 s")
-        lift = dataclasses.replace(lift, sea=dataclasses.replace(lift.sea, start_time=args.start_time))
+        from liftplan.planner.lift import check_start_time
+
+        start = check_start_time(args.start_time, key="--start-time")
+        lift = dataclasses.replace(lift, sea=dataclasses.replace(lift.sea, start_time=start))
     status, planned = _plan_and_write(lift, args.method, args.output, args.report, args.objective, args.duration)
     if planned.result.feasible:
         if args.json:
@@ -282,12 +288,20 @@ def _loads():
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="liftplan", description="Lift planning for a hydraulic crane on a vessel.")
+    parser = argparse.ArgumentParser(prog="liftplan", description="Lift planning for a hydraulic crane on a vessel.",
+                                     epilog=EXIT_STATUS_TEXT)
+    parser.add_argument("-v", "--verbose", action="store_true",
+                        help="on an internal error print the traceback; print warnings (one line each)")
+    # the same flag after the sub-command; SUPPRESS keeps it from resetting a -v given before it
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
+                        help="on an internal error print the traceback; print warnings (one line each)")
     sub = parser.add_subparsers(dest="command", required=True)
     parsers = {}
     for name, (fn, help_text, example) in COMMANDS.items():
-        p = sub.add_parser(name, help=help_text, description=help_text,
-                           epilog=textwrap.dedent(f"example:\n  {example}"),
+        p = sub.add_parser(name, help=help_text, description=help_text, parents=[common],
+                           epilog=textwrap.dedent(f"example:\n  {example}\n\n") + "\n".join(
+                               textwrap.wrap(EXIT_STATUS_TEXT, 100)),
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         p.set_defaults(func=fn)
         parsers[name] = p
@@ -351,16 +365,58 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+EXIT_STATUS_TEXT = ("exit status: 0 success, 1 infeasible lift or failed check, 2 bad input (one line on stderr "
+                    "naming file, key and what is valid), 3 internal error (a bug: one line, the traceback in a "
+                    "log file or with -v), 130 interrupted. --json output is strict JSON: a non-finite number (NaN, an unbounded "
+                    "capacity) is written null")
+
+
+def _internal_error(err: BaseException, verbose: bool) -> None:
+    """Status 3: one line saying so; the traceback on stderr with --verbose, else in a log file named there."""
+    import tempfile
+    import traceback
+
+    text = "".join(traceback.format_exception(err))
+    summary = (str(err).splitlines() or [""])[0][:200]
+    head = f"liftplan: internal error (a bug, not your input): {type(err).__name__}: {summary}"
+    if verbose:
+        print(text, end="", file=sys.stderr)
+        print(head, file=sys.stderr)
+        return
     try:
-        return args.func(args)
-    except LiftplanError as err:
-        print(f"liftplan: error: {err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("liftplan: interrupted", file=sys.stderr)
-        return 130
+        fd, log = tempfile.mkstemp(prefix="liftplan-error-", suffix=".log")
+        with open(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        print(f"{head}; traceback in {log} (or rerun with --verbose)", file=sys.stderr)
+    except OSError:
+        print(f"{head}; rerun with --verbose for the traceback", file=sys.stderr)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run one sub-command; the exit status is EXIT_STATUS_TEXT's. Warnings (numpy's among them) never
+    reach the terminal unless --verbose, where each is one line."""
+    import warnings
+
+    args = build_parser().parse_args(argv)
+    verbose = bool(getattr(args, "verbose", False))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            status = args.func(args)
+        except LiftplanError as err:
+            print(f"liftplan: error: {' '.join(str(err).split())}", file=sys.stderr)
+            status = 2
+        except KeyboardInterrupt:
+            print("liftplan: interrupted", file=sys.stderr)
+            status = 130
+        except Exception as err:  # noqa: BLE001: every other exception is our bug: status 3, never 1
+            _internal_error(err, verbose)
+            status = 3
+    if verbose:
+        for w in caught:
+            print(f"liftplan: warning: {w.category.__name__}: {' '.join(str(w.message).split())} "
+                  f"({w.filename}:{w.lineno})", file=sys.stderr)
+    return status
 
 
 if __name__ == "__main__":

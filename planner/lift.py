@@ -39,6 +39,16 @@ SEA_KEYS = {"hs_m": (0.0, None), "tp_s": (0.0, None), "gamma": (1.0, 3.3), "head
             "speed_m_s": (None, 0.0), "pedestal_mm": (None, [0.0, 0.0, 0.0]), "exposure_s": (0.0, 10800.0),
             "seed": (None, 0), "start_time_s": (None, 0.0), "vessel": (None, None)}
 LIMIT_KEYS = {"gridpoints": 200, "capacity_factor": 1.0}
+# Stated ranges (inclusive) of the sea keys in the file's units: physical sea states, and bounds on every size
+# a user gives so that no value can ask for unbounded memory or time (the record reaches start_time_s +
+# the lift at 0.05 s steps; toppra's work grows with the gridpoints).
+SEA_RANGES = {"hs_m": (0.0, 30.0), "tp_s": (1.0, 50.0), "gamma": (1.0, 20.0), "heading_deg": (-360.0, 360.0),
+              "speed_m_s": (-30.0, 30.0), "exposure_s": (1.0, 1e7), "start_time_s": (0.0, 10800.0),
+              "seed": (0, 2 ** 63 - 1)}
+MAX_PEDESTAL_MM = 1e6          # the pedestal lies within 1 km of G
+MAX_GRIDPOINTS = 5000
+MAX_LOAD_KG = 1e6
+MAX_KEEP_OUT = 100
 
 
 @dataclass(frozen=True)
@@ -80,20 +90,30 @@ class Lift:
         return synchronous_lift(self.crane, self.pickup, self.transport)
 
 
-def _number(value, file, key, lo=None, integer=False):
+def _number(value, file, key, lo=None, integer=False, hi=None, lo_inclusive=None):
+    """A finite number from a file: lo < value (or lo_inclusive <= value) and value <= hi when given."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise LiftplanError(f"must be a finite number, got {value!r}", file=file, key=key)
     if integer and int(value) != value:
         raise LiftplanError(f"must be a whole number, got {value!r}", file=file, key=key)
-    if lo is not None and value <= lo:
-        raise LiftplanError(f"must be greater than {lo:g}, got {value!r}", file=file, key=key)
+    low = f"> {lo:g}" if lo is not None else f">= {lo_inclusive:g}" if lo_inclusive is not None else None
+    valid = " and ".join(x for x in (low, f"<= {hi:g}" if hi is not None else None) if x)
+    if (lo is not None and value <= lo) or (lo_inclusive is not None and value < lo_inclusive) \
+            or (hi is not None and value > hi):
+        raise LiftplanError(f"out of range, got {value!r}", file=file, key=key, valid=valid)
     return int(value) if integer else float(value)
 
 
-def _vector(value, file, key, scale):
+def _vector(value, file, key, scale, bound=MAX_PEDESTAL_MM):
     if not isinstance(value, list) or len(value) != 3:
         raise LiftplanError("must be a list of three numbers", file=file, key=key, valid="[x, y, z]")
-    return np.array([_number(x, file, key) * scale for x in value])
+    return np.array([_number(x, file, key, lo_inclusive=-bound, hi=bound) * scale for x in value])
+
+
+def check_start_time(value, file=None, key="sea.start_time_s") -> float:
+    """The lift's start in the sea realisation (s), within its stated range SEA_RANGES["start_time_s"]."""
+    lo, hi = SEA_RANGES["start_time_s"]
+    return _number(value, file, key, lo_inclusive=lo, hi=hi)
 
 
 def _unknown(table: dict, allowed, file: str, prefix: str = "") -> None:
@@ -120,7 +140,7 @@ def _pose(crane: Crane, table, file: str, name: str) -> np.ndarray | None:
     for key, i in keys.items():
         if key in table:
             unit = split_unit(key)[1]
-            q[i] = _number(table[key], file, f"{name}.{key}") * UNITS[unit]
+            q[i] = _number(table[key], file, f"{name}.{key}", lo_inclusive=-1e6, hi=1e6) * UNITS[unit]
     for i, joint in enumerate(crane.joint_names):
         if not crane.lower[i] - 1e-9 <= q[i] <= crane.upper[i] + 1e-9:
             scale = 1e3 if i in prismatic else 180 / math.pi
@@ -144,21 +164,28 @@ def read_lift(path: str | Path | None = None) -> Lift:
     for key in ("pickup", "transport"):
         if key not in raw:
             raise LiftplanError("missing table", file=file, key=key)
+    for key in ("sea", "limits"):
+        if key in raw and not isinstance(raw[key], dict):
+            raise LiftplanError("must be a table", file=file, key=key, valid=f"[{key}] with its keys")
+    if not isinstance(raw.get("keep_out", []), list) or not all(isinstance(b, dict) for b in raw.get("keep_out", [])):
+        raise LiftplanError("must be a list of tables", file=file, key="keep_out",
+                            valid="[[keep_out]] tables with name, lower_mm, upper_mm")
+    if len(raw.get("keep_out", [])) > MAX_KEEP_OUT:
+        raise LiftplanError(f"{len(raw['keep_out'])} boxes", file=file, key="keep_out",
+                            valid=f"at most {MAX_KEEP_OUT} [[keep_out]] boxes")
     crane_key = raw.get("crane", "default")
     if not isinstance(crane_key, str):
         raise LiftplanError("must be a file name or \"default\"", file=file, key="crane")
     crane_path = None if crane_key == "default" else (path.parent / crane_key)
     crane = load_crane(crane_path)
-    load = _number(raw.get("load_kg", crane.load_mass), file, "load_kg", lo=None)
-    if load < 0:
-        raise LiftplanError("must not be negative", file=file, key="load_kg")
+    load = _number(raw.get("load_kg", crane.load_mass), file, "load_kg", lo_inclusive=0.0, hi=MAX_LOAD_KG)
     crane = crane.with_load(load)
     pickup = _pose(crane, raw["pickup"], file, "pickup")
     if pickup is None:
         raise LiftplanError("the pick-up pose must be given as joint values", file=file, key="pickup")
     transport = _pose(crane, raw["transport"], file, "transport")
     if transport is None:
-        target = _vector(raw["transport"]["load_position_mm"], file, "transport.load_position_mm", 1e-3)
+        target = _vector(raw["transport"]["load_position_mm"], file, "transport.load_position_mm", 1e-3, bound=1e6)
         tele = telescope_joints(crane)
         # the paper's transport position: sections retracted, found by IK on the other joints
         locked = {i: float(crane.lower[i]) for i in tele}
@@ -178,18 +205,25 @@ def read_lift(path: str | Path | None = None) -> Lift:
             if key == "pedestal_mm":
                 values[key] = tuple(_vector(value, file, "sea.pedestal_mm", 1e-3))
             elif key == "vessel":
+                if value is not None and (not isinstance(value, str) or not value or "\x00" in value):
+                    raise LiftplanError(f"must be a file name, got {value!r}", file=file, key="sea.vessel",
+                                        valid="an RAO table (.csv) relative to the lift file")
                 values[key] = None if value is None else str(path.parent / value)
             elif key == "seed":
-                values[key] = _number(value, file, "sea.seed", integer=True)
+                values[key] = _number(value, file, "sea.seed", integer=True, lo_inclusive=SEA_RANGES["seed"][0],
+                                      hi=SEA_RANGES["seed"][1])
             else:
-                values[key] = _number(value, file, f"sea.{key}", lo=lo)
+                low, high = SEA_RANGES.get(key, (None, None))
+                inclusive = low is not None and (lo is None or low > lo)
+                values[key] = _number(value, file, f"sea.{key}", lo=None if inclusive else lo,
+                                      lo_inclusive=low if inclusive else None, hi=high)
         sea = SeaState(values["hs_m"], values["tp_s"], values["gamma"], math.radians(values["heading_deg"]),
                        values["speed_m_s"], values["pedestal_mm"], values["exposure_s"], values["seed"],
                        values["start_time_s"], values["vessel"])
     limits = raw.get("limits", {})
     _unknown(limits, set(LIMIT_KEYS), file, "limits.")
     gridpoints = _number(limits.get("gridpoints", LIMIT_KEYS["gridpoints"]), file, "limits.gridpoints", lo=9,
-                         integer=True)
+                         integer=True, hi=MAX_GRIDPOINTS)
     capacity_factor = _number(limits.get("capacity_factor", 1.0), file, "limits.capacity_factor", lo=0.0)
     if capacity_factor > 1.0:
         raise LiftplanError("must lie in (0, 1]", file=file, key="limits.capacity_factor")
@@ -201,7 +235,10 @@ def read_lift(path: str | Path | None = None) -> Lift:
         if np.any(upper <= lower):
             raise LiftplanError("upper corner must lie above the lower in x, y and z", file=file,
                                 key=f"keep_out[{k}].upper_mm")
-        boxes.append(KeepOutBox(str(box.get("name", f"box {k + 1}")), tuple(lower), tuple(upper)))
+        name = box.get("name", f"box {k + 1}")
+        if not isinstance(name, str) or not name:
+            raise LiftplanError(f"must be a non-empty string, got {name!r}", file=file, key=f"keep_out[{k}].name")
+        boxes.append(KeepOutBox(name, tuple(lower), tuple(upper)))
     return Lift(file, crane.source, crane, load, pickup, transport, sea, gridpoints, capacity_factor, tuple(boxes))
 
 

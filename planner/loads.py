@@ -22,7 +22,7 @@ from liftplan.models.basemotion import BaseMotion, BaseState
 from liftplan.models.crane import Crane, load_crane
 from liftplan.models.dynamics import inverse_dynamics
 from liftplan.models.errors import LiftplanError
-from liftplan.models.files import read_toml
+from liftplan.models.files import json_text, number_array, read_json, read_toml
 from liftplan.models.hydraulics import (Buckling, allowed_push, buckling_options, SizeChoice, CylinderLoads, CylinderSizes, SingularTransmission, SizeRequirement,
                                cylinder_flow, lengths_and_transmissions, loads_from_torques, select_size,
                                standard_sizes)
@@ -317,19 +317,15 @@ def _resolve_crane(value, plan_path: Path) -> Crane:
                         file=str(plan_path), key="crane", valid="the path of a crane parameter file (.toml) or URDF")
 
 
+MAX_PLAN_SAMPLES = 1_000_000     # samples of a plan.json (a lift of hours at 100 Hz)
+
+
 def read_plan(path, crane: Crane | None = None) -> Plan:
     """Read and validate a plan.json: format, joint names against the crane it names (or `crane`), shapes,
     NaN, strictly increasing times, payload, base motion. Every problem is a LiftplanError."""
     path = Path(path)
     src = str(path)
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise LiftplanError(f"cannot read the plan: {err.strerror}", file=src) from None
-    try:
-        raw = json.loads(text)
-    except json.JSONDecodeError as err:
-        raise LiftplanError(f"not JSON: {err.msg}", file=src, line=err.lineno) from None
+    raw = read_json(path, "plan")
     if not isinstance(raw, dict):
         raise LiftplanError("the plan must be a JSON object", file=src, valid=f'{{"format": "{PLAN_FORMAT}", ...}}')
     if raw.get("format") != PLAN_FORMAT:
@@ -347,11 +343,9 @@ def read_plan(path, crane: Crane | None = None) -> Plan:
                  (f"; missing: {', '.join(missing)}" if missing else "") + ("" if extra or missing else "; order differs")
         raise LiftplanError(f"joint names {theirs} are not those of crane '{crane.name}'{detail} (a trajectory from "
                             f"another crane?)", file=src, key="joint_names", valid=", ".join(crane.joint_names))
-    try:
-        arrays = [np.asarray(raw[k], dtype=float) for k in ("t", "q", "v", "a")]
-    except (TypeError, ValueError):
-        raise LiftplanError("t, q, v, a must be numbers (lists of lists for q, v, a)", file=src,
-                            key="t/q/v/a") from None
+    arrays = [number_array(raw[k], src, k) for k in ("t", "q", "v", "a")]
+    if arrays[0].size > MAX_PLAN_SAMPLES:
+        raise LiftplanError(f"{arrays[0].size} samples", file=src, key="t", valid=f"at most {MAX_PLAN_SAMPLES}")
     t, q, v, a = _validate_trajectory(crane, *arrays, source=src)
     load = raw.get("load_kg")
     if load is not None and (isinstance(load, bool) or not isinstance(load, (int, float)) or not math.isfinite(load)
@@ -451,7 +445,7 @@ def run_check(args) -> int:
                     for n, b in own.items()}
     report = check_plan(args.plan, daf=args.daf, load_factor=args.load_factor, buckling=buckling)
     if args.json:
-        print(json.dumps(report.to_dict(), indent=2))
+        print(json_text(report.to_dict()))
     else:
         print(report.format_table())
     return 0 if report.ok else 1
@@ -462,6 +456,9 @@ def run_check(args) -> int:
 # ----------------------------------------------------------------------------------------------
 
 _CASE_KEYS = {"name", "load_kg", "lift_time_s", "pickup", "transport", "plan"}
+MAX_SIZING_SAMPLES = 10_000          # samples per lift case
+MAX_SIZING_TABLES = 1000             # [[cases]] and [[sea_states]] each
+LIFT_TIME_RANGE_S = (0.1, 3600.0)    # a lift case's duration
 _SEA_KEYS = {"name", "hs_m", "tp_s", "gamma", "heading_deg", "speed_m_s", "seed", "pedestal_m"}
 _TOP_KEYS = {"pressure_bar", "daf", "load_factor", "samples", "dead_length_mm", "dead_length_per_bore",
              "buckling_safety_factor", "buckling_end_factor", "cases", "sea_states"}
@@ -479,8 +476,10 @@ def _pose(crane: Crane, table, file: str, key: str) -> np.ndarray:
         if stem not in crane.joint_names or unit not in ("deg", "mm", "m", None) or unit is None:
             raise LiftplanError(f"unknown joint key '{k}'", file=file, key=f"{key}.{k}",
                                 valid=", ".join(f"{n}_deg or {n}_mm" for n in crane.joint_names))
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise LiftplanError(f"must be a finite number, got {value!r}", file=file, key=f"{key}.{k}")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+                or abs(value) > 1e6:
+            raise LiftplanError(f"must be a finite number, got {value!r}", file=file, key=f"{key}.{k}",
+                                valid="|value| <= 1e6 in the key's unit")
         q[crane.joint_names.index(stem)] = value * UNITS[unit]
     missing = [n for n, x in zip(crane.joint_names, q) if np.isnan(x)]
     if missing:
@@ -546,33 +545,56 @@ def read_cases(path, crane: Crane) -> SizingInput:
         if k not in _TOP_KEYS:
             raise LiftplanError("unknown key", file=src, key=k, valid=", ".join(sorted(_TOP_KEYS)))
 
-    def number(table, key, default, where, check=lambda x: x > 0, valid="> 0"):
+    def number(table, key, default, where, check=lambda x: x > 0, valid="> 0", hi=1e9):
         x = table.get(key, default)
-        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or not check(x):
-            raise LiftplanError(f"{key} = {x!r}", file=src, key=f"{where}{key}", valid=valid)
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or not check(x) \
+                or not abs(x) <= hi:
+            raise LiftplanError(f"{key} = {x!r}", file=src, key=f"{where}{key}",
+                                valid=valid + (f", <= {hi:g}" if hi < 1e9 else ""))
         return float(x)
 
-    pressure = number(raw, "pressure_bar", crane.system.pressure / 1e5 if crane.system else 0.0, "") * 1e5
-    daf = number(raw, "daf", 1.0, "", lambda x: x >= 1, ">= 1")
-    lf = number(raw, "load_factor", 1.0, "", lambda x: x >= 1, ">= 1")
-    samples = int(number(raw, "samples", 101, "", lambda x: x >= 3 and x == int(x), "an integer >= 3"))
-    dead = number(raw, "dead_length_mm", 150.0, "", lambda x: x >= 0, ">= 0") * 1e-3
-    dead_b = number(raw, "dead_length_per_bore", 1.5, "", lambda x: x >= 0, ">= 0")
-    sf = number(raw, "buckling_safety_factor", 3.5, "", lambda x: x >= 1, ">= 1")
-    ef = number(raw, "buckling_end_factor", 1.0, "") if "buckling_end_factor" in raw else None
+    def tables(key):
+        value = raw.get(key)
+        if value is None:
+            return None
+        if not isinstance(value, list) or not all(isinstance(x, dict) for x in value):
+            raise LiftplanError("must be a list of tables", file=src, key=key, valid=f"[[{key}]] tables")
+        if len(value) > MAX_SIZING_TABLES:
+            raise LiftplanError(f"{len(value)} tables", file=src, key=key, valid=f"at most {MAX_SIZING_TABLES}")
+        return value
+
+    def name_of(table, default, where):
+        name = table.get("name", default)
+        if not isinstance(name, str) or not name:
+            raise LiftplanError(f"must be a non-empty string, got {name!r}", file=src, key=where + "name")
+        return name
+
+    pressure = number(raw, "pressure_bar", crane.system.pressure / 1e5 if crane.system else 0.0, "", hi=2000) * 1e5
+    daf = number(raw, "daf", 1.0, "", lambda x: x >= 1, ">= 1", hi=10)
+    lf = number(raw, "load_factor", 1.0, "", lambda x: x >= 1, ">= 1", hi=10)
+    samples = int(number(raw, "samples", 101, "", lambda x: x >= 3 and x == int(x), "an integer >= 3",
+                         hi=MAX_SIZING_SAMPLES))
+    dead = number(raw, "dead_length_mm", 150.0, "", lambda x: x >= 0, ">= 0", hi=1e5) * 1e-3
+    dead_b = number(raw, "dead_length_per_bore", 1.5, "", lambda x: x >= 0, ">= 0", hi=100)
+    sf = number(raw, "buckling_safety_factor", 3.5, "", lambda x: x >= 1, ">= 1", hi=100)
+    ef = number(raw, "buckling_end_factor", 1.0, "", hi=10) if "buckling_end_factor" in raw else None
     cases = []
-    if not raw.get("cases"):
+    case_tables = tables("cases")
+    if not case_tables:
         raise LiftplanError("no lift cases", file=src, key="cases", valid="one or more [[cases]] tables")
-    for i, c in enumerate(raw["cases"]):
+    for i, c in enumerate(case_tables):
         where = f"cases[{i}]."
         for k in c:
             if k not in _CASE_KEYS:
                 raise LiftplanError("unknown key", file=src, key=where + k, valid=", ".join(sorted(_CASE_KEYS)))
-        name = str(c.get("name", f"case {i + 1}"))
+        name = name_of(c, f"case {i + 1}", where)
         if "plan" in c:
+            if not isinstance(c["plan"], str) or not c["plan"] or "\x00" in c["plan"]:
+                raise LiftplanError(f"must be a file name, got {c['plan']!r}", file=src, key=where + "plan",
+                                    valid="a plan.json relative to the cases file")
             plan = read_plan(path.parent / c["plan"], crane)
             load = number(c, "load_kg", plan.load_kg if plan.load_kg is not None else crane.load_mass, where,
-                          lambda x: x >= 0, ">= 0")
+                          lambda x: x >= 0, ">= 0", hi=1e6)
             cases.append(SizingCase(name, load, plan.t, plan.q, plan.v, plan.a))
             continue
         for k in ("pickup", "transport", "lift_time_s", "load_kg"):
@@ -580,24 +602,40 @@ def read_cases(path, crane: Crane) -> SizingInput:
                 raise LiftplanError("missing key", file=src, key=where + k,
                                     valid="pickup, transport, lift_time_s, load_kg (or plan)")
         q0, q1 = _pose(crane, c["pickup"], src, where + "pickup"), _pose(crane, c["transport"], src, where + "transport")
-        load = number(c, "load_kg", None, where, lambda x: x >= 0, ">= 0")
-        t, q, v, a = pose_to_pose(q0, q1, number(c, "lift_time_s", None, where), samples)
+        load = number(c, "load_kg", None, where, lambda x: x >= 0, ">= 0", hi=1e6)
+        lo, hi = LIFT_TIME_RANGE_S
+        lift_time = number(c, "lift_time_s", None, where, lambda x: x >= lo, f">= {lo:g} s", hi=hi)
+        t, q, v, a = pose_to_pose(q0, q1, lift_time, samples)
         cases.append(SizingCase(name, load, t, q, v, a))
     seas = []
-    for i, s in enumerate(raw.get("sea_states") or [{"name": "calm"}]):
+    for i, s in enumerate(tables("sea_states") or [{"name": "calm"}]):
         where = f"sea_states[{i}]."
         for k in s:
             if k not in _SEA_KEYS:
                 raise LiftplanError("unknown key", file=src, key=where + k, valid=", ".join(sorted(_SEA_KEYS)))
         if "hs_m" in s:
-            seas.append(SeaState(str(s.get("name", f"Hs {s['hs_m']} m")), number(s, "hs_m", None, where),
-                                 number(s, "tp_s", None, where), number(s, "gamma", 3.3, where),
-                                 number(s, "heading_deg", 180.0, where, lambda x: True, "a number"),
-                                 number(s, "speed_m_s", 0.0, where, lambda x: x >= 0, ">= 0"),
-                                 int(number(s, "seed", 0, where, lambda x: x >= 0 and x == int(x), "an integer >= 0")),
-                                 tuple(s.get("pedestal_m", (0.0, 0.0, 0.0)))))
+            from .lift import SEA_RANGES
+
+            def sea_number(key, default, unit=""):
+                lo, hi = SEA_RANGES[key]
+                return number(s, key, default, where, lambda x: x >= lo, f">= {lo:g}{unit}", hi=hi)
+
+            pedestal = s.get("pedestal_m", [0.0, 0.0, 0.0])
+            if not isinstance(pedestal, list) or len(pedestal) != 3:
+                raise LiftplanError("must be a list of three numbers", file=src, key=where + "pedestal_m",
+                                    valid="[x, y, z] (m from G)")
+            pedestal = tuple(number({"pedestal_m": x}, "pedestal_m", None, where, lambda x: True, "a number",
+                                    hi=1000.0) for x in pedestal)
+            hs = number(s, "hs_m", None, where, hi=SEA_RANGES["hs_m"][1])
+            seas.append(SeaState(name_of(s, f"Hs {hs:g} m", where), hs, sea_number("tp_s", None, " s"),
+                                 number(s, "gamma", 3.3, where, lambda x: x >= 1, ">= 1", hi=SEA_RANGES["gamma"][1]),
+                                 number(s, "heading_deg", 180.0, where, lambda x: True, "a number", hi=360),
+                                 number(s, "speed_m_s", 0.0, where, lambda x: x >= 0, ">= 0", hi=30),
+                                 int(number(s, "seed", 0, where, lambda x: x >= 0 and x == int(x), "an integer >= 0",
+                                            hi=2 ** 53)),
+                                 pedestal))
         else:
-            seas.append(SeaState(str(s.get("name", "calm"))))
+            seas.append(SeaState(name_of(s, "calm", where)))
     return SizingInput(src, pressure, daf, lf, dead, dead_b, sf, ef, tuple(cases), tuple(seas))
 
 
@@ -714,7 +752,7 @@ def run_size(args) -> int:
                             valid="a .toml crane parameter file")
     report = size_cylinders(crane, read_cases(args.cases, crane))
     if args.json:
-        print(json.dumps({**report.to_dict(), "toml": report.toml_snippet()}, indent=2))
+        print(json_text({**report.to_dict(), "toml": report.toml_snippet()}))
     else:
         print(report.format_table())
         print()

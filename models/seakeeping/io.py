@@ -24,12 +24,13 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import LiftplanError
-from ..files import write_atomic
+from ..files import read_user_text, write_atomic
 from .rao import DOFS, ROTATIONAL, RAOTable, heading_to_mu, phase_to_lead
 from .spectra import WaveSpectrum
 
 FREQUENCY_COLUMNS = {"omega_rad_s": "omega", "frequency_hz": "hz", "period_s": "period"}
 RAO_FORMAT = "liftplan.rao/1"
+MAX_TABLE_ROWS = 200_000     # data rows of a table read (the shipped RAO table has 7056)
 
 
 def _to_omega(values: np.ndarray, kind: str) -> np.ndarray:
@@ -73,10 +74,7 @@ def write_rao_csv(table: RAOTable, path) -> Path:
 
 
 def _read_header_and_rows(path: Path):
-    try:
-        text = Path(path).read_text()
-    except OSError as err:
-        raise LiftplanError(f"cannot read: {err.strerror}", file=str(path)) from None
+    text = read_user_text(path, "table")
     meta, rows, header, header_line = {}, [], None, None
     for lineno, line in enumerate(text.splitlines(), start=1):
         stripped = line.strip()
@@ -88,17 +86,27 @@ def _read_header_and_rows(path: Path):
                 key, value = body.split(":", 1)
                 meta[key.strip().lower()] = value.strip()
             continue
-        cells = next(csv.reader([stripped]))
+        try:
+            cells = next(csv.reader([stripped]))
+        except csv.Error as err:
+            raise LiftplanError(f"not CSV: {err}", file=str(path), line=lineno) from None
         if header is None:
             header, header_line = [c.strip().lower() for c in cells], lineno
         else:
             rows.append((lineno, [c.strip() for c in cells]))
+            if len(rows) > MAX_TABLE_ROWS:
+                raise LiftplanError(f"more than {MAX_TABLE_ROWS} data rows", file=str(path), line=lineno,
+                                    valid=f"at most {MAX_TABLE_ROWS} rows (frequencies x headings x dofs)")
     if header is None:
         raise LiftplanError("no column header found", file=str(path))
     return meta, header, header_line, rows
 
 
-def _float(cell: str, path, lineno: int, key: str) -> float:
+# header lines read as numbers downstream, with their stated ranges (SI)
+_NUMERIC_META = {"speed_m_s": (-30.0, 30.0), "zg_m": (-1000.0, 1000.0), "natural_period_*": (0.0, 1e4)}
+
+
+def _float(cell: str, path, lineno: int | None, key: str) -> float:
     try:
         v = float(cell)
     except ValueError:
@@ -145,6 +153,10 @@ def _assemble(path, entries, speed, meta) -> RAOTable:
     """entries: dict (omega, mu, dof) -> (complex value, line)."""
     omegas = np.unique([k[0] for k in entries])
     mus = np.unique([k[1] for k in entries])
+    if omegas.size * mus.size * 6 != len(entries):   # checked before the grid is allocated
+        raise LiftplanError(f"{len(entries)} rows for {omegas.size} frequencies x {mus.size} headings x 6 dofs "
+                            f"({omegas.size * mus.size * 6 - len(entries)} missing); the table must be a full grid",
+                            file=str(path))
     values = np.zeros((omegas.size, mus.size, 6), complex)
     index_w = {w: i for i, w in enumerate(omegas)}
     index_h = {h: i for i, h in enumerate(mus)}
@@ -214,7 +226,13 @@ def read_rao_csv(path) -> RAOTable:
         raise LiftplanError("no data rows", file=str(path))
     for (heading, dof), lst in blocks.items():
         _check_monotonic(np.array([x[0] for x in lst]), [x[1] for x in lst], path, f"heading {heading:g} {dof}")
-    speed = _float(meta.get("speed_m_s", "0"), path, 0, "speed_m_s")
+    speed = _float(meta.get("speed_m_s", "0"), path, None, "speed_m_s")
+    for key, (lo, hi) in _NUMERIC_META.items():
+        for name in [k for k in meta if k == key or (key.endswith("*") and k.startswith(key[:-1]))]:
+            x = _float(meta[name], path, None, name)
+            if not lo <= x <= hi:
+                raise LiftplanError(f"header '# {name}: {meta[name]}' is out of range", file=str(path), key=name,
+                                    valid=f"{lo:g} .. {hi:g}")
     keep = {k: v for k, v in meta.items() if k.startswith(("natural_period", "vessel", "method", "mesh", "computed", "zg_m"))}
     return _assemble(path, entries, speed, keep)
 
