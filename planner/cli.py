@@ -200,8 +200,17 @@ def cmd_compare(args) -> int:
 def cmd_sea(args) -> int:
     from liftplan.models.seakeeping.report import format_sea_report, sea_report
 
+    from liftplan.planner.lift import SEA_RANGES
+
     if not (args.hs > 0 and args.tp > 0):
         raise LiftplanError(f"Hs = {args.hs} m, Tp = {args.tp} s", key="--hs/--tp", valid="both > 0")
+    for option, value, key in (("--hs", args.hs, "hs_m"), ("--tp", args.tp, "tp_s"), ("--gamma", args.gamma, "gamma"),
+                               ("--heading", args.heading, "heading_deg"), ("--speed", args.speed, "speed_m_s")):
+        lo, hi = SEA_RANGES[key]
+        if not (math.isfinite(value) and lo <= value <= hi):
+            raise LiftplanError(f"{option} {value:g}", key=option, valid=f"{lo:g} .. {hi:g}")
+    if not all(math.isfinite(x) and abs(x) <= 1000.0 for x in args.pedestal):
+        raise LiftplanError(f"--pedestal {args.pedestal}", key="--pedestal", valid="|x|, |y|, |z| <= 1000 m")
     if args.plot:
         _writable_file(args.plot)
     report = sea_report(args.hs, args.tp, args.gamma, args.heading, args.speed, tuple(args.pedestal),
@@ -352,11 +361,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = parsers["check"]
     p.add_argument("plan", help="plan.json (DESIGN.md format)")
     p.add_argument("--json", action="store_true", help="machine-readable report (SI units)")
-    p.add_argument("--daf", type=float, default=1.0, help="dynamic amplification factor on the payload (>= 1)")
-    p.add_argument("--load-factor", type=float, default=1.0, help="factor on every actuator load (>= 1)")
+    p.add_argument("--daf", type=float, default=1.0, help="dynamic amplification factor on the payload (1 .. 10)")
+    p.add_argument("--load-factor", type=float, default=1.0, help="factor on every actuator load (1 .. 10)")
     p.add_argument("--end-factor", type=float, default=None,
-                   help="rod buckling length / pin-to-pin length for every cylinder (default: the crane file's)")
-    p.add_argument("--safety-factor", type=float, default=None, help="rod buckling safety factor (default 3.5)")
+                   help="rod buckling length / pin-to-pin length for every cylinder (0.1 .. 10; default: the crane file's)")
+    p.add_argument("--safety-factor", type=float, default=None, help="rod buckling safety factor (1 .. 100, default 3.5)")
     # size: the logic is in planner/loads.py
     p = parsers["size"]
     p.add_argument("--crane", default=None, help="crane parameter file (.toml); default: the built-in crane")

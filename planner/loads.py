@@ -433,9 +433,20 @@ def pose_to_pose(q0, q1, duration: float, samples: int = 201):
 # CLI
 # ----------------------------------------------------------------------------------------------
 
+# stated ranges of the check's options: beyond them a value is a typo (a factor of 1e300 overflows the physics)
+CHECK_OPTION_RANGES = {"daf": (1.0, 10.0), "load_factor": (1.0, 10.0), "end_factor": (0.1, 10.0),
+                       "safety_factor": (1.0, 100.0)}
+
+
 def run_check(args) -> int:
     """`liftplan check PLAN.json [--json] [--daf X] [--load-factor X] [--end-factor X] [--safety-factor X]`:
     0 when every limit holds, 1 when one is exceeded (LiftplanError -> 2 in the CLI)."""
+    for option, value, (lo, hi) in (("--daf", args.daf, CHECK_OPTION_RANGES["daf"]),
+                                    ("--load-factor", args.load_factor, CHECK_OPTION_RANGES["load_factor"]),
+                                    ("--end-factor", args.end_factor, CHECK_OPTION_RANGES["end_factor"]),
+                                    ("--safety-factor", args.safety_factor, CHECK_OPTION_RANGES["safety_factor"])):
+        if value is not None and not (math.isfinite(value) and lo <= value <= hi):
+            raise LiftplanError(f"{option} {value:g}", key=option, valid=f"{lo:g} .. {hi:g}")
     buckling = None
     if args.end_factor is not None or args.safety_factor is not None:
         plan_crane = read_plan(args.plan).crane

@@ -36,7 +36,9 @@ import html as html_lib
 import json
 import math
 import os
+import re
 import tempfile
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -470,10 +472,49 @@ class SceneRecording:
         import umsgpack
 
         js = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text()
-        blobs = ",\n".join(f'"{base64.b64encode(umsgpack.packb(d)).decode("ascii")}"' for d in self.commands())
+        blobs = ",\n".join(f'"{base64.b64encode(umsgpack.packb(d)).decode("ascii")}"'
+                            for d in content_ids(self.commands()))
         meta = json.dumps(self.metadata).replace("</", "<\\/")
         title = html_lib.escape(str(self.metadata.get("title", "liftplan scene")))
         return _HTML.format(title=title, mainminjs=js, commands=blobs, metadata=meta)
+
+
+_UUID = re.compile(r"[0-9a-fA-F]{8}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{12}")
+
+
+def content_ids(commands: list[dict]) -> list[dict]:
+    """The commands with every uuid (meshcat makes time-based uuid1s for its objects, geometries and
+    materials) replaced by a uuid5 of the command's content with its uuids blanked and the id's rank in it:
+    the same scene gives the same bytes, and references between commands stay consistent."""
+    import hashlib
+
+    import umsgpack
+
+    mapping: dict[str, str] = {}
+
+    def walk(x, seen, replace):
+        if isinstance(x, str):
+            if _UUID.fullmatch(x):
+                if replace:
+                    return mapping[x]
+                if x not in seen:
+                    seen.append(x)
+                return "uuid"
+            return x
+        if isinstance(x, dict):
+            return {walk(k, seen, replace): walk(v, seen, replace) for k, v in x.items()}
+        if isinstance(x, (list, tuple)):
+            return [walk(v, seen, replace) for v in x]
+        return x
+
+    out = []
+    for data in commands:
+        seen: list[str] = []
+        digest = hashlib.sha256(umsgpack.packb(walk(data, seen, False))).hexdigest()
+        for rank, old in enumerate(seen):
+            mapping.setdefault(old, str(uuid.uuid5(uuid.NAMESPACE_URL, f"liftplan:{digest}:{rank}")))
+        out.append(walk(data, [], True))
+    return out
 
 
 _HTML = """<!DOCTYPE html>

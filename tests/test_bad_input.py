@@ -1,0 +1,274 @@
+"""Every reproducer of issue 14 ("no input crashes it, no input hangs it, no wrong answer passes") as a
+regression test: the command's exit status (2 bad input, never 1 or 3) and its one error line, which
+names the file and key. Run through `planner.cli.main` in-process (stderr captured at the file
+descriptor, so urdfdom's own console output would show too)."""
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+import time
+
+import pytest
+
+from liftplan.models.crane import default_crane_path
+from liftplan.models.files import write_atomic
+from liftplan.planner.cli import main
+
+from fuzzing import lift_text, small_plan_text, small_rao_text
+
+CRANE_TOML = default_crane_path().read_text()
+CRANE_URDF = default_crane_path().with_suffix(".urdf").read_text()
+CASES = (default_crane_path().parents[1] / "examples" / "size_cases.toml").read_text()
+
+
+def cli(capfd, *args) -> tuple[int, list[str], str]:
+    status = main([str(a) for a in args])
+    out, err = capfd.readouterr()
+    return status, [x for x in err.splitlines() if x.strip()], out
+
+
+def bad(capfd, pattern: str, *args) -> str:
+    """The command must exit 2 with exactly one stderr line matching pattern."""
+    status, err, _ = cli(capfd, *args)
+    assert status == 2, (status, err)
+    assert len(err) == 1, err
+    assert re.search(pattern, err[0]), err[0]
+    return err[0]
+
+
+def write(tmp_path, name: str, text: str | bytes):
+    path = tmp_path / name
+    path.write_bytes(text if isinstance(text, bytes) else text.encode())
+    return path
+
+
+def lift_file(tmp_path, top: str = "", replace: tuple[str, str] | None = None, name="lift.toml"):
+    """The fuzz seed lift file with top-level lines put before its first table, or one text replaced."""
+    text = top + "\n" + lift_text()
+    if replace:
+        assert replace[0] in text
+        text = text.replace(*replace)
+    return write(tmp_path, name, text)
+
+
+# ----------------------------------------------------------------------------------------------
+# Text that is not UTF-8, in every reader
+# ----------------------------------------------------------------------------------------------
+
+def test_non_utf8_crane_file(tmp_path, capfd):
+    path = write(tmp_path, "c.toml", b'name = "Kran\xe9"\n')
+    bad(capfd, r"c\.toml:1: the crane parameter file is not UTF-8 text", "info", path)
+
+
+def test_non_utf8_urdf_lift_plan_rao(tmp_path, capfd, crane):
+    urdf = write(tmp_path, "c.urdf", CRANE_URDF.replace("default_crane", "Kran\xe9").encode("latin-1"))
+    bad(capfd, r"c\.urdf:\d+: the URDF is not UTF-8", "info", urdf)
+    lift = write(tmp_path, "l.toml", lift_text().replace('"rail"', '"Gel\xe4nder"').encode("latin-1"))
+    bad(capfd, r"l\.toml:\d+: the lift file is not UTF-8", "plan", lift)
+    plan = write(tmp_path, "p.json", small_plan_text(crane).replace('"test"', '"t\xe9st"').encode("latin-1"))
+    bad(capfd, r"p\.json:1: the plan is not UTF-8", "check", plan)
+    rao = write(tmp_path, "r.csv", small_rao_text().replace("box barge", "P\xe9niche").encode("latin-1"))
+    bad(capfd, r"r\.csv:\d+: the table is not UTF-8", "sea", "--hs", 2, "--tp", 8, "--vessel", rao)
+
+
+# ----------------------------------------------------------------------------------------------
+# Wrong types where tables are expected
+# ----------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("top, pattern", [
+    ("limits = [1]", r"key 'limits': must be a table"),
+    ("sea = 2.0", r"key 'sea': must be a table"),
+    ("keep_out = [1, 2]", r"key 'keep_out': must be a list of tables"),
+])
+def test_lift_wrong_types(tmp_path, capfd, top, pattern):
+    text = top + "\n" + lift_text().split(f"[{top.split()[0]}]")[0].split("[[keep_out]]")[0]
+    if top.startswith("keep_out"):
+        text = top + "\n" + lift_text().split("[[keep_out]]")[0]
+    bad(capfd, r"lift\.toml: " + pattern, "plan", write(tmp_path, "lift.toml", text))
+
+
+@pytest.mark.parametrize("old, new, pattern", [
+    ("seed = 1", "seed = -1", r"key 'sea\.seed': out of range, got -1 \(valid: >= 0"),
+    ("seed = 1", 'vessel = 5', r"key 'sea\.vessel': must be a file name, got 5"),
+    ("tp_s = 8.0", "tp_s = 1e-300", r"key 'sea\.tp_s': out of range.*\(valid: >= 1 and <= 50\)"),
+    ("hs_m = 2.0", "hs_m = 1e300", r"key 'sea\.hs_m': out of range.*<= 30"),
+    ("start_time_s = 10.0", "start_time_s = 1e9", r"key 'sea\.start_time_s': out of range.*<= 10800"),
+    ("gridpoints = 50", "gridpoints = 9223372036854775807", r"key 'limits\.gridpoints': out of range.*<= 5000"),
+    ("gridpoints = 50", "gridpoints = 10000000", r"key 'limits\.gridpoints': out of range.*<= 5000"),
+    ('name = "rail"', "name = 3", r"key 'keep_out\[0\]\.name': must be a non-empty string"),
+    ("phi_deg = 45.0", "phi_deg = 1e300", r"key 'pickup\.phi_deg': out of range"),
+])
+def test_lift_values_out_of_range(tmp_path, capfd, old, new, pattern):
+    bad(capfd, r"lift\.toml: " + pattern, "plan", lift_file(tmp_path, replace=(old, new)))
+
+
+def test_start_time_option_bounded(tmp_path, capfd):
+    bad(capfd, r"key '--start-time': out of range.*<= 10800", "plan", lift_file(tmp_path), "--start-time", "1e9",
+        "-o", tmp_path / "p.json")
+    assert not (tmp_path / "p.json").exists()
+
+
+@pytest.mark.parametrize("old, new, pattern", [
+    ("[[cases]]", "cases = [1, 2]", r"key 'cases': must be a list of tables"),
+    ("pedestal_m = [20.0, 0.0, 3.0]", 'pedestal_m = ["a", "b", "c"]', r"key 'sea_states\[1\]\.pedestal_m'"),
+    ("lift_time_s = 12.0", "lift_time_s = 1e-300", r"key 'cases\[0\]\.lift_time_s': lift_time_s = 1e-300 "
+                                                    r"\(valid: >= 0\.1 s, <= 3600\)"),
+    ("samples = 101", "samples = 9223372036854775807", r"key 'samples'.*<= 10000"),
+    ("samples = 101", "samples = 10000000", r"key 'samples'.*<= 10000"),
+    ("tp_s = 6.5", "tp_s = 1e-300", r"key 'sea_states\[1\]\.tp_s'"),
+    ("hs_m = 1.5", "hs_m = 1e300", r"key 'sea_states\[1\]\.hs_m'"),
+])
+def test_sizing_cases_bad(tmp_path, capfd, old, new, pattern):
+    assert old in CASES
+    text = CASES.replace(old, new, 1)
+    if old == "[[cases]]":   # a top-level `cases = [...]`: before the first table, without the [[cases]]
+        text = new + "\n" + CASES.split("[[cases]]")[0]
+    cases = write(tmp_path, "cases.toml", text)
+    bad(capfd, r"cases\.toml: " + pattern, "size", "--cases", cases)
+
+
+def test_rao_header_value_checked(tmp_path, capfd):
+    rao = write(tmp_path, "r.csv", small_rao_text().replace("# zg_m: 1", "# zg_m: abc"))
+    bad(capfd, r"r\.csv: key 'zg_m': 'abc' is not a number", "sea", "--hs", 2, "--tp", 8, "--vessel", rao)
+
+
+# ----------------------------------------------------------------------------------------------
+# plan.json: base motion, shapes, nulls, NaN, nesting
+# ----------------------------------------------------------------------------------------------
+
+def _plan(tmp_path, crane, change) -> str:
+    doc = json.loads(small_plan_text(crane))
+    change(doc)
+    return write(tmp_path, "p.json", json.dumps(doc))
+
+
+@pytest.mark.parametrize("change, pattern", [
+    (lambda d: d["base_motion"]["quaternion_xyzw"].__setitem__(0, [0, 0, 0, 0]),
+     r"key 'quaternion_xyzw': quaternion 0 has norm 0"),
+    (lambda d: d["base_motion"].__setitem__("position", [[0.0, 0.0]] * 7), r"key 'position': shape \[7, 2\]"),
+    (lambda d: d["base_motion"].__setitem__("velocity", None), r"key 'velocity': must be an array of numbers"),
+    (lambda d: d["base_motion"]["t"].__setitem__(2, None), r"key 't': must be an array of numbers"),
+    (lambda d: d["base_motion"]["acceleration"][1].__setitem__(0, float("nan")),
+     r"key 'acceleration': contains NaN or infinite values"),
+    (lambda d: d.__setitem__("base_motion", 5), r"key 'base_motion': must be an object or null"),
+    (lambda d: d["q"].__setitem__(1, [0.0] * 4), r"key 'q': rows of different lengths"),
+    (lambda d: d["v"][3].__setitem__(1, "fast"), r"key 'v': must be an array of numbers"),
+    (lambda d: d["a"][3].__setitem__(1, float("inf")), r"key 'a': contains NaN or infinite values"),
+])
+def test_plan_json_bad(tmp_path, capfd, crane, change, pattern):
+    bad(capfd, r"p\.json.*" + pattern, "check", _plan(tmp_path, crane, change))
+
+
+def test_plan_json_deeply_nested(tmp_path, capfd, crane):
+    doc = small_plan_text(crane)
+    path = write(tmp_path, "p.json", doc.replace('"lift"', '"deep": ' + "[" * 100000 + "]" * 100000 + ', "lift"')
+                 if '"lift"' in doc else doc[:-1] + ', "deep": ' + "[" * 100000 + "]" * 100000 + "}")
+    bad(capfd, r"p\.json: not JSON that a plan can be: nested deeper than 64", "check", path)
+
+
+def test_check_end_factor_bounded(tmp_path, capfd, crane):
+    path = write(tmp_path, "p.json", small_plan_text(crane))
+    bad(capfd, r"key '--end-factor': --end-factor 1e\+300 \(valid: 0\.1 \.\. 10\)", "check", path,
+        "--end-factor", "1e300")
+
+
+# ----------------------------------------------------------------------------------------------
+# URDF values Pinocchio coerces silently
+# ----------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("old, new, pattern", [
+    ('<limit lower="-3.31612557879" upper="3.31612557879"', '<limit lower="1" upper="-1"',
+     r"joint 'slew': limit lower 1 is not below upper -1"),
+    ('<mass value="420"/>', '<mass value="-420"/>', r"link 'slew_housing': mass -420 kg is negative"),
+    ('<mass value="420"/>', '<mass value="heavy"/>', r"link 'slew_housing' mass: value=\"heavy\""),
+    ('<axis xyz="0 0 1"/>', '<axis xyz="0 0 0"/>', r"joint 'slew': the axis is zero"),
+    ('ixy="0"', 'ixy="1e4"', r"link 'slew_housing': the inertia matrix is not positive semi-definite"),
+    ('<parent link="base_link"/>', '<parent link="nowhere"/>', r"Pinocchio cannot read this URDF"),
+])
+def test_urdf_values_checked(tmp_path, capfd, old, new, pattern):
+    assert old in CRANE_URDF, old
+    path = write(tmp_path, "c.urdf", CRANE_URDF.replace(old, new, 1))
+    bad(capfd, r"c\.urdf: " + pattern, "info", path)
+
+
+def test_urdfdom_message_is_one_line(tmp_path, capfd):
+    """urdfdom writes several lines to the process's stderr for a joint without limits; the CLI says one."""
+    path = write(tmp_path, "c.urdf", '<robot name="x"><link name="a"/><link name="b"/><joint name="j" '
+                                     'type="revolute"><parent link="a"/><child link="c"/></joint></robot>')
+    line = bad(capfd, r"c\.urdf: ", "info", path)
+    assert "revolute joint needs a <limit>" in line
+
+
+# ----------------------------------------------------------------------------------------------
+# Wrong answers that passed; strict JSON
+# ----------------------------------------------------------------------------------------------
+
+def test_nan_never_passes_a_limit():
+    from liftplan.planner.loads import LimitResult
+
+    r = LimitResult("boom.buckling", float("nan"), 0, 0.0, (0.0,), float("nan"), 1.0, "N")
+    assert not r.passed
+    assert json.loads(json.dumps(r.to_dict(), allow_nan=True))["passed"] is False
+
+
+def test_json_output_is_strict(tmp_path, capfd):
+    """info --json of a URDF with a continuous joint (unbounded limits) printed -Infinity; now null."""
+    urdf = CRANE_URDF.replace('<joint name="slew" type="revolute">', '<joint name="slew" type="continuous">')
+    status, err, out = cli(capfd, "info", "--json", write(tmp_path, "c.urdf", urdf))
+    assert status == 0, err
+    assert "Infinity" not in out and "NaN" not in out
+    doc = json.loads(out, parse_constant=lambda c: pytest.fail(f"{c} in --json output"))
+    assert doc["joints"][0]["lower"] is None and doc["joints"][0]["upper"] is None
+
+
+# ----------------------------------------------------------------------------------------------
+# Exit status 3 for an internal error; atomic writes; reproducible HTML
+# ----------------------------------------------------------------------------------------------
+
+def test_internal_error_is_status_3_one_line(monkeypatch, capfd):
+    import liftplan.planner.cli as cli_module
+
+    def boom(args):
+        raise ZeroDivisionError("float division by zero")
+
+    monkeypatch.setitem(cli_module.COMMANDS, "info", (boom, "", ""))
+    status, err, _ = cli(capfd, "info")
+    assert status == 3 and len(err) == 1
+    assert err[0].startswith("liftplan: internal error (a bug, not your input): ZeroDivisionError")
+    log = re.search(r"traceback in (\S+)", err[0]).group(1)
+    assert "Traceback" in open(log).read()
+    os.unlink(log)
+    status, err, _ = cli(capfd, "info", "--verbose")
+    assert status == 3 and err[0] == "Traceback (most recent call last):" and err[-1].startswith("liftplan: internal")
+
+
+def test_stale_temporary_files_cleaned(tmp_path):
+    """A writer killed between mkstemp and rename leaves .NAME.<pid>.<random>.tmp; the next write removes it
+    (its process is gone), but not the temporary file of a live writer."""
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
+                          text=True).stdout.strip()
+    stale = tmp_path / f".plan.json.{dead}.abc123.tmp"
+    stale.write_text("")
+    live = tmp_path / f".plan.json.{os.getpid()}.def456.tmp"
+    live.write_text("")
+    old = tmp_path / ".plan.json.xyz.tmp"           # an older pattern without a pid, two hours old
+    old.write_text("")
+    os.utime(old, (time.time() - 7200, time.time() - 7200))
+    other = tmp_path / ".report.md.1.x.tmp"         # another file's temporary: not ours to touch
+    other.write_text("")
+    write_atomic(tmp_path / "plan.json", "{}\n")
+    assert (tmp_path / "plan.json").read_text() == "{}\n"
+    assert not stale.exists() and not old.exists()
+    assert live.exists() and other.exists()
+
+
+def test_plan_html_ids_from_content(tmp_path, crane):
+    """plan.html embedded meshcat's time-based uuid1s: two exports of one plan differed; now byte-identical."""
+    from liftplan.planner.visual import export_html
+
+    plan = write(tmp_path, "p.json", small_plan_text(crane))
+    a, b = export_html(plan, tmp_path / "a.html"), export_html(plan, tmp_path / "b.html")
+    assert a.read_bytes() == b.read_bytes()
