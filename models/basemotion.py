@@ -150,7 +150,8 @@ class BaseMotion:
         for key, shape in shapes.items():
             if m < 1 or arrays[key].shape != shape:
                 raise LiftplanError(f"shape {list(arrays[key].shape)}, expected {list(shape)}", file=source, key=key)
-        norms = np.linalg.norm(arrays["quaternion_xyzw"], axis=1)
+        with np.errstate(over="ignore"):
+            norms = np.linalg.norm(arrays["quaternion_xyzw"], axis=1)
         if np.any(np.abs(norms - 1.0) > 1e-6):
             i = int(np.argmax(np.abs(norms - 1.0)))
             raise LiftplanError(f"quaternion {i} has norm {norms[i]:.6g}", file=source, key="quaternion_xyzw",

@@ -213,11 +213,12 @@ def byte_mutation(draw, data: bytes):
     return bytes(data)
 
 
-def mutations(kind: str, text: str):
+def mutations(kind: str, text: str, structured_only: bool = False):
     """A strategy of file contents (bytes) for one reader: arbitrary bytes, byte mutations of the valid
-    file, and (TOML, JSON) structured mutations of its parsed content re-serialised."""
+    file, and (TOML, JSON) structured mutations of its parsed content re-serialised (or line mutations of
+    the CSV and URDF); `structured_only`: only the last kind, which mostly parses and so reaches deepest."""
     data = text.encode()
-    options = [st.binary(max_size=200), byte_mutation(data)]
+    options = [] if structured_only else [st.binary(max_size=200), byte_mutation(data)]
     if kind in ("crane", "lift", "cases"):
         options.append(structured_mutation(tomllib.loads(text), ODD_VALUES).map(lambda d: toml_text(d).encode()))
     if kind == "plan":
