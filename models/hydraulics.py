@@ -670,7 +670,11 @@ def check_size(bore: float, rod: float, req: SizeRequirement) -> SizeCheck:
     if req.stroke + dead > req.retracted * (1 + 1e-9):
         reasons.append(f"does not fit: stroke + dead length {(req.stroke + dead) * 1e3:.0f} mm > retracted length "
                        f"{req.retracted * 1e3:.0f} mm")
-    return SizeCheck(bore, rod, push_max / push_cap, pull_max / pull_cap, buck_max, stroke_u, tuple(reasons))
+    utilisations = {"push": push_max / push_cap, "pull": pull_max / pull_cap, "buckling": buck_max, "stroke": stroke_u}
+    for what, u in utilisations.items():   # NaN fails every comparison above: it must fail the size, by name
+        if math.isnan(u):
+            reasons.append(f"{what} utilisation is not a number (non-finite forces or lengths)")
+    return SizeCheck(bore, rod, *utilisations.values(), tuple(reasons))
 
 
 @dataclass(frozen=True)

@@ -272,3 +272,16 @@ def test_plan_html_ids_from_content(tmp_path, crane):
     plan = write(tmp_path, "p.json", small_plan_text(crane))
     a, b = export_html(plan, tmp_path / "a.html"), export_html(plan, tmp_path / "b.html")
     assert a.read_bytes() == b.read_bytes()
+
+
+def test_nan_never_passes_a_size():
+    """A sizing case with lift_time_s = 1e-300 gave NaN rod forces and "buckling": NaN, "passed": true."""
+    import numpy as np
+
+    from liftplan.models.hydraulics import SizeRequirement, check_size
+
+    force = np.array([1e4, np.nan, 2e4])
+    req = SizeRequirement("boom", force, np.array([1.0, 1.1, 1.2]), (1.0, 1.2), 1.0, 0.5, 2.3e7, 0.95)
+    c = check_size(0.1, 0.05, req)
+    assert not c.passed
+    assert any("buckling utilisation is not a number" in r for r in c.reasons)
