@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import tempfile
 import time
 import tomllib
@@ -59,26 +60,16 @@ def read_toml(path: str | Path, what: str) -> dict:
         raise LiftplanError("not valid TOML: nested too deeply", file=str(path)) from None
 
 
+_JSON_STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
+
+
 def _depth_ok(text: str, limit: int = MAX_NESTING) -> bool:
     """Whether the brackets of a JSON text nest at most `limit` deep (counted outside strings)."""
-    depth, in_string, escape = 0, False, False
-    for ch in text:
-        if in_string:
-            if escape:
-                escape = False
-            elif ch == "\\":
-                escape = True
-            elif ch == '"':
-                in_string = False
-        elif ch == '"':
-            in_string = True
-        elif ch in "[{":
-            depth += 1
-            if depth > limit:
-                return False
-        elif ch in "]}":
-            depth -= 1
-    return True
+    import numpy as np
+
+    code = np.frombuffer(_JSON_STRING.sub('""', text).encode(), dtype=np.uint8)
+    step = np.isin(code, (ord("["), ord("{"))).astype(np.int32) - np.isin(code, (ord("]"), ord("}")))
+    return code.size == 0 or int(np.cumsum(step).max()) <= limit
 
 
 def read_json(path: str | Path, what: str):
@@ -105,19 +96,21 @@ def number_array(value, file: str | None, key: str):
     strings, nulls, booleans and ragged rows included, is a LiftplanError naming the key."""
     import numpy as np
 
-    def numeric(x) -> bool:
-        if isinstance(x, list):
-            return all(numeric(y) for y in x)
-        return not isinstance(x, bool) and isinstance(x, (int, float))
-
-    if not isinstance(value, list) or not numeric(value):
-        raise LiftplanError("must be an array of numbers (an array of arrays for a table)", file=file, key=key,
-                            valid="numbers in SI units, no strings or nulls")
+    invalid = LiftplanError("must be an array of numbers (an array of arrays for a table, rows of one length)",
+                            file=file, key=key, valid="numbers in SI units, no strings, nulls or booleans")
+    if not isinstance(value, list):
+        raise invalid
     try:
-        with np.errstate(all="ignore"):
-            arr = np.asarray(value, dtype=float)
-    except (ValueError, OverflowError):
-        raise LiftplanError("rows of different lengths", file=file, key=key, valid="rows of one length") from None
+        cells = np.asarray(value, dtype=object)
+    except ValueError:        # ragged nesting numpy cannot even hold as objects
+        raise invalid from None
+    if not set(map(type, cells.flat)) <= {int, float}:     # lists here: ragged rows; bool is not int here
+        raise invalid
+    try:
+        arr = cells.astype(float)
+    except OverflowError:
+        raise LiftplanError("holds an integer too large for a float", file=file, key=key,
+                            valid="finite numbers") from None
     if not np.all(np.isfinite(arr)):
         row = int(np.argwhere(~np.isfinite(arr))[0][0]) if arr.ndim else 0
         raise LiftplanError(f"contains NaN or infinite values (first in row {row})", file=file, key=key,

@@ -190,8 +190,44 @@ def bench_sea(repeats: int = 7) -> dict:
     return benchmark.run(repeats=min(repeats, 3))
 
 
+def bench_io(repeats: int = 7) -> dict:
+    """Reading and validating the demo files beside parsing them: `read_plan` of the demo's plan.json (the
+    crane given, so the figure is the reading and the checks) beside a plain `json.load` of the same file
+    (target: within 3 x); `load_crane` of the built-in parameter file (checks, URDF, Pinocchio model,
+    stroke sweeps) beside a plain `tomllib.load` of it."""
+    import json
+    import tempfile
+    import tomllib
+    from pathlib import Path
+
+    from liftplan.models.crane import default_crane_path, load_crane
+    from liftplan.planner.lift import plan_lift_toppra, read_lift
+    from liftplan.planner.loads import read_plan
+    from liftplan.planner.planfile import write_plan
+
+    lift = read_lift()
+    with tempfile.TemporaryDirectory() as folder:
+        plan = write_plan(Path(folder) / "plan.json", plan_lift_toppra(lift).doc)
+
+        def plain_json():
+            with open(plan, encoding="utf-8") as fh:
+                return json.load(fh)
+
+        def plain_toml():
+            with open(default_crane_path(), "rb") as fh:
+                return tomllib.load(fh)
+
+        out = {"io.json_load_ms": 1e3 * median_time(plain_json, repeats, 5),
+               "io.read_plan_ms": 1e3 * median_time(lambda: read_plan(plan, lift.crane), repeats, 5),
+               "io.toml_load_ms": 1e3 * median_time(plain_toml, repeats, 20),
+               "io.read_crane_ms": 1e3 * median_time(lambda: load_crane(default_crane_path()), repeats, 3)}
+        out["io.plan_bytes"] = float(plan.stat().st_size)
+    out["io.read_plan_over_json_load"] = out["io.read_plan_ms"] / out["io.json_load_ms"]
+    return out
+
+
 AREAS: dict[str, Callable[[int], dict]] = {"dynamics": bench_dynamics, "timing": bench_timing, "online": bench_online,
-                                           "loads": bench_loads, "sea": bench_sea, "ocp": bench_ocp}
+                                           "loads": bench_loads, "sea": bench_sea, "ocp": bench_ocp, "io": bench_io}
 
 
 def run(areas: list[str] | None = None, repeats: int = 7) -> dict:

@@ -154,7 +154,7 @@ def _plan(tmp_path, crane, change) -> str:
     (lambda d: d["base_motion"]["acceleration"][1].__setitem__(0, float("nan")),
      r"key 'acceleration': contains NaN or infinite values"),
     (lambda d: d.__setitem__("base_motion", 5), r"key 'base_motion': must be an object or null"),
-    (lambda d: d["q"].__setitem__(1, [0.0] * 4), r"key 'q': rows of different lengths"),
+    (lambda d: d["q"].__setitem__(1, [0.0] * 4), r"key 'q': must be an array of numbers.*rows of one length"),
     (lambda d: d["v"][3].__setitem__(1, "fast"), r"key 'v': must be an array of numbers"),
     (lambda d: d["a"][3].__setitem__(1, float("inf")), r"key 'a': contains NaN or infinite values"),
 ])
