@@ -1,6 +1,6 @@
 """Reading the files people write and writing outputs atomically (DESIGN.md, "Errors and bad input").
 
-Every reader of a user file starts with `read_user_text`: unreadable files, files above `MAX_FILE_BYTES`
+Every reader of a user file starts with `read_text`: unreadable files, files above `MAX_FILE_BYTES`
 and text that is not UTF-8 are a `LiftplanError` naming the file. `json_text` is the one JSON writer of
 command output: strict JSON, a non-finite number becomes null.
 """
@@ -13,6 +13,7 @@ import re
 import tempfile
 import time
 import tomllib
+from contextlib import contextmanager
 from pathlib import Path
 
 from .errors import LiftplanError
@@ -21,8 +22,9 @@ MAX_FILE_BYTES = 64 * 2 ** 20    # the largest user file read (the demo's plan.j
 MAX_NESTING = 64                 # the deepest JSON nesting accepted (plan.json needs 3)
 
 
-def read_user_text(path: str | Path, what: str) -> str:
-    """The text of a user file (UTF-8, a BOM allowed); OSError, size and decoding errors name the file."""
+def read_text(path: str | Path, what: str) -> str:
+    """The text of a file people write (UTF-8, a BOM allowed); OSError, size, decoding and NUL characters are a
+    `LiftplanError` naming the file."""
     path = Path(path)
     try:
         size = path.stat().st_size
@@ -40,24 +42,27 @@ def read_user_text(path: str | Path, what: str) -> str:
     except UnicodeDecodeError as err:
         line = data[:err.start].count(b"\n") + 1
         raise LiftplanError(f"the {what} is not UTF-8 text (byte 0x{data[err.start]:02x} at offset {err.start})",
-                            file=str(path), line=line, valid="a UTF-8 text file") from None
+                            file=str(path), line=line, valid="a UTF-8 encoded text file") from None
     if "\x00" in text:
         line = text[:text.index("\x00")].count("\n") + 1
         raise LiftplanError(f"the {what} contains a NUL character: not a text file", file=str(path), line=line)
     return text
 
 
-def read_toml(path: str | Path, what: str) -> dict:
-    """The parsed TOML file; unreadable or malformed files are a `LiftplanError` naming the file (and line)."""
-    path = Path(path)
-    text = read_user_text(path, what)
+def parse_toml(text: str, source: str) -> dict:
+    """Parsed TOML text; malformed text is a `LiftplanError` naming the source (and line)."""
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         message = str(err).splitlines()[0] if str(err) else "syntax error"
-        raise LiftplanError(f"not valid TOML: {message}", file=str(path), line=getattr(err, "lineno", None)) from None
+        raise LiftplanError(f"not valid TOML: {message}", file=source, line=getattr(err, "lineno", None)) from None
     except RecursionError:
-        raise LiftplanError("not valid TOML: nested too deeply", file=str(path)) from None
+        raise LiftplanError("not valid TOML: nested too deeply", file=source) from None
+
+
+def read_toml(path: str | Path, what: str) -> dict:
+    """The parsed TOML file; unreadable or malformed files are a `LiftplanError` naming the file (and line)."""
+    return parse_toml(read_text(path, what), str(path))
 
 
 _JSON_STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
@@ -76,7 +81,7 @@ def read_json(path: str | Path, what: str):
     """The parsed JSON file; errors name the file and line. NaN and Infinity (which Python's json writes) are
     read, so that the reader's checks name the key holding them."""
     path = Path(path)
-    text = read_user_text(path, what)
+    text = read_text(path, what)
     if not _depth_ok(text):
         raise LiftplanError(f"not JSON that a {what} can be: nested deeper than {MAX_NESTING} levels", file=str(path),
                             valid="the format of DESIGN.md")
@@ -168,18 +173,34 @@ def _remove_stale_temporaries(path: Path) -> None:
             pass
 
 
-def write_atomic(path: str | Path, text: str, newline: str | None = None) -> None:
-    """Write text to path through a temporary file and a rename: no half-written file. Temporary files
-    of the same pattern left by a killed earlier write to the same place are removed first."""
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+@contextmanager
+def atomic_path(path: str | Path):
+    """A temporary path beside `path` to write to; renamed onto `path` when the block ends without error,
+    removed otherwise: no half-written file. The file gets the permissions of an ordinary new file under
+    the user's umask (mkstemp alone would leave it 0600). The temporary is named `.NAME.<pid>.<random>.tmp`;
+    those left beside `path` by a killed earlier writer are removed first (`_remove_stale_temporaries`)."""
     path = Path(path)
     _remove_stale_temporaries(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.{os.getpid()}.",
                                suffix=".tmp")
+    os.close(fd)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline=newline) as fh:
-            fh.write(text)
+        yield tmp
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def write_atomic(path: str | Path, text: str, newline: str | None = None) -> None:
+    """Write text to path through a temporary file and a rename: no half-written file."""
+    with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8", newline=newline) as fh:
+        fh.write(text)

@@ -35,7 +35,8 @@ def small_rao_text() -> str:
 
 
 def small_plan_text(crane) -> str:
-    """A valid plan.json of a short rest-to-rest motion of the built-in crane, with a base motion."""
+    """A valid plan.json of a short rest-to-rest motion of the built-in crane, with a base motion (format 2:
+    the crane's parameter file embedded)."""
     from liftplan.models.basemotion import BaseMotion
     from liftplan.planner.loads import pose_to_pose
     from liftplan.planner.planfile import plan_document
@@ -48,7 +49,6 @@ def small_plan_text(crane) -> str:
     rot = np.repeat(np.eye(3)[None], m, axis=0)
     base = BaseMotion(t, np.zeros((m, 3)), rot, np.zeros((m, 6)), np.zeros((m, 6)))
     doc, _ = plan_document(crane, "test", t, q, v, a, load_kg=500.0, base=base)
-    doc["crane"] = str(default_crane_path())
     return json.dumps(doc)
 
 
@@ -102,7 +102,7 @@ def reader(kind: str, crane):
 
     return {"crane": load_crane, "urdf": load_crane, "lift": read_lift,
             "cases": lambda p: read_cases(p, crane), "rao": read_rao_csv,
-            "plan": lambda p: read_plan(p, crane)}[kind]
+            "plan": read_plan}[kind]      # the plan's own (embedded) crane: that reader too
 
 
 def run_reader(kind: str, path: Path, crane) -> tuple[int, str]:

@@ -285,3 +285,15 @@ def test_nan_never_passes_a_size():
     c = check_size(0.1, 0.05, req)
     assert not c.passed
     assert any("buckling utilisation is not a number" in r for r in c.reasons)
+
+
+def test_lone_surrogates_in_plan_json(tmp_path, capfd, crane):
+    """JSON may escape a lone surrogate, which no UTF-8 encoder takes: in a key the error line names, and in
+    the embedded crane text whose hash is checked."""
+    doc = small_plan_text(crane)
+    bad(capfd, r"p\.json: key 'format': format '\\ud800'", "check",
+        write(tmp_path, "p.json", doc.replace('"liftplan.plan/2"', '"\\ud800"', 1)))
+    plan = json.loads(doc)
+    plan["crane_file"]["text"] = "\ud800" + plan["crane_file"]["text"]
+    bad(capfd, r"key 'crane_file': the crane's text does not match its sha256", "check",
+        write(tmp_path, "p.json", json.dumps(plan)))

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import LiftplanError
-from ..files import read_user_text, write_atomic
+from ..files import read_text, write_atomic
 from .rao import DOFS, ROTATIONAL, RAOTable, heading_to_mu, phase_to_lead
 from .spectra import WaveSpectrum
 
@@ -74,7 +74,7 @@ def write_rao_csv(table: RAOTable, path) -> Path:
 
 
 def _read_header_and_rows(path: Path):
-    text = read_user_text(path, "table")
+    text = read_text(path, "table")
     meta, rows, header, header_line = {}, [], None, None
     for lineno, line in enumerate(text.splitlines(), start=1):
         stripped = line.strip()
