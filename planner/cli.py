@@ -82,9 +82,15 @@ def cmd_urdf(args) -> int:
     return 0
 
 
+MAX_BENCH_REPEATS = 1000
+MAX_DURATION_S = 3600.0      # --duration of an OCP lift (its sea record is three times as long)
+
+
 def cmd_bench(args) -> int:
     from liftplan.planner.bench import run
 
+    if not 1 <= args.repeats <= MAX_BENCH_REPEATS:
+        raise LiftplanError(f"--repeats {args.repeats}", key="--repeats", valid=f"1 .. {MAX_BENCH_REPEATS}")
     figures = run(args.area, repeats=args.repeats)
     if args.json:
         from liftplan.models.files import json_text
@@ -176,6 +182,8 @@ def cmd_plan(args) -> int:
 
         start = check_start_time(args.start_time, key="--start-time")
         lift = dataclasses.replace(lift, sea=dataclasses.replace(lift.sea, start_time=start))
+    if args.duration is not None and not (math.isfinite(args.duration) and 0 < args.duration <= MAX_DURATION_S):
+        raise LiftplanError(f"--duration {args.duration:g}", key="--duration", valid=f"0 < s <= {MAX_DURATION_S:g}")
     status, planned = _plan_and_write(lift, args.method, args.output, args.report, args.objective, args.duration)
     if planned.feasible:
         if args.json:

@@ -507,6 +507,7 @@ _CASE_KEYS = {"name", "load_kg", "lift_time_s", "pickup", "transport", "plan"}
 MAX_SIZING_SAMPLES = 10_000          # samples per lift case
 MAX_SIZING_TABLES = 1000             # [[cases]] and [[sea_states]] each
 LIFT_TIME_RANGE_S = (0.1, 3600.0)    # a lift case's duration
+MAX_SIZING_EVALUATIONS = 2_000_000   # cases x sea states x samples: about a minute of inverse dynamics
 _SEA_KEYS = {"name", "hs_m", "tp_s", "gamma", "heading_deg", "speed_m_s", "seed", "pedestal_m"}
 _TOP_KEYS = {"pressure_bar", "daf", "load_factor", "samples", "dead_length_mm", "dead_length_per_bore",
              "buckling_safety_factor", "buckling_end_factor", "cases", "sea_states"}
@@ -684,6 +685,11 @@ def read_cases(path, crane: Crane) -> SizingInput:
                                  pedestal))
         else:
             seas.append(SeaState(name_of(s, "calm", where)))
+    evaluations = sum(c.t.size for c in cases) * len(seas)
+    if evaluations > MAX_SIZING_EVALUATIONS:
+        raise LiftplanError(f"{len(cases)} lift cases x {len(seas)} sea states x their samples = {evaluations} "
+                            f"dynamics evaluations", file=src, key="samples",
+                            valid=f"at most {MAX_SIZING_EVALUATIONS} (fewer samples, cases or sea states)")
     return SizingInput(src, pressure, daf, lf, dead, dead_b, sf, ef, tuple(cases), tuple(seas))
 
 

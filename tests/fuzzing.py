@@ -4,6 +4,7 @@ byte-level: flips, truncation, insertion, non-UTF-8), and `run_reader`, which ca
 and returns the exit status the CLI would give (0 read, 2 LiftplanError, 3 anything else)."""
 from __future__ import annotations
 
+import copy
 import json
 import math
 import tomllib
@@ -182,7 +183,8 @@ def structured_mutation(draw, doc, odd):
         parent, key = _parent(doc, path), path[-1]
         action = draw(st.sampled_from(["replace", "replace", "replace", "delete", "rename", "truncate"]))
         if action == "replace":
-            parent[key] = draw(st.sampled_from(odd) | st.floats() | st.integers() | st.text(max_size=8))
+            # a copy: a later mutation inside it must not change the shared list of odd values
+            parent[key] = copy.deepcopy(draw(st.sampled_from(odd) | st.floats() | st.integers() | st.text(max_size=8)))
         elif action == "delete":
             del parent[key]
         elif action == "rename" and isinstance(parent, dict):

@@ -297,3 +297,21 @@ def test_lone_surrogates_in_plan_json(tmp_path, capfd, crane):
     plan["crane_file"]["text"] = "\ud800" + plan["crane_file"]["text"]
     bad(capfd, r"key 'crane_file': the crane's text does not match its sha256", "check",
         write(tmp_path, "p.json", json.dumps(plan)))
+
+
+def test_sizing_work_bounded(tmp_path, capfd):
+    """1000 cases x 1000 sea states x 10000 samples passed every per-key bound and would run for days."""
+    cases = CASES.split("[[cases]]")[0].replace("samples = 101", "samples = 10000")
+    seas = "".join(f'[[sea_states]]\nname = "s{i}"\n' for i in range(300))
+    case = CASES[CASES.index("[[cases]]"):]
+    bad(capfd, r"cases\.toml: key 'samples': .* dynamics evaluations \(valid: at most 2000000",
+        "size", "--cases", write(tmp_path, "cases.toml", cases.split("[[sea_states]]")[0] + seas + case))
+
+
+@pytest.mark.parametrize("args, pattern", [
+    (["plan", "--method", "ocp", "--duration", "1e300"], r"key '--duration': --duration 1e\+300"),
+    (["bench", "--repeats", "1000000000"], r"key '--repeats': --repeats 1000000000 \(valid: 1 \.\. 1000\)"),
+    (["sea", "--hs", "2", "--tp", "1e-300"], r"key '--tp': --tp 1e-300 \(valid: 1 \.\. 50\)"),
+])
+def test_option_sizes_bounded(tmp_path, capfd, args, pattern):
+    bad(capfd, pattern, *args)
