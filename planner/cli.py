@@ -16,7 +16,10 @@ from liftplan.models.errors import LiftplanError
 
 
 def _print_json(obj) -> None:
-    print(json.dumps(obj, indent=2, sort_keys=False))
+    """Strict JSON on stdout: non-finite numbers are null (models.files.json_text)."""
+    from liftplan.models.files import json_text
+
+    print(json_text(obj))
 
 
 def _format_info(s: dict) -> str:
@@ -79,12 +82,20 @@ def cmd_urdf(args) -> int:
     return 0
 
 
+MAX_BENCH_REPEATS = 1000
+MAX_DURATION_S = 3600.0      # --duration of an OCP lift (its sea record is three times as long)
+
+
 def cmd_bench(args) -> int:
     from liftplan.planner.bench import run
 
+    if not 1 <= args.repeats <= MAX_BENCH_REPEATS:
+        raise LiftplanError(f"--repeats {args.repeats}", key="--repeats", valid=f"1 .. {MAX_BENCH_REPEATS}")
     figures = run(args.area, repeats=args.repeats)
     if args.json:
-        print(json.dumps(figures))
+        from liftplan.models.files import json_text
+
+        print(json_text(figures, indent=None))
     else:
         width = max(map(len, figures))
         for key, value in figures.items():
@@ -168,9 +179,12 @@ def cmd_plan(args) -> int:
     if args.start_time is not None:
         if lift.sea is None:
             raise LiftplanError("--start-time needs a sea state in the lift file", key="--start-time")
-        if not args.start_time >= 0:
-            raise LiftplanError(f"--start-time {args.start_time}", key="--start-time", valid=">= 0 s")
-        lift = dataclasses.replace(lift, sea=dataclasses.replace(lift.sea, start_time=args.start_time))
+        from liftplan.planner.lift import check_start_time
+
+        start = check_start_time(args.start_time, key="--start-time")
+        lift = dataclasses.replace(lift, sea=dataclasses.replace(lift.sea, start_time=start))
+    if args.duration is not None and not (math.isfinite(args.duration) and 0 < args.duration <= MAX_DURATION_S):
+        raise LiftplanError(f"--duration {args.duration:g}", key="--duration", valid=f"0 < s <= {MAX_DURATION_S:g}")
     status, planned = _plan_and_write(lift, args.method, args.output, args.report, args.objective, args.duration)
     if planned.feasible:
         if args.json:
@@ -208,8 +222,17 @@ def cmd_sea(args) -> int:
     from liftplan.models.seakeeping.report import format_sea_report, sea_report
 
     _sea_defaults(args)
+    from liftplan.planner.lift import SEA_RANGES
+
     if not (args.hs > 0 and args.tp > 0):
         raise LiftplanError(f"Hs = {args.hs} m, Tp = {args.tp} s", key="--hs/--tp", valid="both > 0")
+    for option, value, key in (("--hs", args.hs, "hs_m"), ("--tp", args.tp, "tp_s"), ("--gamma", args.gamma, "gamma"),
+                               ("--heading", args.heading, "heading_deg"), ("--speed", args.speed, "speed_m_s")):
+        lo, hi = SEA_RANGES[key]
+        if not (math.isfinite(value) and lo <= value <= hi):
+            raise LiftplanError(f"{option} {value:g}", key=option, valid=f"{lo:g} .. {hi:g}")
+    if not all(math.isfinite(x) and abs(x) <= 1000.0 for x in args.pedestal):
+        raise LiftplanError(f"--pedestal {args.pedestal}", key="--pedestal", valid="|x|, |y|, |z| <= 1000 m")
     if args.plot:
         _writable_file(args.plot)
     report = sea_report(args.hs, args.tp, args.gamma, args.heading, args.speed, tuple(args.pedestal),
@@ -322,17 +345,22 @@ class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
 def build_parser() -> argparse.ArgumentParser:
     from liftplan import __version__
 
-    parser = argparse.ArgumentParser(
-        prog="liftplan", description="Lift planning for a hydraulic crane on a vessel.",
-        epilog="exit status: 0 success, 1 infeasible lift or failed check, 2 bad input, 3 internal error, "
-               "130 / 143 interrupted")
+    parser = argparse.ArgumentParser(prog="liftplan", description="Lift planning for a hydraulic crane on a vessel.",
+                                     epilog=EXIT_STATUS_TEXT)
     parser.add_argument("--version", action="version", version=f"liftplan {__version__}")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines on stderr")
+    parser.add_argument("-v", "--verbose", action="store_true",
+                        help="on an internal error print the traceback; print warnings (one line each)")
+    # the same flag after the sub-command; SUPPRESS keeps it from resetting a -v given before it
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
+                        help="on an internal error print the traceback; print warnings (one line each)")
     sub = parser.add_subparsers(dest="command", required=True)
     parsers = {}
     for name, (fn, help_text, example) in COMMANDS.items():
-        p = sub.add_parser(name, help=help_text, description=help_text,
-                           epilog=textwrap.dedent(f"example:\n  {example}"),
+        p = sub.add_parser(name, help=help_text, description=help_text, parents=[common],
+                           epilog=textwrap.dedent(f"example:\n  {example}\n\n") + "\n".join(
+                               textwrap.wrap(EXIT_STATUS_TEXT, 100)),
                            formatter_class=_HelpFormatter)
         p.set_defaults(func=fn)
         parsers[name] = p
@@ -388,17 +416,46 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--crane", default=None, metavar="FILE",
                    help="check against this crane file; none: the crane embedded in the plan")
     p.add_argument("--json", action="store_true", help="machine-readable report (SI units)")
-    p.add_argument("--daf", type=float, default=1.0, help="dynamic amplification factor on the payload (>= 1)")
-    p.add_argument("--load-factor", type=float, default=1.0, help="factor on every actuator load (>= 1)")
+    p.add_argument("--daf", type=float, default=1.0, help="dynamic amplification factor on the payload (1 .. 10)")
+    p.add_argument("--load-factor", type=float, default=1.0, help="factor on every actuator load (1 .. 10)")
     p.add_argument("--end-factor", type=float, default=None,
-                   help="rod buckling length / pin-to-pin length for every cylinder; none: the crane file's")
-    p.add_argument("--safety-factor", type=float, default=None, help="rod buckling safety factor; none: the crane file's (3.5 unless it says otherwise)")
+                   help="rod buckling length / pin-to-pin length for every cylinder (0.1 .. 10); none: the crane "
+                        "file's")
+    p.add_argument("--safety-factor", type=float, default=None,
+                   help="rod buckling safety factor (1 .. 100); none: the crane file's (3.5 unless it says otherwise)")
     # size: the logic is in planner/loads.py
     p = parsers["size"]
     p.add_argument("--crane", default=None, help="crane parameter file (.toml); none: the built-in crane")
     p.add_argument("--cases", required=True, help="lift cases and sea states (TOML, see examples/size_cases.toml)")
     p.add_argument("--json", action="store_true", help="machine-readable result (SI units) with the TOML snippet")
     return parser
+
+
+EXIT_STATUS_TEXT = ("exit status: 0 success, 1 infeasible lift or failed check, 2 bad input (one line on stderr "
+                    "naming file, key and what is valid), 3 internal error (a bug: one line, the traceback in a "
+                    "log file or with -v), 130 / 143 interrupted (Ctrl-C / SIGTERM), 141 stdout closed early. --json output is strict JSON: a non-finite number (NaN, an unbounded "
+                    "capacity) is written null")
+
+
+def _internal_error(err: BaseException, verbose: bool) -> None:
+    """Status 3: one line saying so; the traceback on stderr with --verbose, else in a log file named there."""
+    import tempfile
+    import traceback
+
+    text = "".join(traceback.format_exception(err))
+    summary = (str(err).splitlines() or [""])[0][:200]
+    head = f"liftplan: internal error (a bug, not your input): {type(err).__name__}: {summary}"
+    if verbose:
+        print(text, end="", file=sys.stderr)
+        print(head, file=sys.stderr)
+        return
+    try:
+        fd, log = tempfile.mkstemp(prefix="liftplan-error-", suffix=".log")
+        with open(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        print(f"{head}; traceback in {log} (or rerun with --verbose)", file=sys.stderr)
+    except OSError:
+        print(f"{head}; rerun with --verbose for the traceback", file=sys.stderr)
 
 
 class _Terminated(KeyboardInterrupt):
@@ -434,32 +491,45 @@ def _close_stdout_quietly() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Exit statuses: 0 success, 1 infeasible lift or failed check, 2 bad input, 130 / 143 interrupted
-    (Ctrl-C / SIGTERM), 141 stdout closed early."""
+    """Run one sub-command; the exit status is EXIT_STATUS_TEXT's: 0 success, 1 infeasible lift or failed check,
+    2 bad input, 3 internal error, 130 / 143 interrupted (Ctrl-C / SIGTERM), 141 stdout closed early.
+    Warnings (numpy's among them) never reach the terminal unless --verbose, where each is one line."""
     import os
     import signal
+    import warnings
 
     args = build_parser().parse_args(argv)
+    verbose = bool(getattr(args, "verbose", False))
     if args.quiet:
         os.environ["LIFTPLAN_PROGRESS"] = "0"
     _received.clear()
     previous = {sig: signal.signal(sig, _on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        status = args.func(args)
-        _raise_if_interrupted()
-        return status
-    except LiftplanError as err:
-        print(f"liftplan: error: {err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt as err:
-        print("liftplan: interrupted", file=sys.stderr)
-        return 143 if isinstance(err, _Terminated) else 130
-    except BrokenPipeError:
-        _close_stdout_quietly()
-        return 141
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            status = args.func(args)
+            _raise_if_interrupted()
+        except LiftplanError as err:
+            message = " ".join(str(err).split()).encode("utf-8", "backslashreplace").decode("utf-8")
+            print(f"liftplan: error: {message}", file=sys.stderr)   # one line, printable whatever a file held
+            status = 2
+        except KeyboardInterrupt as err:
+            print("liftplan: interrupted", file=sys.stderr)
+            status = 143 if isinstance(err, _Terminated) else 130
+        except BrokenPipeError:
+            _close_stdout_quietly()
+            status = 141
+        except Exception as err:  # noqa: BLE001: every other exception is our bug: status 3, never 1
+            _internal_error(err, verbose)
+            status = 3
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+    if verbose:
+        for w in caught:
+            print(f"liftplan: warning: {w.category.__name__}: {' '.join(str(w.message).split())} "
+                  f"({w.filename}:{w.lineno})", file=sys.stderr)
+    return status
 
 
 if __name__ == "__main__":
