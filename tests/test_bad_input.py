@@ -10,6 +10,7 @@ import re
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -239,7 +240,7 @@ def test_internal_error_is_status_3_one_line(monkeypatch, capfd):
     assert status == 3 and len(err) == 1
     assert err[0].startswith("liftplan: internal error (a bug, not your input): ZeroDivisionError")
     log = re.search(r"traceback in (\S+)", err[0]).group(1)
-    assert "Traceback" in open(log).read()
+    assert "Traceback" in Path(log).read_text()
     os.unlink(log)
     status, err, _ = cli(capfd, "info", "--verbose")
     assert status == 3 and err[0] == "Traceback (most recent call last):" and err[-1].startswith("liftplan: internal")

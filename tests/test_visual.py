@@ -167,7 +167,8 @@ def test_plots(plan, tmp_path):
             assert img.format == "PNG" and img.size[0] > 500
             assert len(np.unique(np.asarray(img.convert("L")))) > 20         # not a blank canvas
     sea = visual.write_sea_plot(tmp_path / "sea.png", 2.0, 8.0, heading_deg=150.0, pedestal=(20, 5, 5))
-    assert Image.open(sea).format == "PNG"
+    with Image.open(sea) as img:
+        assert img.format == "PNG"
     assert not list(tmp_path.glob(".*.tmp")) and not list(tmp_path.glob(".*png"))
 
 
