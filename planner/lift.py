@@ -12,6 +12,8 @@ sea state, limits. Read once, checked key by key, converted to SI.
     [sea]                               # optional; without it the sea is calm
     hs_m = 2.0
     tp_s = 8.0
+    probability = 0.99                  # the envelope holds over the exposure with this probability
+    exposure_s = 60.0                   # optional; default: the lift's own duration
     [limits]                            # optional
     gridpoints = 200
     [[keep_out]]                        # optional boxes the load and boom tip must stay out of
@@ -36,8 +38,8 @@ from .path import KeepOutBox, LiftPath, solve_ik, synchronous_lift, telescope_jo
 
 TOP_KEYS = {"crane", "load_kg", "description", "pickup", "transport", "sea", "limits", "keep_out", "method"}
 SEA_KEYS = {"hs_m": (0.0, None), "tp_s": (0.0, None), "gamma": (1.0, 3.3), "heading_deg": (None, 180.0),
-            "speed_m_s": (None, 0.0), "pedestal_mm": (None, [0.0, 0.0, 0.0]), "exposure_s": (0.0, 10800.0),
-            "seed": (None, 0), "start_time_s": (None, 0.0), "vessel": (None, None)}
+            "speed_m_s": (None, 0.0), "pedestal_mm": (None, [0.0, 0.0, 0.0]), "exposure_s": (0.0, None),
+            "seed": (None, 0), "start_time_s": (None, 0.0), "vessel": (None, None), "probability": (0.0, 0.99)}
 LIMIT_KEYS = {"gridpoints": 200, "capacity_factor": 1.0}
 
 
@@ -52,15 +54,24 @@ class SeaState:
     heading: float = math.pi
     speed: float = 0.0
     pedestal: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    exposure: float = 10800.0          # s, for the envelope's most probable maxima
+    exposure: float | None = None      # s the envelope holds over; None: the lift's own duration
     seed: int = 0
     start_time: float = 0.0            # s into the realisation where the lift starts
     vessel: str | None = None          # a vessel RAO table; None: the built-in barge
+    probability: float = 0.99          # non-exceedance probability of the envelope over the exposure
+
+    @property
+    def record_period(self) -> float:
+        """The period of this sea's one record (models.seakeeping.record.record_period)."""
+        from liftplan.models.seakeeping.record import record_period
+
+        return record_period(self.exposure)
 
     def to_dict(self) -> dict:
         return {"hs_m": self.hs, "tp_s": self.tp, "gamma": self.gamma, "heading_deg": math.degrees(self.heading),
                 "speed_m_s": self.speed, "pedestal_m": [float(x) for x in self.pedestal], "exposure_s": self.exposure,
-                "seed": self.seed, "start_time_s": self.start_time, "vessel": self.vessel}
+                "seed": self.seed, "start_time_s": self.start_time, "vessel": self.vessel,
+                "probability": self.probability, "record_period_s": self.record_period}
 
 
 @dataclass(frozen=True)
@@ -181,11 +192,30 @@ def read_lift(path: str | Path | None = None) -> Lift:
                 values[key] = None if value is None else str(path.parent / value)
             elif key == "seed":
                 values[key] = _number(value, file, "sea.seed", integer=True)
+                if not 0 <= values[key] < 2 ** 63:
+                    raise LiftplanError(f"must lie in 0 .. 2^63 - 1, got {value!r}", file=file, key="sea.seed")
+            elif key == "exposure_s" and value is None:
+                values[key] = None
+            elif key == "probability":
+                from liftplan.models.seakeeping.report import check_probability
+
+                values[key] = check_probability(_number(value, file, "sea.probability"), file, "sea.probability")
             else:
                 values[key] = _number(value, file, f"sea.{key}", lo=lo)
+        from liftplan.models.seakeeping.record import MAX_RECORD_PERIOD
+
+        if values["exposure_s"] is not None and values["exposure_s"] > MAX_RECORD_PERIOD:
+            raise LiftplanError(f"must not exceed {MAX_RECORD_PERIOD:g} s, got {values['exposure_s']:g}", file=file,
+                                key="sea.exposure_s", valid=f"0 < exposure_s <= {MAX_RECORD_PERIOD:g}")
+        for key, hi in (("hs_m", 30.0), ("tp_s", 40.0), ("gamma", 20.0), ("speed_m_s", 30.0)):
+            if values[key] > hi:
+                raise LiftplanError(f"must not exceed {hi:g}, got {values[key]:g}", file=file, key=f"sea.{key}")
+        if not 0.0 <= values["start_time_s"] <= 1e9:
+            raise LiftplanError(f"must lie in 0 .. 1e9 s, got {values['start_time_s']:g}", file=file,
+                                key="sea.start_time_s")
         sea = SeaState(values["hs_m"], values["tp_s"], values["gamma"], math.radians(values["heading_deg"]),
                        values["speed_m_s"], values["pedestal_mm"], values["exposure_s"], values["seed"],
-                       values["start_time_s"], values["vessel"])
+                       values["start_time_s"], values["vessel"], values["probability"])
     limits = raw.get("limits", {})
     _unknown(limits, set(LIMIT_KEYS), file, "limits.")
     gridpoints = _number(limits.get("gridpoints", LIMIT_KEYS["gridpoints"]), file, "limits.gridpoints", lo=9,
@@ -218,22 +248,25 @@ class PlannedLift:
         return self.check.ok
 
 
-def sea_motion(lift: Lift, times: np.ndarray):
-    """The realised base motion of the lift's sea state at the plan's times (t = 0 at the lift's start,
-    `sea.start_time` into the seeded realisation)."""
-    from liftplan.models.basemotion import BaseMotion
-    from liftplan.models.seakeeping.report import base_motion_for_sea_state
+def sea_record(lift: Lift):
+    """The one record of the lift's sea (`models.seakeeping.record.sea_record`): its sea state, vessel,
+    pedestal and seed, over the record period its exposure asks for; cached."""
+    from liftplan.models.seakeeping.record import sea_record as record
 
     sea = lift.sea
-    record = base_motion_for_sea_state(sea.hs, sea.tp, sea.gamma, math.degrees(sea.heading), sea.speed, sea.pedestal,
-                                       duration=sea.start_time + float(times[-1]) + 10.0, dt=0.05, seed=sea.seed,
-                                       vessel=sea.vessel)
-    s = record.sample(times + sea.start_time)
-    return BaseMotion(times, s.position, s.rotation, s.velocity, s.acceleration, source=record.source)
+    return record(sea.hs, sea.tp, sea.gamma, math.degrees(sea.heading), sea.speed, sea.pedestal, sea.seed,
+                  sea.vessel, sea.record_period)
 
 
-def sea_envelope(lift: Lift):
-    """The toppra envelope of the lift's sea state (most probable maxima over the exposure)."""
+def sea_motion(lift: Lift, times: np.ndarray):
+    """The realised base motion of the lift's sea state at the plan's times (t = 0 at the lift's start,
+    `sea.start_time` into the seeded record): the window every consumer takes."""
+    return sea_record(lift).window(lift.sea.start_time, np.asarray(times, dtype=float))
+
+
+def sea_envelope(lift: Lift, exposure: float | None = None):
+    """The toppra envelope of the lift's sea state: the extremes over ``exposure`` (s; default the lift
+    file's exposure_s) at the lift's non-exceedance probability, and the seakeeping envelope behind it."""
     from liftplan.models.seakeeping.report import design_envelope
 
     from .timing import CALM, BaseEnvelope
@@ -241,8 +274,56 @@ def sea_envelope(lift: Lift):
     if lift.sea is None:
         return CALM
     sea = lift.sea
+    exposure = exposure if exposure is not None else sea.exposure
     return BaseEnvelope.from_design(design_envelope(sea.hs, sea.tp, sea.gamma, math.degrees(sea.heading), sea.speed,
-                                                    sea.pedestal, duration=sea.exposure, vessel=sea.vessel))
+                                                    sea.pedestal, duration=exposure, vessel=sea.vessel,
+                                                    probability=sea.probability))
+
+
+def sea_state_block(lift: Lift, exposure: float, envelope) -> dict | None:
+    """plan.json's `sea_state`: the lift file's sea, the exposure and probability the envelope holds for and
+    the envelope's half-widths (base axes, SI)."""
+    if lift.sea is None:
+        return None
+    block = lift.sea.to_dict()
+    block.update({"exposure_s": float(exposure),
+                  "exposure_from": "lift file" if lift.sea.exposure is not None else "lift duration",
+                  "envelope": envelope.to_dict(), "planned_against": "the envelope"})
+    return block
+
+
+def _ocp_sea_state(lift: Lift) -> dict | None:
+    """The OCP plans in the realised window itself: no envelope, no probability of its own."""
+    if lift.sea is None:
+        return None
+    return {**lift.sea.to_dict(), "envelope": None,
+            "planned_against": "the realised window at start_time_s (liftplan check --monte-carlo for other seas)"}
+
+
+EXPOSURE_MARGIN = 1.05   # the envelope is for 5 % more than the lift's duration, so one re-plan usually settles
+
+
+def _plan_in_envelope(lift: Lift, path):
+    """toppra in the lift's sea: with the exposure the lift's own duration, the duration depends on the
+    envelope and the envelope on the duration, so plan, widen the exposure to the duration (x
+    EXPOSURE_MARGIN) and re-plan until the plan is no longer than the exposure it was planned for (the
+    envelope grows with the exposure, the duration with the envelope: a monotone iteration)."""
+    from .timing import PLANNING_SHARE, default_constraints, plan_time_optimal
+
+    sea = lift.sea
+    exposure = None if sea is None else sea.exposure
+    if sea is not None and exposure is None:
+        calm = plan_time_optimal(lift.crane, path, default_constraints(lift.crane, capacity_factor=lift.capacity_factor
+                                                                       * PLANNING_SHARE), lift.gridpoints)
+        exposure = EXPOSURE_MARGIN * calm.duration if calm.feasible else sea.record_period
+    for _ in range(8):
+        envelope = sea_envelope(lift, exposure)
+        constraints = default_constraints(lift.crane, envelope, lift.capacity_factor * PLANNING_SHARE)
+        result = plan_time_optimal(lift.crane, path, constraints, lift.gridpoints, envelope)
+        if sea is None or not result.feasible or result.duration <= exposure or sea.exposure is not None:
+            return result, envelope, exposure
+        exposure = EXPOSURE_MARGIN * result.duration
+    raise LiftplanError("the lift's duration and its sea envelope did not settle in 8 re-plans")
 
 
 def plan_lift_toppra(lift: Lift) -> PlannedLift:
@@ -250,18 +331,18 @@ def plan_lift_toppra(lift: Lift) -> PlannedLift:
     against the realised sea. An infeasible lift raises nothing: `result.feasible` is False."""
     from .path import check_keep_out
     from .planfile import plan_document
-    from .timing import PLANNING_SHARE, default_constraints, plan_time_optimal
 
     path = lift.path()
     check_keep_out(lift.crane, path, list(lift.keep_out))
-    envelope = sea_envelope(lift)
-    constraints = default_constraints(lift.crane, envelope, lift.capacity_factor * PLANNING_SHARE)
-    result = plan_time_optimal(lift.crane, path, constraints, lift.gridpoints, envelope)
+    result, envelope, exposure = _plan_in_envelope(lift, path)
     if not result.feasible:
         return PlannedLift({}, None, result)
+    if lift.sea is not None and result.duration > lift.sea.record_period:
+        raise LiftplanError(f"the lift takes {result.duration:.0f} s, longer than its sea's record",
+                            file=lift.source, key="sea.exposure_s", valid=f">= {result.duration:.0f} s")
     base = sea_motion(lift, result.t) if lift.sea is not None else None
     doc, check = plan_document(lift.crane, "toppra", result.t, result.q, result.v, result.a, load_kg=lift.load,
-                               sea_state=None if lift.sea is None else lift.sea.to_dict(), base=base,
+                               sea_state=sea_state_block(lift, exposure, envelope), base=base,
                                limits_active=result.limits_active,
                                extra={"lift": lift.source, "segments": [
                                    {"name": name, "t_start_s": float(t0), "t_end_s": float(t1)}
@@ -302,9 +383,9 @@ def plan_lift_ocp(lift: Lift, objective: str = "time", duration: float | None = 
     # the plan at 4 samples per interval: the exact motion of the transcription between its nodes
     t = np.linspace(0.0, result.duration, 4 * N + 1)
     q, v, a = result.sample(t)
-    base = None if record is None else record.sample(t)
+    base = None if record is None else sea_motion(lift, t)   # the record's own window, as toppra's plan has it
     doc, check = plan_document(lift.crane, "ocp", t, q, v, a, load_kg=lift.load,
-                               sea_state=None if lift.sea is None else lift.sea.to_dict(), base=base,
+                               sea_state=_ocp_sea_state(lift), base=base,
                                extra={"lift": lift.source, "objective": objective,
                                       "ocp": {"intervals": N, "iterations": result.iterations,
                                               "solve_time_s": result.solve_time, "status": result.status,

@@ -511,15 +511,14 @@ class SeaState:
     pedestal: tuple = (0.0, 0.0, 0.0)
 
     def base_motion(self, t: np.ndarray):
-        """None for calm water, else a seeded irregular-sea realisation at the pedestal sampled at t."""
+        """None for calm water, else the window at t of this sea's one seeded record (the same record, and the
+        same window for the same times, as a lift planned in this sea from its start)."""
         if self.hs is None:
             return None
-        from liftplan.models.seakeeping.report import base_motion_for_sea_state
+        from liftplan.models.seakeeping.record import sea_record
 
-        dt = min(0.1, float(np.min(np.diff(t)))) if t.size > 1 else 0.1
-        motion = base_motion_for_sea_state(self.hs, self.tp, self.gamma, self.heading_deg, self.speed, self.pedestal,
-                                           duration=float(t[-1]) + dt, dt=dt, seed=self.seed)
-        return motion.sample(t)
+        return sea_record(self.hs, self.tp, self.gamma, self.heading_deg, self.speed, self.pedestal,
+                          self.seed).window(0.0, t)
 
 
 @dataclass(frozen=True)

@@ -25,8 +25,10 @@ acceleration of the base) in a box about the level value, and the angular
 acceleration in a box. The torque is affine in both, so the worst case over the
 box is exact per constraint row: F (c_level + sum_k S_k d_k) <= g for all |d_k| <= h_k
 is F c_level + sum_k |F S_k| h_k <= g, S_k the torque per unit of d_k. The base's
-angular velocity (below 0.1 rad/s in seas where cranes work) is left out:
-its Coriolis terms are linear in s', which no canonical form carries.
+angular velocity w in its box |w_i| <= h_i enters too (`angular_velocity_reserve`):
+its centrifugal and gyroscopic torques, quadratic in w, bounded term by term into
+c(s), and its Coriolis torques, linear in w and in s', bounded with the largest
+s' the joint speed and pump flow limits allow at each gridpoint.
 """
 from __future__ import annotations
 
@@ -64,6 +66,7 @@ class BaseEnvelope:
 
     gravity_halfwidth: tuple[float, float, float] = (0.0, 0.0, 0.0)
     angular_halfwidth: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    angular_velocity_halfwidth: tuple[float, float, float] = (0.0, 0.0, 0.0)   # rad/s, base axes
 
     @classmethod
     def from_extremes(cls, roll: float, pitch: float, linear_acceleration, angular_acceleration,
@@ -85,11 +88,20 @@ class BaseEnvelope:
         gravity component, g (1 - cos tilt), is added to z."""
         f = np.abs(np.asarray(envelope.specific_force, dtype=float))
         f[2] += g * (1 - math.cos(envelope.tilt))
-        return cls(tuple(f), tuple(np.abs(np.asarray(envelope.angular_acceleration, dtype=float))))
+        return cls(tuple(float(x) for x in f),
+                   tuple(float(x) for x in np.abs(np.asarray(envelope.angular_acceleration, dtype=float))),
+                   tuple(float(x) for x in np.abs(np.asarray(envelope.angular_velocity, dtype=float))))
 
     @property
     def is_calm(self) -> bool:
-        return not any(self.gravity_halfwidth) and not any(self.angular_halfwidth)
+        return not any(self.gravity_halfwidth) and not any(self.angular_halfwidth) and \
+            not any(self.angular_velocity_halfwidth)
+
+    def to_dict(self) -> dict:
+        """Half-widths as plan.json states them (SI, base axes)."""
+        return {"specific_force_m_s2": list(self.gravity_halfwidth),
+                "angular_acceleration_rad_s2": list(self.angular_halfwidth),
+                "angular_velocity_rad_s": list(self.angular_velocity_halfwidth)}
 
 
 CALM = BaseEnvelope()
@@ -152,6 +164,69 @@ def path_terms(crane: Crane) -> _PathTerms:
     if terms is None:
         terms = _TERMS[crane] = _PathTerms(crane)
     return terms
+
+
+class _RotationTerms:
+    """casadi Functions of (q, q') for a base turning at w (base axes), mapped over gridpoints: the torque
+    tau_ww(w) = sum_ij w_i w_j Q_ij(q) (centrifugal and gyroscopic; Q_ii and P_ij = Q_ij + Q_ji, i < j) and
+    the Coriolis torque tau_wq = s' sum_i w_i C_i(q, q'), from the symbolic Newton-Euler with base velocity
+    (0, w), no base acceleration and no gravity."""
+
+    def __init__(self, crane: Crane):
+        n, sym = crane.nq, ca.SX.sym
+        q, qs = sym("q", n), sym("qs", n)
+        zero, zero3, zero6 = ca.SX.zeros(n), ca.DM.zeros(3), ca.DM.zeros(6)
+
+        def rnea(v, w):
+            return rnea_expression(crane.model, q, v, zero, ca.vertcat(zero3, ca.DM(w)), zero6, zero3)
+
+        e = np.eye(3)
+        diag = [rnea(zero, e[i]) for i in range(3)]
+        pairs = [rnea(zero, e[i] + e[j]) - diag[i] - diag[j] for i, j in ((0, 1), (0, 2), (1, 2))]
+        moving = rnea(qs, np.zeros(3))
+        coriolis = [rnea(qs, e[i]) - moving - diag[i] for i in range(3)]
+        self.function = ca.Function("rotation_terms", [q, qs], diag + pairs + coriolis)
+        self._maps: dict[int, ca.Function] = {}
+
+    def __call__(self, q: np.ndarray, qs: np.ndarray) -> list[np.ndarray]:
+        """[Q_00, Q_11, Q_22, P_01, P_02, P_12, C_0, C_1, C_2], each (N, n)."""
+        fmap = self._maps.get(q.shape[0])
+        if fmap is None:
+            fmap = self._maps[q.shape[0]] = self.function.map(q.shape[0])
+        return [np.asarray(x).T for x in fmap(q.T, qs.T)]
+
+
+_ROTATION: "weakref.WeakKeyDictionary[Crane, _RotationTerms]" = weakref.WeakKeyDictionary()
+
+
+def path_speed_bound(crane: Crane, q: np.ndarray, qs: np.ndarray) -> np.ndarray:
+    """(N,) the largest s' any plan may have at each gridpoint: each joint's speed limit and, with
+    cylinders and a pump, the pump's whole flow (the first-order limits every plan keeps)."""
+    vlim = np.where(crane.velocity_limit > 0, crane.velocity_limit, np.inf)
+    bound = np.min(vlim / np.maximum(np.abs(qs), 1e-12), axis=1)
+    if crane.system is not None and any(c.bore is not None for c in crane.cylinders):
+        flows = PumpFlowConstraint(crane).flow_per_unit_speed(q, qs).sum(axis=1)
+        bound = np.minimum(bound, crane.system.pump_flow / np.maximum(flows, 1e-12))
+    return np.minimum(bound, 1e4)
+
+
+def angular_velocity_reserve(crane: Crane, envelope: BaseEnvelope, q: np.ndarray, qs: np.ndarray,
+                             F: np.ndarray) -> np.ndarray:
+    """(N, k) the most the base's angular velocity |w_i| <= h_i may add to each row F tau of a force
+    constraint: sum_i |F Q_ii| h_i^2 + sum_{i<j} |F P_ij| h_i h_j (into c(s)) plus
+    s'_max sum_i |F C_i| h_i (the Coriolis term, bounded with `path_speed_bound`); zero in calm water."""
+    h = np.asarray(envelope.angular_velocity_halfwidth, dtype=float)
+    if not np.any(h > 0):
+        return np.zeros(F.shape[:2])
+    terms = _ROTATION.get(crane)
+    if terms is None:
+        terms = _ROTATION[crane] = _RotationTerms(crane)
+    out = terms(q, qs)
+    weights = [h[0] ** 2, h[1] ** 2, h[2] ** 2, h[0] * h[1], h[0] * h[2], h[1] * h[2]]
+    reserve = sum(np.abs(np.einsum("nkm,nm->nk", F, T)) * w for T, w in zip(out[:6], weights))
+    sdot = path_speed_bound(crane, q, qs)
+    reserve = reserve + sdot[:, None] * sum(np.abs(np.einsum("nkm,nm->nk", F, C)) * hi for C, hi in zip(out[6:], h))
+    return reserve
 
 
 # ------------------------------------------------------------------------------------------------
@@ -246,6 +321,7 @@ class ActuatorForceConstraint(LinearConstraint):
         # worst case of the base over the envelope box, row by row
         for S, h in zip(sensitivities, halfwidths):
             g -= np.abs(np.einsum("nkm,nm->nk", F, S)) * h
+        g -= angular_velocity_reserve(self.crane, self.envelope, q, qs, F)
         self.last = (np.asarray(gridpoints), a, b, c, F, g)
         return canlinear_colloc_to_interpolate(a, b, c, F, g, None, None, np.asarray(gridpoints))
 

@@ -3,7 +3,7 @@
 Scene (`build_scene`), in the earth frame O of `models.seakeeping` (origin in the still water plane at
 the mean position of G, x forward, y to port, z up), all of it played as one meshcat `Animation`:
 
-* the sea: the wave elevation of the plan's seeded realisation (`sea_state`: the same JONSWAP
+* the sea: the wave elevation of the plan's seeded record (`sea_state`: the same JONSWAP
   components as `planner.lift.sea_motion`, hence as the plan's `base_motion`) on a grid around the
   hull, zeta(x, y, t) = sum a cos(omega_e t - k (x cos mu + y sin mu) + eps) (Journee & Massie
   eq. 6.9 in the frame moving with the ship). Meshcat cannot stream vertices, so the surface is one
@@ -152,10 +152,9 @@ def vessel_poses(plan, times) -> np.ndarray:
 
 
 def _components(plan):
-    """The wave components of the plan's seeded realisation (the same call as `planner.lift.sea_motion`
-    makes through `base_motion_for_sea_state`), or None for a calm plan."""
-    from liftplan.models.seakeeping.response import wave_components
-    from liftplan.models.seakeeping.spectra import jonswap
+    """The wave components of the plan's seeded record (`models.seakeeping.record.wave_field`, the same
+    field whose window is the plan's `base_motion`), or None for a calm plan."""
+    from liftplan.models.seakeeping.record import record_period, wave_field
 
     sea = _sea_state(plan)
     if not sea:
@@ -165,12 +164,15 @@ def _components(plan):
         gamma, heading = float(sea.get("gamma", 3.3)), float(sea.get("heading_deg", 180.0))
         speed, seed = float(sea.get("speed_m_s", 0.0)), int(sea.get("seed", 0))
         start = float(sea.get("start_time_s", 0.0))
+        period = float(sea["record_period_s"]) if sea.get("record_period_s") is not None else record_period()
     except (KeyError, TypeError, ValueError) as err:
         raise LiftplanError(f"cannot read the sea state ({err})", file=plan.path, key="sea_state",
-                            valid="hs_m, tp_s, gamma, heading_deg, speed_m_s, seed, start_time_s") from None
-    duration = start + float(plan.t[-1]) + 10.0   # as planner.lift.sea_motion
-    comps = wave_components(jonswap(hs, tp, gamma), heading, duration, 0.05, seed, 300, speed)
-    return comps, start
+                            valid="hs_m, tp_s, gamma, heading_deg, speed_m_s, seed, start_time_s, record_period_s") \
+            from None
+    if not (math.isfinite(period) and 0 < period <= 6 * 3600.0 + 1.0):
+        raise LiftplanError(f"record_period_s = {period}", file=plan.path, key="sea_state.record_period_s",
+                            valid="0 < record_period_s <= 21600")
+    return wave_field(hs, tp, gamma, heading, speed, seed, record_period(period)).components, start
 
 
 def sea_surface(plan, key_times, grid=SEA_GRID, extent=None):

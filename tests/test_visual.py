@@ -92,19 +92,18 @@ def test_animation_tracks(exported, plan):
 def test_sea_surface_is_the_plans_realisation(plan):
     """The surface's elevation at G is the seeded realisation's wave at G (the same components as the
     plan's base motion), and travels with the waves elsewhere."""
-    from liftplan.models.seakeeping.response import realise
-    from liftplan.models.seakeeping.spectra import jonswap
+    from liftplan.models.seakeeping.record import sea_record
 
     sea = plan.raw["sea_state"]
     times = np.arange(0, 60) * 0.1
     verts, normals, faces = visual.sea_surface(plan, times, grid=(5, 5), extent=(40.0, 40.0))
     centre = 12                                                   # the middle vertex of a 5 x 5 grid: (0, 0)
     assert np.allclose(verts[0, centre, :2], 0.0)
-    duration = sea["start_time_s"] + plan.t[-1] + 10.0
-    r = realise(jonswap(sea["hs_m"], sea["tp_s"], sea["gamma"]), None, sea["heading_deg"], duration, 0.05,
-                sea["seed"], 300, speed=sea["speed_m_s"])
+    # the record's FFT-synthesised elevation at G on its own samples (the surface sums the cosines directly)
+    r = sea_record(sea["hs_m"], sea["tp_s"], sea["gamma"], sea["heading_deg"], sea["speed_m_s"], sea["pedestal_m"],
+                   sea["seed"], sea["vessel"], sea["record_period_s"])
     idx = np.rint((times + sea["start_time_s"]) / 0.05).astype(int)
-    np.testing.assert_allclose(verts[:, centre, 2], r.elevation[idx], atol=1e-9)
+    np.testing.assert_allclose(verts[:, centre, 2], r.samples[idx, 0], atol=1e-9)
     assert np.ptp(verts[:, :, 2]) > 0.3                          # Hs 2 m
     assert np.allclose(np.linalg.norm(normals, axis=2), 1.0) and faces.shape == (2 * 4 * 4, 3)
 

@@ -5,8 +5,8 @@ Entry points (SI in, SI out):
 * `sea_report(hs, tp, gamma, heading_deg, speed, pedestal, vessel)` -> dict, `format_sea_report(d)` -> str;
 * `base_motion_for_sea_state(hs, tp, gamma, heading_deg, speed, pedestal, duration, dt, seed, vessel)`
   -> `models.basemotion.BaseMotion` of the crane base frame;
-* `design_envelope(hs, tp, gamma, heading_deg, speed, pedestal, duration, vessel)` -> `MotionEnvelope`,
-  the most probable maxima over an exposure for planners.
+* `design_envelope(hs, tp, gamma, heading_deg, speed, pedestal, duration, vessel, probability)` ->
+  `MotionEnvelope`, the extremes over an exposure at a stated non-exceedance probability, for planners.
 
 ``vessel``: None or "default" (the analytic default barge, `vessel.default_barge`), "default-bem" (the
 shipped Capytaine table of the same barge), a `BoxBarge`, a `RAOTable`, or the path of a RAO table
@@ -158,16 +158,18 @@ def base_motion_for_sea_state(hs: float, tp: float, gamma: float = 3.3, heading_
 
 @dataclass(frozen=True)
 class MotionEnvelope:
-    """Most probable maximum amplitudes at the crane base over an exposure, in base axes (x fwd, y port,
-    z up), from the significant amplitudes of a narrow-banded Gaussian (Rayleigh-distributed)
-    response: x_max = (x_1/3 / 2) sqrt(2 ln N), N = duration / T2 cycles of that response.
+    """Extremes of the crane base motion over an exposure, in base axes (x fwd, y port, z up), each at a
+    stated non-exceedance probability (`extreme_value`): together, the envelope's `box` channels stay
+    within their extremes over the whole exposure with probability at least ``probability`` (each at
+    ``channel_probability`` = 1 - (1 - probability) / len(box), the union bound).
 
     ``linear_acceleration`` (3,) m/s^2 of the pedestal point (kinematic), ``specific_force`` (3,)
     m/s^2 the dynamic part of what a body fixed to the base feels (acceleration minus gravity, the
     tilt's gravity component included: x: a_x - g theta, y: a_y + g phi, z: a_z), ``angular_acceleration``
     (3,) rad/s^2, ``angular_velocity`` (3,) rad/s; ``roll``, ``pitch`` rad; ``tilt`` rad the bound
-    sqrt(roll^2 + pitch^2); ``vertical_displacement`` m, ``vertical_velocity`` m/s; ``cycles`` the N
-    used for the vertical acceleration; ``significant`` the 2 sqrt(m0) values behind each figure."""
+    sqrt(roll^2 + pitch^2); ``vertical_displacement`` m, ``vertical_velocity`` m/s; ``cycles`` the
+    exposure over the vertical acceleration's T2; ``significant`` the 2 sqrt(m0) values and ``t2`` the
+    zero-up-crossing periods (eq. 6.84) behind each figure."""
 
     duration_s: float
     linear_acceleration: np.ndarray
@@ -181,9 +183,46 @@ class MotionEnvelope:
     vertical_velocity: float
     cycles: float
     significant: dict
+    probability: float = 0.99
+    channel_probability: float = 0.99
+    t2: dict = dataclasses.field(default_factory=dict)
+    box: tuple = ()
 
     def to_dict(self) -> dict:
-        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in dataclasses.asdict(self).items()}
+        return {k: (v.tolist() if isinstance(v, np.ndarray) else (list(v) if isinstance(v, tuple) else v))
+                for k, v in dataclasses.asdict(self).items()}
+
+
+# the channels the planners' box is made of (toppra: specific force, angular acceleration and velocity;
+# roll and pitch for the second-order drop of the vertical gravity component)
+BOX_CHANNELS = ("fx", "fy", "fz", "alpha_x", "alpha_y", "alpha_z", "wx", "wy", "wz", "roll", "pitch")
+
+
+def exceedance_probability(x, sigma, t2, exposure: float):
+    """Upper bound on P(max over [0, T] of |x(t)| > X) for a zero-mean Gaussian response of standard deviation
+    sigma = sqrt(m0): 2 Phi_c(X / sigma) + 2 (T / T2) exp(-X^2 / (2 m0)), the start of the window (Gaussian)
+    and the expected number of crossings of +-X, T / T2 of each sign with a zero-up-crossing period T2
+    (eq. 6.84) and the Rayleigh tail exp(-X^2 / 2 m0) of the peaks (Journee & Massie 6.3.7); the Rayleigh
+    distribution of N = T / T2 peaks, 1 - (1 - exp(-X^2/2 m0))^N, has the same leading term."""
+    from scipy.special import erfc
+
+    u = np.asarray(x, dtype=float) / np.asarray(sigma, dtype=float)
+    return erfc(u / np.sqrt(2.0)) + 2.0 * (exposure / np.asarray(t2, dtype=float)) * np.exp(-0.5 * u ** 2)
+
+
+def extreme_value(significant: float, t2: float, exposure: float, probability: float) -> float:
+    """The level X that |x(t)| stays below over an exposure T with at least the given probability
+    (`exceedance_probability` solved for X; scipy's brentq), from its significant amplitude 2 sqrt(m0)
+    (eq. 6.82) and zero-up-crossing period T2."""
+    from scipy.optimize import brentq
+
+    sigma = float(significant) / 2.0
+    if not sigma > 0:
+        return 0.0
+    q = 1.0 - float(probability)
+    t2 = float(t2) if np.isfinite(t2) and t2 > 0 else float(exposure)
+    return sigma * brentq(lambda u: float(exceedance_probability(u, 1.0, t2, exposure)) - q, 0.0, 40.0,
+                          xtol=1e-12, rtol=1e-12)
 
 
 def most_probable_maximum(significant, t2, duration: float):
@@ -193,12 +232,18 @@ def most_probable_maximum(significant, t2, duration: float):
     return np.asarray(significant, dtype=float) / 2.0 * np.sqrt(2.0 * np.log(n))
 
 
-def design_envelope(hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 180.0, speed: float = 0.0,
-                    pedestal=(0.0, 0.0, 0.0), duration: float = 3 * 3600.0, vessel=None,
-                    g: float = GRAVITY) -> MotionEnvelope:
-    """Design envelope of the crane base motion for a sea state and an exposure ``duration`` (s)."""
-    if not np.isfinite(duration) or duration <= 0:
-        raise LiftplanError(f"duration = {duration} must be positive", key="duration")
+def check_probability(probability: float, source: str | None = None, key: str = "probability") -> float:
+    """A non-exceedance probability within 0.5 .. 0.999999."""
+    if isinstance(probability, bool) or not isinstance(probability, (int, float)) or \
+            not (0.5 <= float(probability) <= 0.999999):
+        raise LiftplanError(f"probability {probability!r}", file=source, key=key, valid="0.5 .. 0.999999")
+    return float(probability)
+
+
+def envelope_channels(hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 180.0, speed: float = 0.0,
+                      pedestal=(0.0, 0.0, 0.0), vessel=None, g: float = GRAVITY) -> tuple[dict, dict]:
+    """Significant amplitudes 2 sqrt(m0) and zero-up-crossing periods T2 (eqs. 6.80-6.84) of every channel
+    of the crane base motion (to first order, eqs. 6.11, 6.14)."""
     pedestal = _check_point(pedestal)
     spectrum = _sea(hs, tp, gamma)
     v = resolve_vessel(vessel, speed, heading_deg, spectrum.omega[-1])
@@ -222,9 +267,22 @@ def design_envelope(hs: float, tp: float, gamma: float = 3.3, heading_deg: float
         p = np.abs(h) ** 2 * spectrum.density
         m0 = _trapezoid(p, omega)
         m2 = _trapezoid(p * wabs ** 2, omega)
-        sig[name] = 2.0 * np.sqrt(m0)
-        t2[name] = 2.0 * np.pi * np.sqrt(m0 / m2) if m2 > 0 else duration
-    mx = {k: float(most_probable_maximum(sig[k], t2[k], duration)) for k in channels}
+        sig[name] = float(2.0 * np.sqrt(m0))
+        t2[name] = float(2.0 * np.pi * np.sqrt(m0 / m2)) if m2 > 0 else float("inf")
+    return sig, t2
+
+
+def design_envelope(hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 180.0, speed: float = 0.0,
+                    pedestal=(0.0, 0.0, 0.0), duration: float = 3 * 3600.0, vessel=None,
+                    g: float = GRAVITY, probability: float = 0.99) -> MotionEnvelope:
+    """Design envelope of the crane base motion for a sea state, an exposure ``duration`` (s) and a
+    non-exceedance probability of the whole box (`MotionEnvelope`)."""
+    if not np.isfinite(duration) or duration <= 0:
+        raise LiftplanError(f"duration = {duration} must be positive", key="duration")
+    probability = check_probability(probability)
+    sig, t2 = envelope_channels(hs, tp, gamma, heading_deg, speed, pedestal, vessel, g)
+    per_channel = 1.0 - (1.0 - probability) / len(BOX_CHANNELS)
+    mx = {k: extreme_value(sig[k], t2[k], duration, per_channel) for k in sig}
     return MotionEnvelope(
         duration_s=float(duration),
         linear_acceleration=np.array([mx["ax"], mx["ay"], mx["az"]]),
@@ -233,4 +291,5 @@ def design_envelope(hs: float, tp: float, gamma: float = 3.3, heading_deg: float
         angular_velocity=np.array([mx["wx"], mx["wy"], mx["wz"]]),
         roll=mx["roll"], pitch=mx["pitch"], tilt=float(np.hypot(mx["roll"], mx["pitch"])),
         vertical_displacement=mx["z"], vertical_velocity=mx["vz"],
-        cycles=float(duration / t2["az"]), significant={k: float(x) for k, x in sig.items()})
+        cycles=float(duration / t2["az"]), significant=sig, probability=probability,
+        channel_probability=per_channel, t2=t2, box=BOX_CHANNELS)

@@ -27,11 +27,15 @@ class WaveSpectrum:
 
     ``omega`` (N,) rad/s, strictly increasing; ``density`` (N,) m^2 s/rad.
     ``name`` says where it came from ("JONSWAP Hs=3 Tp=10 gamma=3.3", a file name).
+    ``tail``: the exponent p of a high-frequency tail S ~ omega^-p beyond the last sample (5 for
+    Pierson-Moskowitz and JONSWAP), which the moments add in closed form; None for a spectrum known
+    only where it is sampled (a measured one).
     """
 
     omega: np.ndarray
     density: np.ndarray
     name: str = "spectrum"
+    tail: float | None = None
 
     def __post_init__(self):
         omega = np.asarray(self.omega, dtype=float)
@@ -49,8 +53,16 @@ class WaveSpectrum:
         object.__setattr__(self, "density", density)
 
     def moment(self, n: int) -> float:
-        """Spectral moment m_n = int S(omega) omega^n d omega (Journee & Massie eq. 6.81)."""
-        return float(_trapezoid(self.density * self.omega ** n, self.omega))
+        """Spectral moment m_n = int_0^inf S(omega) omega^n d omega (Journee & Massie eq. 6.81): the sampled
+        axis by the trapezoid rule plus, with a ``tail`` S(w_N) (w / w_N)^-p beyond the last sample w_N,
+        its closed form S(w_N) w_N^(n+1) / (p - n - 1); infinite when n >= p - 1 (m4 of an omega^-5 sea)."""
+        sampled = float(_trapezoid(self.density * self.omega ** n, self.omega))
+        if self.tail is None:
+            return sampled
+        if n >= self.tail - 1:
+            return float("inf")
+        w, s = float(self.omega[-1]), float(self.density[-1])
+        return sampled + s * w ** (n + 1) / (self.tail - n - 1)
 
     @property
     def m0(self) -> float:
@@ -93,7 +105,8 @@ class WaveSpectrum:
     def resampled(self, omega) -> "WaveSpectrum":
         """The density interpolated linearly onto another axis (zero outside this one)."""
         omega = np.asarray(omega, dtype=float)
-        return WaveSpectrum(omega, np.interp(omega, self.omega, self.density, left=0.0, right=0.0), name=self.name)
+        return WaveSpectrum(omega, np.interp(omega, self.omega, self.density, left=0.0, right=0.0), name=self.name,
+                            tail=self.tail if omega[-1] <= self.omega[-1] else None)
 
     def __call__(self, omega) -> np.ndarray:
         return np.interp(np.asarray(omega, dtype=float), self.omega, self.density, left=0.0, right=0.0)
@@ -104,6 +117,16 @@ def _check_sea_state(hs: float, tp: float, source: str) -> None:
         if not np.isfinite(value) or value <= 0:
             raise LiftplanError(f"{key} = {value} must be a positive finite number", file=source, key=key,
                                 valid=f"{key} > 0" + (" m" if key == "hs" else " s"))
+
+
+# PM and JONSWAP fall off as omega^-5 (exp(-5/4 (wp/w)^4) -> 1, gamma^r -> 1): beyond 8 wp the remaining
+# factor differs from 1 by < 3e-4, so the closed-form tail carries m0..m2 to well within 1e-4
+_TAIL = 5.0
+
+
+def _tail(omega, tp: float):
+    """The omega^-5 tail when the axis reaches 4 wp (there the shape is within 0.5 % of it), else None."""
+    return _TAIL if float(np.asarray(omega)[-1]) >= 4.0 * 2.0 * np.pi / tp else None
 
 
 def default_omega(tp: float, n: int = 400) -> np.ndarray:
@@ -128,7 +151,7 @@ def pierson_moskowitz(hs: float, tp: float, omega=None) -> WaveSpectrum:
     _check_sea_state(hs, tp, "pierson_moskowitz")
     omega = default_omega(tp) if omega is None else np.asarray(omega, dtype=float)
     return WaveSpectrum(omega, hs ** 2 * pierson_moskowitz_shape(omega, tp),
-                        name=f"Pierson-Moskowitz Hs={hs:g} m Tp={tp:g} s")
+                        name=f"Pierson-Moskowitz Hs={hs:g} m Tp={tp:g} s", tail=_tail(omega, tp))
 
 
 def _jonswap_shape(omega, tp: float, gamma: float) -> np.ndarray:
@@ -171,7 +194,7 @@ def jonswap(hs: float, tp: float, gamma: float = 3.3, omega=None) -> WaveSpectru
     omega = default_omega(tp) if omega is None else np.asarray(omega, dtype=float)
     scale = (hs ** 2 / 16.0) / _jonswap_normalisation(float(gamma))
     return WaveSpectrum(omega, scale * _jonswap_shape(omega, tp, gamma),
-                        name=f"JONSWAP Hs={hs:g} m Tp={tp:g} s gamma={gamma:g}")
+                        name=f"JONSWAP Hs={hs:g} m Tp={tp:g} s gamma={gamma:g}", tail=_tail(omega, tp))
 
 
 @functools.lru_cache(maxsize=1)
