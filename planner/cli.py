@@ -343,6 +343,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--end-factor", type=float, default=None,
                    help="rod buckling length / pin-to-pin length for every cylinder (default: the crane file's)")
     p.add_argument("--safety-factor", type=float, default=None, help="rod buckling safety factor (default 3.5)")
+    p.add_argument("--monte-carlo", type=int, default=None, metavar="N",
+                   help="replay the plan in N windows of other seeds of its sea state (1..10000): the fraction "
+                        "in which a limit is exceeded, against the plan's stated probability")
+    p.add_argument("--seed", type=int, default=0, help="--monte-carlo: seed of the windows' seeds and start times")
     # size: the logic is in planner/loads.py
     p = parsers["size"]
     p.add_argument("--crane", default=None, help="crane parameter file (.toml); default: the built-in crane")

@@ -440,8 +440,9 @@ def pose_to_pose(q0, q1, duration: float, samples: int = 201):
 # ----------------------------------------------------------------------------------------------
 
 def run_check(args) -> int:
-    """`liftplan check PLAN.json [--json] [--daf X] [--load-factor X] [--end-factor X] [--safety-factor X]`:
-    0 when every limit holds, 1 when one is exceeded (LiftplanError -> 2 in the CLI)."""
+    """`liftplan check PLAN.json [--json] [--daf X] [--load-factor X] [--end-factor X] [--safety-factor X]
+    [--monte-carlo N [--seed S]]`: 0 when every limit holds (with --monte-carlo: when the exceeded fraction
+    is within the plan's stated probability, `planner.montecarlo`), 1 when not (LiftplanError -> 2)."""
     buckling = None
     if args.end_factor is not None or args.safety_factor is not None:
         plan_crane = read_plan(args.plan).crane
@@ -449,6 +450,10 @@ def run_check(args) -> int:
         buckling = {n: Buckling(end_factor=args.end_factor if args.end_factor is not None else b.end_factor,
                                 safety_factor=args.safety_factor if args.safety_factor is not None else b.safety_factor)
                     for n, b in own.items()}
+    if getattr(args, "monte_carlo", None) is not None:
+        from .montecarlo import run_monte_carlo
+
+        return run_monte_carlo(args, daf=args.daf, load_factor=args.load_factor, buckling=buckling)
     report = check_plan(args.plan, daf=args.daf, load_factor=args.load_factor, buckling=buckling)
     if args.json:
         print(json.dumps(report.to_dict(), indent=2))

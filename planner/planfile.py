@@ -63,6 +63,16 @@ def report_markdown(doc: dict, report, title: str = "Lift plan") -> str:
         lines.append(f"- sea: Hs {sea['hs_m']:g} m, Tp {sea['tp_s']:g} s, gamma {sea['gamma']:g}, "
                      f"wave direction {sea['heading_deg']:g} deg, pedestal {sea['pedestal_m']} m from G, "
                      f"realisation seed {sea['seed']} from t = {sea['start_time_s']:g} s")
+        env = sea.get("envelope")
+        if env:
+            fmt = lambda v: ", ".join(f"{x:.4g}" for x in v)   # noqa: E731
+            lines.append(f"- planned against the sea's envelope: it holds over an exposure of "
+                         f"{sea['exposure_s']:.1f} s ({sea.get('exposure_from', 'lift file')}) with probability "
+                         f"{sea['probability']:g}; specific force +- [{fmt(env['specific_force_m_s2'])}] m/s^2, "
+                         f"angular acceleration +- [{fmt(env['angular_acceleration_rad_s2'])}] rad/s^2, "
+                         f"angular velocity +- [{fmt(env['angular_velocity_rad_s'])}] rad/s (base axes x, y, z)")
+        elif "planned_against" in sea:
+            lines.append(f"- planned against {sea['planned_against']}")
     else:
         lines.append("- sea: calm (fixed level base)")
     shares = limit_shares(doc["limits_active"])
