@@ -5,7 +5,8 @@ deck: first a point-to-point move from pick-up to transport, then hold the load 
     python examples/online_deck_compensation.py --quick    # 6 s, 20 ms cycles (for the tests)
 
 The crane stands on the default barge in a moderate sea; the landing spot is a point on a second vessel's
-deck (here: the default barge in beam seas, its own seeded realisation), both in the same earth frame.
+deck (here: another default barge 25 m to starboard), both in one wave field (the same seeded record's
+components, each vessel its own position and RAOs).
 """
 from __future__ import annotations
 
@@ -13,9 +14,11 @@ import argparse
 
 import numpy as np
 
+import math
+
+from liftplan.models.seakeeping.record import sea_record
 from liftplan.planner.lift import read_lift, sea_motion
 from liftplan.planner.online import OnlineGenerator, compensate_deck_motion
-from liftplan.models.seakeeping.report import base_motion_for_sea_state
 
 
 def main(argv=None) -> None:
@@ -36,12 +39,14 @@ def main(argv=None) -> None:
           f"{arrays['t'][-1]:.2f} s ({len(arrays['t'])} cycles of {1e3 * cycle:.0f} ms)")
 
     sea = lift.sea
-    spot = base_motion_for_sea_state(sea.hs, sea.tp, sea.gamma, 90.0, 0.0, (0.0, 30.0, 3.0),
-                                     duration=hold + 5.0, dt=0.05, seed=7)
+    times = np.arange(0.0, hold + 5.0, 0.05)
+    crane_base = sea_motion(lift, times)                 # the crane's vessel, its record's window
+    # the supply vessel in the same wave field: same sea and seed, its G 25 m to starboard, a spot 3 m above it
+    spot = sea_record(sea.hs, sea.tp, sea.gamma, math.degrees(sea.heading), sea.speed, (0.0, 0.0, 3.0), sea.seed,
+                      sea.vessel, sea.record_period, position=(20.0, -25.0)).window(sea.start_time, times)
     q0 = lift.pickup                                     # boom out over the other deck
-    crane_base = base_motion_for_sea_state(sea.hs, sea.tp, sea.gamma, np.degrees(sea.heading), 0.0, sea.pedestal,
-                                           duration=hold + 5.0, dt=0.05, seed=sea.seed)
-    result = compensate_deck_motion(crane, q0, crane_base, spot, clearance=2.0, duration=hold, cycle=cycle)
+    result = compensate_deck_motion(crane, q0, crane_base, spot, clearance=2.0, duration=hold, cycle=cycle,
+                                    settle_time=hold / 2)
     print(f"load above the landing spot over {hold:.0f} s: significant relative heave (4 sigma) "
           f"{result.significant_uncompensated:.2f} m with the crane still, "
           f"{result.significant_compensated:.2f} m compensated by alpha and phi")

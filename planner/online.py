@@ -15,9 +15,11 @@ Every control cycle (`OnlineGenerator.step`):
    them zero in general, to the target, one cycle of it taken.
 
 Deck-motion compensation (`compensate_deck_motion`): the target is the load point C held at a
-clearance above a moving landing spot (a supply vessel's deck with its own seakeeping realisation);
+clearance above a moving landing spot (a supply vessel's deck in the same wave field as the crane's
+vessel: `models.seakeeping.record.sea_record` with the same sea and seed at its own position, eq. 6.8);
 each cycle the joint target is the current configuration plus the least-squares joint step that puts
-C at the spot's height in the earth frame, with the spot's vertical velocity fed forward.
+C at the spot's height plus the clearance in the earth frame, with the spot's vertical velocity fed
+forward. The crane first brings the load to that height, then holds it there.
 """
 from __future__ import annotations
 
@@ -212,15 +214,26 @@ class CompensationResult:
     relative_compensated: np.ndarray       # z_C - z_spot - clearance, m, with compensation
     relative_uncompensated: np.ndarray     # the same with the crane held still
     q: np.ndarray
+    settle_time: float = 0.0               # s from the start before the statistics count (reaching station)
+
+    @property
+    def held(self) -> np.ndarray:
+        """The samples after the load reached its station (t >= t[0] + settle_time)."""
+        return self.t >= self.t[0] + self.settle_time - 1e-9
 
     @property
     def significant_compensated(self) -> float:
-        """Significant double amplitude 4 sigma of the residual relative vertical motion (m)."""
-        return 4.0 * float(np.std(self.relative_compensated))
+        """Significant double amplitude 4 sigma of the residual relative vertical motion (m), once on station."""
+        return 4.0 * float(np.std(self.relative_compensated[self.held]))
 
     @property
     def significant_uncompensated(self) -> float:
-        return 4.0 * float(np.std(self.relative_uncompensated))
+        return 4.0 * float(np.std(self.relative_uncompensated[self.held]))
+
+    @property
+    def mean_clearance_error(self) -> float:
+        """Mean of z_C - z_spot - clearance once on station (m): zero when the clearance is kept."""
+        return float(np.mean(self.relative_compensated[self.held]))
 
 
 def _load_height(crane: Crane, data, q, state: BaseState) -> float:
@@ -230,13 +243,21 @@ def _load_height(crane: Crane, data, q, state: BaseState) -> float:
 
 def compensate_deck_motion(crane: Crane, q0, crane_base: BaseMotion, spot: BaseMotion, clearance: float = 2.0,
                            duration: float = 60.0, cycle: float = 0.02, joints=("alpha", "phi"),
-                           **generator_options) -> CompensationResult:
+                           settle_time: float = 10.0, **generator_options) -> CompensationResult:
     """Hold the load at `clearance` above a moving landing spot (the origin of `spot`, e.g. a point on a
-    supply vessel's deck) while the crane's own base moves as `crane_base`; both in the same earth frame.
+    supply vessel's deck) while the crane's own base moves as `crane_base`; both in the same earth frame
+    (two windows of one wave field, `models.seakeeping.record.sea_record`).
 
     Each cycle: the height error e = z_spot + clearance - z_C (earth frame) and the spot's vertical
     velocity give a joint target q + J_z^+ e and target velocity J_z^+ (w_spot - w_C|q' = 0) over the
-    compensating joints (least squares on the vertical row of C's Jacobian in earth axes)."""
+    compensating joints (least squares on the vertical row of C's Jacobian in earth axes). The statistics
+    of the result count from `settle_time` on, when the load has reached the clearance."""
+    for key, value in (("clearance", clearance), ("duration", duration), ("settle_time", settle_time)):
+        if not (math.isfinite(value) and value >= 0):
+            raise LiftplanError(f"{key} = {value}", key=key, valid=">= 0 m (clearance) or s")
+    if settle_time >= duration:
+        raise LiftplanError(f"settle_time {settle_time} s leaves nothing of {duration} s", key="settle_time",
+                            valid="< duration")
     idx = [crane.joint_names.index(j) for j in joints]
     gen = OnlineGenerator(crane, cycle, axes=idx, **generator_options)
     data = crane.make_data()
@@ -245,11 +266,9 @@ def compensate_deck_motion(crane: Crane, q0, crane_base: BaseMotion, spot: BaseM
     q, v, a = np.asarray(q0, float), np.zeros(crane.nq), np.zeros(crane.nq)
     fid = crane.frames["C"]
     rel, rel_still, qs = [], [], []
-    s0 = crane_base.at(t[0])
-    offset = _load_height(crane, data, q, s0) - (spot.at(t[0]).position[2] + clearance)
     for k, tk in enumerate(t):
         base, target = crane_base.at(tk), spot.at(tk)
-        z_goal = target.position[2] + clearance + offset     # start on station: hold the initial offset
+        z_goal = target.position[2] + clearance
         # vertical row of C's Jacobian in earth axes, over the compensating joints
         pin.computeJointJacobians(crane.model, data.pin, q)
         pin.updateFramePlacements(crane.model, data.pin)
@@ -268,8 +287,7 @@ def compensate_deck_motion(crane: Crane, q0, crane_base: BaseMotion, spot: BaseM
         goal_velocity = np.zeros(crane.nq)
         goal_velocity[idx] = pinv * (vz_spot - vz_still)
         q, v, a, _, _ = gen.step(q, v, a, goal, goal_velocity, base=base)
-        rel.append(_load_height(crane, data, q, base) - (target.position[2] + clearance + offset))
-        rel_still.append(_load_height(crane, data, np.asarray(q0, float), base)
-                         - (target.position[2] + clearance + offset))
+        rel.append(_load_height(crane, data, q, base) - z_goal)
+        rel_still.append(_load_height(crane, data, np.asarray(q0, float), base) - z_goal)
         qs.append(q)
-    return CompensationResult(t, np.array(rel), np.array(rel_still), np.array(qs))
+    return CompensationResult(t, np.array(rel), np.array(rel_still), np.array(qs), float(settle_time))

@@ -4,9 +4,9 @@ from it.
 A record is defined by the sea state (JONSWAP Hs, Tp, gamma, wave direction mu, speed), the vessel,
 the pedestal and the seed alone; never by the lift that uses it. Its wave components (Journee & Massie
 6.3.6, eq. 6.78: random phases, amplitudes sqrt(2 S d omega)) lie on the frequency bins 2 pi / P of a
-record period P of at least `MIN_RECORD_PERIOD` (30 min, or the exposure when that is longer), so the
-spacing (3.5e-3 rad/s at 30 min) moves no component by more than a few per cent of the spectral peak's
-width, and the record repeats exactly after P. It is synthesised once by FFT (`response.synthesise`) at
+record period P of at least `MIN_RECORD_PERIOD` (30 min, or the exposure when that is longer), one
+per bin: at zero speed no component is moved at all (with speed, by at most half a bin, 1.7e-3 rad/s
+at 30 min, a few per cent of the spectral peak's width), and the record repeats exactly after P. It is synthesised once by FFT (`response.synthesise`) at
 `RECORD_DT` and cached; `SeaRecord.window(t0, times)` is the base motion at t0 + times, by linear
 interpolation of the cached samples (periodic in P): every consumer (toppra's check, the OCP, `check`,
 `compare`, sizing, online motion, plan.html) calls it, so the same (sea, seed, start time) gives the
@@ -29,8 +29,8 @@ from ..basemotion import BaseMotion
 from ..errors import LiftplanError
 from .rao import wave_number
 from .response import (SeaRealisation, WaveComponents, _check_point, _component_coefficients, _energy_band,
-                       base_motion, synthesise, wave_components)
-from .spectra import default_omega, jonswap
+                       base_motion, snap_to_bins, synthesise)
+from .spectra import jonswap
 
 RECORD_DT = 0.05              # s: 20 Hz, every consumer's sample rate
 MIN_RECORD_PERIOD = 1800.0    # s
@@ -72,20 +72,21 @@ class WaveField:
 @functools.lru_cache(maxsize=8)
 def wave_field(hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 180.0, speed: float = 0.0,
                seed: int = 0, period: float | None = None) -> WaveField:
-    """The seeded components of a JONSWAP sea over a record period (default `record_period()`): the band
-    holding all but 1e-4 of m0 in sub-bands one bin wide, one component each at a random frequency
-    within it (eq. 6.78, `response.wave_components`), its encounter frequency on the nearest bin."""
+    """The seeded components of a JONSWAP sea over a record period P (default `record_period()`): one
+    component on every frequency bin k 2 pi / P of the band holding all but 1e-4 of m0, amplitude
+    sqrt(2 S(omega_k) d omega) and a phase uniform in [0, 2 pi) (eq. 6.78; numpy's PCG64, so the same seed
+    gives the same record bit for bit); with forward speed its encounter frequency (eq. 6.7) moved to the
+    nearest bin (`response.snap_to_bins`, by at most half a bin)."""
     period = record_period() if period is None else float(period)
     n_fft = int(round(period / RECORD_DT))
-    wp = 2.0 * np.pi / tp
-    # the spectrum on an axis 10x finer than a bin, so the sub-band energies are the spectrum's own
-    spectrum = jonswap(hs, tp, gamma, omega=default_omega(tp, n=int(7.8 * wp / (0.1 * 2 * np.pi / period)) + 1))
-    lo, hi = _energy_band(spectrum)
-    n_components = max(1, int(math.ceil((hi - lo) / (2.0 * np.pi / period))))
-    # duration such that wave_components chooses n_fft samples: next_fast_len(n_fft) == n_fft
-    comps = wave_components(spectrum, heading_deg, (n_fft - 1) * RECORD_DT, RECORD_DT, seed, n_components, speed)
-    if comps.n_fft != n_fft:
-        raise AssertionError(f"record of {comps.n_fft} samples, expected {n_fft}")
+    delta = 2.0 * np.pi / (n_fft * RECORD_DT)
+    lo, hi = _energy_band(jonswap(hs, tp, gamma))
+    k = np.arange(max(1, int(math.floor(lo / delta))), int(math.ceil(hi / delta)) + 1)
+    omega = k * delta
+    density = jonswap(hs, tp, gamma, omega=omega).density
+    rng = np.random.default_rng(seed)
+    phase = rng.random(omega.size) * 2.0 * np.pi
+    comps = snap_to_bins(omega, np.sqrt(2.0 * density * delta), phase, heading_deg, speed, n_fft, RECORD_DT, seed)
     return WaveField(comps, float(hs), float(tp), float(gamma), float(heading_deg), float(speed), int(seed),
                      float(period))
 

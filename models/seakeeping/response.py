@@ -191,6 +191,15 @@ def wave_components(spectrum: WaveSpectrum, heading_deg: float, duration: float,
     energy = np.diff(np.interp(edges, fine, cum))
     amplitude = np.sqrt(2.0 * np.maximum(energy, 0.0))
 
+    return snap_to_bins(omega, amplitude, phase, heading_deg, speed, n_fft, dt, seed, g)
+
+
+def snap_to_bins(omega, amplitude, phase, heading_deg: float, speed: float, n_fft: int, dt: float, seed: int,
+                 g: float = GRAVITY) -> WaveComponents:
+    """Components at wave frequencies ``omega`` with their frequency of encounter (deep water, eq. 6.7)
+    moved to the nearest multiple of 2 pi / (n_fft dt) and the wave frequency solved back on the same
+    branch of eq. 6.7, so the pair stays exact (no move at zero speed when omega lies on a bin)."""
+    delta = 2.0 * np.pi / (n_fft * dt)
     c = speed * np.cos(np.deg2rad(heading_deg)) / g  # omega_e = omega - c omega^2
     we = omega - c * omega ** 2
     n = np.rint(we / delta)

@@ -16,8 +16,10 @@ What is modelled and how (each estimate is a documented approximation, not a fit
   so heave -> 1 and roll/pitch -> the wave slope at low frequency;
 * added mass (frequency independent): heave, half the added mass of a flat rectangular plate L x B
   in infinite fluid (the free surface as a plane of antisymmetry, high-frequency limit), with the
-  plate coefficient C_A(L/B) of DNV-RP-C205 table A-2; pitch, the same plate as strips,
-  a55 = a33 L^2 / 12; roll about G, the bottom as a 2-D plate rotating about its centre,
+  plate coefficient C_A(L/B) of DNV-RP-C205 table A-2; pitch, strip theory over the same plate,
+  a55 = int x^2 a33'(x) dx = a33 L^2 / 12, times the ratio of the 3-D reduction factors of rotation and
+  translation (Lewis's J factors; `pitch_end_correction`: the flow escapes round the ends of a pitching
+  plate more than of a heaving one); roll about G, the bottom as a 2-D plate rotating about its centre,
   rho pi B^4 / 256 per metre, plus the two sides moving sideways as the halves of a vertical plate
   of span 2T (rho pi T^2 / 2 per metre, low-frequency rigid-lid limit) at the lever T/2 + zG;
 * diffraction: for heave and pitch the long-wave approximation of the heaving cylinder,
@@ -55,6 +57,33 @@ def plate_added_mass_coefficient(aspect: float) -> float:
     ratios = np.array([1.0, 1.25, 1.5, 1.59, 2.0, 2.5, 3.0, 4.0, 5.0, 6.25, 8.0, 10.0, 1e9])
     ca = np.array([0.579, 0.642, 0.690, 0.704, 0.757, 0.801, 0.830, 0.871, 0.897, 0.917, 0.934, 0.947, 1.0])
     return float(np.interp(max(aspect, 1.0), ratios, ca))
+
+
+def _ellipsoid_coefficients(a: float, b: float, c: float) -> tuple[float, float, float]:
+    """Lamb's alpha0, beta0, gamma0 of an ellipsoid with semi-axes a, b, c (Hydrodynamics section 114):
+    abc int_0^inf d lambda / ((a^2 + lambda) Delta) etc., as Carlson's R_D (scipy.special.elliprd)."""
+    from scipy.special import elliprd
+
+    abc = a * b * c
+    return (2.0 / 3.0 * abc * float(elliprd(b * b, c * c, a * a)), 2.0 / 3.0 * abc * float(elliprd(a * a, c * c, b * b)),
+            2.0 / 3.0 * abc * float(elliprd(a * a, b * b, c * c)))
+
+
+def pitch_end_correction(aspect: float) -> float:
+    """J_rotation / J_translation of a flat elliptic plate of axes ratio ``aspect`` = L / B >= 1: the exact
+    (potential-flow) added inertia over its strip-theory value, rotating about its short axis, divided by
+    the same ratio translating normal to itself. From Lamb's ellipsoid added masses (translation along z,
+    k = gamma0 / (2 - gamma0); rotation about y, (4 pi/15) abc (a^2 - c^2)^2 (gamma0 - alpha0) /
+    (2 (a^2 - c^2) + (a^2 + c^2)(alpha0 - gamma0))) in the thin limit c = 1e-6 a; strip values
+    (4/3) pi a b^2 and (4/15) pi a^3 b^2. A circular plate gives (16/45) / (4 pi / 15) over 2/pi = 2/3."""
+    r = max(float(aspect), 1.0)
+    a, b, c = r, 1.0, 1e-6 * r
+    alpha0, _, gamma0 = _ellipsoid_coefficients(a, b, c)
+    volume = 4.0 / 3.0 * np.pi * a * b * c
+    translation = gamma0 / (2.0 - gamma0) * volume / (4.0 / 3.0 * np.pi * a * b * b)
+    rotation = (4.0 * np.pi / 15.0 * a * b * c * (a * a - c * c) ** 2 * (gamma0 - alpha0)
+                / (2.0 * (a * a - c * c) + (a * a + c * c) * (alpha0 - gamma0))) / (4.0 / 15.0 * np.pi * a ** 3 * b * b)
+    return rotation / translation
 
 
 def equivalent_linear_damping(b1: float, b2: float, b3: float, omega: float, amplitude: float) -> float:
@@ -163,7 +192,7 @@ class BoxBarge:
         L, B, T, rho = self.length, self.beam, self.draft, self.rho
         a, b = min(L, B), max(L, B)
         a33 = 0.5 * plate_added_mass_coefficient(b / a) * rho * np.pi / 4.0 * a ** 2 * b
-        a55 = a33 * L ** 2 / 12.0
+        a55 = a33 * L ** 2 / 12.0 * pitch_end_correction(max(L, B) / min(L, B))
         lever = T / 2.0 + self.zg
         a44 = L * (rho * np.pi * B ** 4 / 256.0 + rho * np.pi * T ** 2 / 2.0 * lever ** 2)
         return np.array([0.0, 0.0, a33, a44, a55, 0.0])
