@@ -23,8 +23,12 @@ def test_report_with_unit_heave_vessel(tmp_path):
     s = jonswap(3.0, 10.0, 3.3)
     assert d["wave"]["hs_from_m0_m"] == pytest.approx(3.0, rel=1e-3)
     assert d["crane_base"]["vertical_displacement_m"] == pytest.approx(1.5, rel=1e-3)
-    assert d["crane_base"]["vertical_velocity_m_s"] == pytest.approx(2 * np.sqrt(s.moment(2)), rel=1e-3)
-    assert d["crane_base"]["vertical_acceleration_m_s2"] == pytest.approx(2 * np.sqrt(s.moment(4)), rel=2e-2)
+    # the response is integrated over the spectrum's axis (0.2 .. 8 wp, inside the table's 6 rad/s); m4 of
+    # an omega^-5 sea is infinite
+    m2, m4 = (np.trapezoid(s.density * s.omega ** n, s.omega) for n in (2, 4))
+    assert d["crane_base"]["vertical_velocity_m_s"] == pytest.approx(2 * np.sqrt(m2), rel=1e-3)
+    assert s.moment(4) == np.inf
+    assert d["crane_base"]["vertical_acceleration_m_s2"] == pytest.approx(2 * np.sqrt(m4), rel=2e-2)
     assert d["natural_periods_s"]["heave"] is None
 
 
@@ -67,17 +71,23 @@ def test_base_motion_for_sea_state():
 
 def test_envelope_against_simulated_maxima():
     """The most probable maximum (Rayleigh, N = duration / T2) against the largest values of 3-hour
-    records: the median of several records' maxima lies near it."""
+    records: the median of several records' maxima lies near it; the envelope at 0.99 lies above every
+    record's maximum."""
     P = (20.0, 5.0, 8.0)
-    env = design_envelope(3.0, 10.0, 3.3, 150.0, 0.0, P, duration=3 * 3600.0)
+    env = design_envelope(3.0, 10.0, 3.3, 150.0, 0.0, P, duration=3 * 3600.0, probability=0.99)
     zmax, rmax = [], []
     for seed in range(5):
         bm = base_motion_for_sea_state(3.0, 10.0, 3.3, 150.0, 0.0, P, 3 * 3600.0, 0.25, seed)
         z = bm.position[:, 2] - bm.position[:, 2].mean()
         zmax.append(np.abs(z).max())
         rmax.append(np.abs(np.arcsin(bm.rotation[:, 2, 1] / np.cos(np.arcsin(-bm.rotation[:, 2, 0])))).max())
-    assert np.median(zmax) == pytest.approx(env.vertical_displacement, rel=0.15)
-    assert np.median(rmax) == pytest.approx(env.roll, rel=0.15)
+    mpm_z = most_probable_maximum(env.significant["z"], env.t2["z"], 3 * 3600.0)
+    mpm_roll = most_probable_maximum(env.significant["roll"], env.t2["roll"], 3 * 3600.0)
+    assert np.median(zmax) == pytest.approx(mpm_z, rel=0.15)
+    assert np.median(rmax) == pytest.approx(mpm_roll, rel=0.15)
+    assert env.vertical_displacement > max(zmax) and env.roll > max(rmax)
     assert env.tilt >= max(env.roll, env.pitch)
     assert env.specific_force[2] == pytest.approx(env.linear_acceleration[2])
     assert most_probable_maximum(2.0, 10.0, 10.0 * np.exp(2.0)) == pytest.approx(2.0)   # sigma sqrt(2 ln N) = 1*2
+    with pytest.raises(LiftplanError, match="probability"):
+        design_envelope(3.0, 10.0, probability=1.0)

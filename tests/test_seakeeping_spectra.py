@@ -47,7 +47,7 @@ def test_pierson_moskowitz_area_and_period_relations():
 def test_hertz_axis_transformation_keeps_energy():
     s = jonswap(3.0, 10.0)
     f, sf = s.in_hertz()
-    assert np.trapezoid(sf, f) == pytest.approx(s.m0, rel=1e-12)
+    assert np.trapezoid(sf, f) == pytest.approx(np.trapezoid(s.density, s.omega), rel=1e-12)   # the sampled part
     back = WaveSpectrum.from_hertz(f, sf)
     assert np.allclose(back.density, s.density) and np.allclose(back.omega, s.omega)
 
@@ -81,3 +81,25 @@ def test_bad_spectrum_arrays():
         WaveSpectrum([0.5, 0.4, 0.6], [1.0, 1.0, 1.0])
     with pytest.raises(LiftplanError, match="NaN"):
         WaveSpectrum([0.4, 0.5, 0.6], [1.0, np.nan, 1.0])
+
+
+@pytest.mark.parametrize("tp", [6.0, 8.0, 12.0])
+def test_mean_periods_to_infinity_on_the_default_axis(tp):
+    """T1 and T2 (eqs. 6.83-6.84) on the default axis (0.2 .. 8 wp) with the omega^-5 tail, against their
+    closed forms: PM m_n = Hs^2/16 wp^n (5/4)^(n/4) Gamma(1 - n/4); JONSWAP by adaptive quadrature to
+    infinity of its definition, within 0.1 %."""
+    from math import gamma as G
+
+    wp = 2 * np.pi / tp
+    pm = pierson_moskowitz(2.0, tp)
+    assert pm.t1 == pytest.approx(2 * np.pi / (wp * (5 / 4) ** 0.25 * G(0.75)), rel=1e-3)
+    assert pm.t2 == pytest.approx(2 * np.pi / (wp * (5 / 4) ** 0.25 * np.sqrt(G(0.5))), rel=1e-3)
+    ref = _jonswap_reference(2.0, tp, 3.3)
+    m = [sum(quad(lambda w: ref(w) * w ** n, a, b, limit=200)[0] for a, b in ((0.05 * wp, wp), (wp, 3 * wp),
+                                                                             (3 * wp, np.inf))) for n in (0, 1, 2)]
+    js = jonswap(2.0, tp, 3.3)
+    assert js.t1 == pytest.approx(2 * np.pi * m[0] / m[1], rel=1e-3)
+    assert js.t2 == pytest.approx(2 * np.pi * np.sqrt(m[0] / m[2]), rel=1e-3)
+    # without the tail the sampled axis alone gives T2 about 1 % long (the old figure)
+    bare = WaveSpectrum(js.omega, js.density)
+    assert bare.t2 > 1.005 * js.t2

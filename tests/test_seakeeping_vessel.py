@@ -70,3 +70,23 @@ def test_bad_barge():
         BoxBarge(kg=12.0)
     with pytest.raises(LiftplanError, match="length"):
         BoxBarge(length=-1.0)
+
+
+def test_natural_periods_against_the_bem_table():
+    """Heave, roll and pitch periods of the analytic barge within 3 % of those Capytaine's BEM gives the same
+    hull (the shipped table's metadata, models/data/default_barge_bem_rao.csv)."""
+    from liftplan.models.seakeeping.bem import load_default_bem_table
+
+    bem = load_default_bem_table().meta
+    ours = default_barge().natural_periods()
+    for dof in ("heave", "roll", "pitch"):
+        assert ours[dof] == pytest.approx(float(bem[f"natural_period_{dof}_s"]), rel=0.03), dof
+
+
+def test_pitch_end_correction_limits():
+    """A circular plate: (16/45 rho a^5) / (4 pi/15 rho a^5) over (8/3 rho a^3) / (4 pi/3 rho a^3) = 2/3
+    (Lamb); a long plate tends to strip theory (1)."""
+    from liftplan.models.seakeeping.vessel import pitch_end_correction
+
+    assert pitch_end_correction(1.0) == pytest.approx((16 / 45) / (4 * np.pi / 15) / (2 / np.pi), rel=1e-5)
+    assert 0.9 < pitch_end_correction(4.44) < pitch_end_correction(10.0) < pitch_end_correction(100.0) < 1.0
