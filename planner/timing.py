@@ -97,6 +97,17 @@ class BaseEnvelope:
         return not any(self.gravity_halfwidth) and not any(self.angular_halfwidth) and \
             not any(self.angular_velocity_halfwidth)
 
+    def excess(self, motion, g: float = STANDARD_GRAVITY) -> np.ndarray:
+        """(9,) the largest |d_k| / h_k of a `BaseMotion` over its samples, d the effective gravity's deviation
+        from level (R^T g minus the base origin's classical acceleration a + w x v, less (0, 0, -g)), the
+        angular acceleration and the angular velocity: all <= 1 where the motion stays in this box."""
+        w, v = motion.velocity[:, 3:], motion.velocity[:, :3]
+        d_gravity = motion.gravity_in_base(g) - (motion.acceleration[:, :3] + np.cross(w, v)) - np.array([0, 0, -g])
+        d = np.hstack([d_gravity, motion.acceleration[:, 3:], w])
+        h = np.concatenate([self.gravity_halfwidth, self.angular_halfwidth, self.angular_velocity_halfwidth])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(h > 0, np.max(np.abs(d), axis=0) / np.where(h > 0, h, 1.0), np.inf)
+
     def to_dict(self) -> dict:
         """Half-widths as plan.json states them (SI, base axes)."""
         return {"specific_force_m_s2": list(self.gravity_halfwidth),

@@ -71,24 +71,40 @@ def test_free_path_is_faster_and_holds_every_limit(calm, calm_toppra, calm_ocp):
     assert np.allclose(result.v[[0, -1]], 0)
 
 
-def test_with_the_vessel_moving(lift):
-    """The design sea: toppra plans against the envelope; the OCP knows the realised motion, is faster,
-    and its plan holds under that motion."""
-    crane = lift.crane
-    from liftplan.planner.lift import plan_lift_toppra
+def test_with_the_vessel_moving_one_sea_for_both_planners(lift, tmp_path):
+    """The design sea: toppra plans against the envelope; the OCP knows the realised motion, is faster, and
+    its plan holds under that motion. Both plans, and plan.html's vessel, carry the same record's window:
+    bit-identical base motion wherever they are asked for the same time."""
+    from liftplan.planner.lift import plan_lift_ocp, plan_lift_toppra
+    from liftplan.planner.loads import read_plan
+    from liftplan.planner.planfile import write_plan
+    from liftplan.planner.visual import vessel_poses
 
     toppra = plan_lift_toppra(lift)
     assert toppra.ok
-    record_t = np.arange(0.0, 30.0, 0.05)
-    record = sea_motion(lift, record_t)
-    ocp = LiftOCP(crane, lift.pickup, lift.transport, N=100, base=record, start_time=0.0, horizon=20.0)
-    r = toppra.result
-    ocp.warm_start(r.t, r.q, r.v, r.a)
-    result = ocp.solve("time")
+    ocp = plan_lift_ocp(lift, "time", N=100, warm=toppra)
+    result = ocp.result
     assert result.success, (result.status, result.violations)
-    saved = toppra.result.duration - result.duration
-    assert saved > 0, (toppra.result.duration, result.duration)
-    worst = replay_worst(crane, result, lift.load, base_record=record.sample)
+    assert toppra.result.duration - result.duration > 0, (toppra.result.duration, result.duration)
+    plans = {}
+    for name, planned in (("toppra", toppra), ("ocp", ocp)):
+        path = write_plan(tmp_path / f"{name}.json", planned.doc)
+        plans[name] = read_plan(path)
+        t = plans[name].t
+        window = sea_motion(lift, t)
+        for key in ("position", "velocity", "acceleration"):
+            assert np.array_equal(getattr(plans[name].base, key), getattr(window, key)), (name, key)
+    both = toppra.result.duration + np.array([1.0, 2.25, 4.0, 7.3])     # times after both plans end
+    a = sea_motion(lift, np.concatenate([plans["toppra"].t[:3], both]))
+    b = sea_motion(lift, np.concatenate([plans["ocp"].t[:7], both]))
+    assert np.array_equal(a.position[-4:], b.position[-4:]) and np.array_equal(a.rotation[-4:], b.rotation[-4:])
+    # plan.html places the hull from the plan's own base motion: the same window again
+    poses = vessel_poses(plans["ocp"], plans["ocp"].t)
+    p = np.asarray(plans["ocp"].raw["sea_state"]["pedestal_m"])
+    ocp_window = sea_motion(lift, plans["ocp"].t)
+    np.testing.assert_allclose(poses[:, :3, 3] + np.einsum("mij,j->mi", poses[:, :3, :3], p), ocp_window.position,
+                               atol=1e-12)
+    worst = replay_worst(lift.crane, result, lift.load, base_record=lambda t: sea_motion(lift, t))
     assert max(worst.values()) <= 1.001, worst
 
 

@@ -31,26 +31,37 @@ def test_reaches_target_from_a_moving_state_within_every_limit(crane):
     assert max(worst.values()) <= 1.001, worst
 
 
-def test_compensation_lowers_the_relative_motion(crane):
-    from liftplan.models.seakeeping.report import base_motion_for_sea_state
+def test_compensation_keeps_the_clearance_in_one_wave_field(crane):
+    """The supply vessel's deck and the crane's vessel in one wave field (the same seed's components, the
+    deck vessel 40 m down-wave of it): the compensated load keeps the clearance asked for (a clearance 1 m
+    larger puts it 1 m higher) and its relative heave is a fraction of the crane held still."""
+    from liftplan.models.seakeeping.record import sea_record
 
-    # Hs 1.5 m: the relative heave of two vessels already needs most of this crane's 150 l/min
-    own = base_motion_for_sea_state(1.5, 8.0, heading_deg=150.0, pedestal=(20.0, 5.0, 5.0), duration=70.0, dt=0.05,
-                                    seed=1)
-    # the supply vessel: another hull point with its own realisation
-    deck = base_motion_for_sea_state(1.5, 8.0, heading_deg=120.0, pedestal=(-15.0, -4.0, 3.0), duration=70.0,
-                                     dt=0.05, seed=7)
+    sea = dict(hs=1.5, tp=8.0, gamma=3.3, heading_deg=150.0, speed=0.0, seed=1)
+    mu = math.radians(sea["heading_deg"])
+    t = np.arange(0.0, 70.0, 0.05)
+    own = sea_record(**sea, pedestal=(20.0, 5.0, 5.0)).window(30.0, t)
+    deck = sea_record(**sea, pedestal=(0.0, 0.0, 3.0), position=(40 * math.cos(mu), 40 * math.sin(mu))).window(30.0, t)
     q0 = np.array([0.0, D(20), D(40), 1.0, 1.0])   # boom just below level, sections half out
-    result = compensate_deck_motion(crane, q0, own, deck, duration=60.0, cycle=0.02)
+    results = {c: compensate_deck_motion(crane, q0, own, deck, clearance=c, duration=40.0, cycle=0.02, settle_time=10.0)
+               for c in (2.0, 3.0)}
+    result = results[2.0]
     assert result.significant_uncompensated > 0.5           # a real sea: metres of relative heave
     assert result.significant_compensated < 0.3 * result.significant_uncompensated
-    # the uncompensated figure is the two records' relative heave at C, computed independently here
-    t = result.t
-    c = crane.frame_position(crane.make_data(), q0, "C")
-    own_s, deck_s = own.sample(t), deck.sample(t)
-    z_c = np.einsum("nij,j->ni", own_s.rotation, c)[:, 2] + own_s.position[:, 2]
-    relative = z_c - deck_s.position[:, 2]
-    assert math.isclose(4 * np.std(relative), result.significant_uncompensated, rel_tol=1e-9)
+    for c, r in results.items():
+        assert abs(r.mean_clearance_error) < 0.05, (c, r.mean_clearance_error)
+    # the load's height above the spot, computed here from the joint record: clearance + residual
+    data = crane.make_data()
+    held = result.held
+    for c, r in results.items():
+        own_s, deck_s = own.sample(r.t), deck.sample(r.t)
+        z_c = np.array([(R @ crane.frame_position(data, q, "C") + p)[2] for R, p, q in
+                        zip(own_s.rotation, own_s.position, r.q)])
+        gap = z_c - deck_s.position[:, 2]
+        assert np.mean(gap[held]) == pytest.approx(c, abs=0.05)
+        np.testing.assert_allclose(gap - c, r.relative_compensated, atol=1e-9)
+    with pytest.raises(LiftplanError, match="settle_time"):
+        compensate_deck_motion(crane, q0, own, deck, duration=5.0, settle_time=10.0)
 
 
 def test_bad_cycle():

@@ -117,18 +117,6 @@ def test_elevation_of_the_field_is_the_records(record):
     np.testing.assert_allclose(record.field.elevation(t + 0.0), record.samples[:200, 0], atol=1e-9)
 
 
-def _box_excess(window, envelope) -> np.ndarray:
-    """Per channel (9), the largest |d| / h over a window: d the effective gravity's deviation from level
-    (specific force and tilt, base axes), the angular acceleration and velocity of the base."""
-    g = 9.80665
-    w, v = window.velocity[:, 3:], window.velocity[:, :3]
-    a_classical = window.acceleration[:, :3] + np.cross(w, v)
-    d_grav = window.gravity_in_base(g) - a_classical - np.array([0.0, 0.0, -g])
-    d = np.hstack([d_grav, window.acceleration[:, 3:], w])
-    h = np.concatenate([envelope.gravity_halfwidth, envelope.angular_halfwidth, envelope.angular_velocity_halfwidth])
-    return np.max(np.abs(d), axis=0) / h
-
-
 @pytest.mark.parametrize("probability", [0.9])
 def test_envelope_holds_with_the_stated_probability(probability):
     """2000 windows of a 15 s exposure over 10 seeds: the fraction in which any channel of toppra's box leaves
@@ -145,7 +133,7 @@ def test_envelope_holds_with_the_stated_probability(probability):
     for seed in range(100, 100 + seeds):
         rec = sea_record(**SEA, pedestal=PEDESTAL, seed=seed)
         for start in rng.uniform(0.0, rec.period, windows // seeds):
-            excess.append(_box_excess(rec.window(start, t), box))
+            excess.append(box.excess(rec.window(start, t)))
     excess = np.array(excess)
     out = np.any(excess > 1.0, axis=1)
     bound = binom.ppf(0.999, windows, 1 - probability) / windows

@@ -12,7 +12,8 @@ from toppra.constraint import JointAccelerationConstraint, JointVelocityConstrai
 from liftplan.models.dynamics import inverse_dynamics
 from liftplan.models.errors import LiftplanError
 from liftplan.planner.path import synchronous_lift, waypoint_path
-from liftplan.planner.timing import ActuatorForceConstraint, BaseEnvelope, PumpFlowConstraint, plan_time_optimal
+from liftplan.planner.timing import (PLANNING_SHARE, ActuatorForceConstraint, BaseEnvelope, PumpFlowConstraint,
+                                     plan_time_optimal)
 
 D = math.radians
 PICKUP = np.array([0.0, 0.0, D(45), 1.8, 1.8])
@@ -82,21 +83,76 @@ def test_flow_limited_retraction_equals_stroke_volumes_over_pump_flow(crane):
     assert abs(plan.duration / by_hand - 1) < 0.01, (plan.duration, by_hand)
 
 
-def test_sea_envelope_plan_holds_under_the_realised_sea(crane):
-    from liftplan.models.seakeeping.report import base_motion_for_sea_state, design_envelope
+def test_angular_velocity_reserve_bounds_the_exact_torques(crane):
+    """The base turning at any w in its box, the path at the largest s' its speed and pump limits allow:
+    the change of every rod force (Pinocchio RNEA with the base velocity (0, w), minus without) stays within
+    `angular_velocity_reserve`, and at the box's corners reaches it (the bound is tight)."""
+    import itertools
 
-    sea = dict(hs=2.5, tp=8.0, gamma=3.3, heading_deg=150.0, pedestal=(20.0, 5.0, 5.0))
-    envelope = BaseEnvelope.from_design(design_envelope(**sea))
-    path = synchronous_lift(crane, PICKUP, TRANSPORT)
-    plan = plan_time_optimal(crane, path, gridpoints=200, envelope=envelope)
-    calm = plan_time_optimal(crane, path, gridpoints=200)
-    assert plan.feasible and plan.duration >= calm.duration
-    for seed in (1, 2, 3):
-        motion = base_motion_for_sea_state(**sea, duration=plan.duration + 40.0, dt=0.05, seed=seed)
-        t = np.linspace(0, plan.duration, 10 * len(plan.t))
-        base = motion.sample(t + 30.0)
-        usage = replay_usage(crane, t, *plan.sample(t), base=base)
-        assert max(usage.values()) <= 1.001, (seed, usage)
+    from liftplan.models.basemotion import BaseState
+    from liftplan.models.hydraulics import lengths_and_transmissions
+    from liftplan.planner.timing import angular_velocity_reserve, path_speed_bound
+
+    envelope = BaseEnvelope(angular_velocity_halfwidth=(0.012, 0.053, 0.02))
+    seg = synchronous_lift(crane, PICKUP, TRANSPORT).segments[-1]
+    s = np.linspace(0, 1, 25)
+    q, qs = seg.path(s), seg.path(s, 1)
+    _, J = lengths_and_transmissions(crane, q)
+    F = np.zeros((s.size, len(crane.cylinders), crane.nq))
+    for k, cyl in enumerate(crane.cylinders):
+        F[:, k, cyl.joint_index] = 1.0 / J[:, k]
+    reserve = angular_velocity_reserve(crane, envelope, q, qs, F)
+    sdot = path_speed_bound(crane, q, qs)
+    worst = np.zeros_like(reserve)
+    h = np.array(envelope.angular_velocity_halfwidth)
+    for signs in itertools.product((-1.0, 1.0), repeat=3):
+        for i in range(s.size):
+            v, a, w = qs[i] * sdot[i], np.zeros(crane.nq), h * np.array(signs)
+            d = (inverse_dynamics(crane, q[i], v, a, BaseState(velocity=np.r_[0.0, 0.0, 0.0, w]))
+                 - inverse_dynamics(crane, q[i], v, a, BaseState()))
+            worst[i] = np.maximum(worst[i], np.abs(F[i] @ d))
+    assert np.all(worst <= reserve * (1 + 1e-9))
+    assert np.max(worst / reserve) > 0.99
+    # what the issue measured: a few tenths of a per cent of push capacity, more than the planning reserve
+    push = np.array([c.push_capacity for c in crane.cylinders])
+    assert np.max(reserve / push) > 1 - PLANNING_SHARE
+
+
+def test_sea_plan_holds_where_the_realised_sea_stays_in_its_envelope(crane):
+    """The default lift in Hs 2.5 m with 1300 kg (forces bind here and there), planned against the envelope
+    at 0.99: replayed at 10 x toppra's resolution (Pinocchio) in the windows, of 400 in four records, that
+    came closest to the envelope's edge while inside it, with the realised angular velocity: no limit
+    exceeded by more than 0.1 %."""
+    import dataclasses
+
+    from liftplan.planner.lift import plan_lift_toppra, read_lift, sea_envelope
+    from liftplan.models.seakeeping.record import sea_record
+
+    lift = read_lift()
+    lift = dataclasses.replace(lift, crane=lift.crane.with_load(1300.0), load=1300.0,
+                               sea=dataclasses.replace(lift.sea, hs=2.5))
+    planned = plan_lift_toppra(lift)
+    assert planned.result.feasible and planned.ok
+    plan = planned.result
+    sea = planned.doc["sea_state"]
+    assert sea["probability"] == 0.99 and sea["exposure_s"] >= plan.duration
+    envelope = sea_envelope(lift, sea["exposure_s"])
+    assert list(envelope.angular_velocity_halfwidth) == sea["envelope"]["angular_velocity_rad_s"]
+    t = np.linspace(0, plan.duration, 10 * len(plan.t))
+    rng = np.random.default_rng(3)
+    candidates = []
+    for seed in (11, 12, 13, 14):
+        rec = sea_record(sea["hs_m"], sea["tp_s"], sea["gamma"], sea["heading_deg"], 0.0, sea["pedestal_m"], seed)
+        for start in rng.uniform(0, rec.period, 100):
+            window = rec.window(start, t)
+            ratio = float(np.max(envelope.excess(window)))
+            if ratio <= 1.0:
+                candidates.append((ratio, window))
+    assert len(candidates) >= 390
+    candidates.sort(key=lambda c: -c[0])
+    for ratio, window in candidates[:3]:
+        usage = replay_usage(lift.crane.with_load(1300.0), t, *plan.sample(t), base=window)
+        assert max(usage.values()) <= 1.001, (ratio, usage)
 
 
 def test_infeasible_load_names_the_cylinder(crane):
