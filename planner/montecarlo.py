@@ -172,10 +172,10 @@ def monte_carlo(plan, windows: int, seed: int = 0, **options) -> MonteCarloRepor
     return MonteCarloReport(plan.path, probability, seeds, starts, ok, names, util, wt, ws, peaks)
 
 
-def run_monte_carlo(args, **options) -> int:
+def run_monte_carlo(args, plan=None, **options) -> int:
     """The CLI: 0 when the exceeded fraction is within the plan's stated probability (or the plan states
     none and no window exceeds a limit), else 1."""
-    report = monte_carlo(args.plan, args.monte_carlo, args.seed, **options)
+    report = monte_carlo(plan if plan is not None else args.plan, args.monte_carlo, args.seed, **options)
     if args.json:
         print(json.dumps(report.to_dict(), indent=2))
     else:
