@@ -1,0 +1,71 @@
+"""The lift file's [sea] keys of the stated probability: probability, exposure_s, seed, start_time_s
+(property-based: any value is read or refused with a LiftplanError naming the key)."""
+from __future__ import annotations
+
+import math
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from liftplan.models.errors import LiftplanError
+from liftplan.planner.lift import default_lift_file, read_lift
+
+BASE = default_lift_file().read_text()
+
+
+def _toml(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    return str(value)
+
+
+def _lift_with(tmp_path, key, value):
+    text = BASE.replace("seed = 1\n", f"seed = 1\n{key} = {_toml(value)}\n") if key != "seed" else \
+        BASE.replace("seed = 1\n", f"seed = {_toml(value)}\n")
+    path = tmp_path / "lift.toml"
+    path.write_text(text)
+    return path
+
+
+def test_defaults_and_valid_values(tmp_path):
+    sea = read_lift().sea
+    assert sea.probability == 0.99 and sea.exposure is None and sea.record_period >= 1800.0
+    sea = read_lift(_lift_with(tmp_path, "probability", 0.999)).sea
+    assert sea.probability == 0.999
+    sea = read_lift(_lift_with(tmp_path, "exposure_s", 7200.0)).sea
+    assert sea.exposure == 7200.0 and sea.record_period >= 7200.0
+
+
+values = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10 ** 20, 10 ** 20), st.booleans(),
+                   st.text(st.characters(min_codepoint=32, max_codepoint=126), max_size=5))
+
+
+@pytest.mark.parametrize("key", ["probability", "exposure_s", "seed", "start_time_s"])
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(value=values)
+def test_any_value_is_read_or_refused_by_name(tmp_path, key, value):
+    path = _lift_with(tmp_path, key, value)
+    try:
+        lift = read_lift(path)
+    except LiftplanError as err:
+        assert f"sea.{key}" in str(err)
+        return
+    sea = lift.sea
+    got = {"probability": sea.probability, "exposure_s": sea.exposure, "seed": sea.seed,
+           "start_time_s": sea.start_time}[key]
+    assert math.isfinite(got)
+    if key == "probability":
+        assert 0.5 <= got <= 0.999999
+    if key == "exposure_s":
+        assert 0 < got <= 6 * 3600
+    if key == "seed":
+        assert 0 <= got < 2 ** 63

@@ -1,0 +1,75 @@
+"""`liftplan check --monte-carlo`: the default plan's exceeded fraction against its stated probability
+(binomial bound), a calm plan shown to fail in the sea it ignored, reproducibility, bad input."""
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+from scipy.stats import binom
+
+from liftplan.models.errors import LiftplanError
+from liftplan.planner.cli import main
+from liftplan.planner.lift import plan_lift_toppra, read_lift
+from liftplan.planner.montecarlo import MAX_WINDOWS, monte_carlo
+from liftplan.planner.planfile import write_plan
+
+
+@pytest.fixture(scope="module")
+def plans(tmp_path_factory):
+    out = tmp_path_factory.mktemp("mc")
+    lift = read_lift()
+    sea = plan_lift_toppra(lift)
+    calm = plan_lift_toppra(dataclasses.replace(lift, sea=None))
+    # the calm plan's trajectory, said to be for the default sea (planned without any reserve for it)
+    doc = dict(calm.doc)
+    doc["sea_state"] = sea.doc["sea_state"]
+    return {"sea": write_plan(out / "plan.json", sea.doc), "calm_in_sea": write_plan(out / "calm_in_sea.json", doc),
+            "calm": write_plan(out / "calm.json", calm.doc)}
+
+
+def test_default_plan_holds_with_its_stated_probability(plans):
+    """200 windows: the exceeded fraction does not exceed what a binomial of 1 - probability allows
+    (99.9 % one-sided); the report names windows, limits and every cylinder's peak distribution."""
+    report = monte_carlo(plans["sea"], 200, seed=4)
+    p = report.probability
+    assert p == 0.99
+    assert report.exceeded <= binom.ppf(0.999, 200, 1 - p)
+    assert report.within_probability
+    d = report.to_dict()
+    assert d["windows"] == 200 and set(d["peak_utilisation"]) == {"column_cylinder", "boom_cylinder",
+                                                                  "telescope_middle", "telescope_inner"}
+    for entry in d["peak_utilisation"].values():
+        q = entry["quantiles"]
+        assert len(entry["values"]) == 200 and q["0"] <= q["0.5"] <= q["1"] <= 1.0 + 1e-9
+    # the windows differ: other seeds, other start times, so the peaks spread
+    assert np.ptp(d["peak_utilisation"]["column_cylinder"]["values"]) > 0.005
+    assert len(set(report.seeds.tolist())) >= 8 and len(set(report.start_times.tolist())) == 200
+    again = monte_carlo(plans["sea"], 200, seed=4)
+    assert json.dumps(again.to_dict()) == json.dumps(d)
+
+
+def test_a_plan_that_ignores_the_sea_fails(plans, capsys):
+    """The calm plan replayed in the sea it was not planned for: limits exceeded in most windows, named, and
+    the check exits 1."""
+    report = monte_carlo(plans["calm_in_sea"], 40, seed=1)
+    assert report.exceeded_fraction > 0.5 and not report.within_probability
+    failed = report.to_dict()["exceeded_windows"]
+    assert failed and all(f["utilisation"] > 1.0 and 0.0 <= f["fraction_of_lift"] <= 1.0 for f in failed)
+    assert main(["check", str(plans["calm_in_sea"]), "--monte-carlo", "20"]) == 1
+    assert "FAIL" in capsys.readouterr().out
+
+
+def test_cli_json_and_bad_input(plans, capsys):
+    assert main(["check", str(plans["sea"]), "--monte-carlo", "5", "--seed", "9", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["format"] == "liftplan.montecarlo/1" and d["windows"] == 5
+    for bad in (["--monte-carlo", "0"], ["--monte-carlo", str(MAX_WINDOWS + 1)], ["--monte-carlo", "3", "--seed", "-1"]):
+        assert main(["check", str(plans["sea"]), *bad]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("liftplan: error:") and "Traceback" not in err
+    assert main(["check", str(plans["calm"]), "--monte-carlo", "3"]) == 2
+    assert "calm" in capsys.readouterr().err
+    with pytest.raises(LiftplanError):
+        monte_carlo(plans["sea"], True)
