@@ -190,8 +190,31 @@ def bench_sea(repeats: int = 7) -> dict:
     return benchmark.run(repeats=min(repeats, 3))
 
 
+def bench_check(repeats: int = 7) -> dict:
+    """`liftplan check --monte-carlo 100` of the default plan (100 windows of other seeds' records, each
+    checked with the exact dynamics), beside 100 plain checks of the same plan in its own stored window."""
+    import tempfile
+    from pathlib import Path
+
+    from liftplan.planner.lift import plan_lift_toppra, read_lift
+    from liftplan.planner.loads import check_plan, read_plan
+    from liftplan.planner.montecarlo import monte_carlo
+    from liftplan.planner.planfile import write_plan
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = write_plan(Path(folder) / "plan.json", plan_lift_toppra(read_lift()).doc)
+        plan = read_plan(path)
+        reps = max(1, min(repeats, 3))
+        # seeds move with each repeat so every run builds its records afresh, as a user's run does
+        counter = iter(range(10 ** 6))
+        mc = median_time(lambda: monte_carlo(plan, 100, seed=next(counter)), reps)
+        plain = median_time(lambda: [check_plan(plan) for _ in range(100)], reps)
+    return {"check.monte_carlo_100_s": mc, "check.plain_100_s": plain, "check.monte_carlo_over_plain": mc / plain}
+
+
 AREAS: dict[str, Callable[[int], dict]] = {"dynamics": bench_dynamics, "timing": bench_timing, "online": bench_online,
-                                           "loads": bench_loads, "sea": bench_sea, "ocp": bench_ocp}
+                                           "loads": bench_loads, "sea": bench_sea, "ocp": bench_ocp,
+                                           "check": bench_check}
 
 
 def run(areas: list[str] | None = None, repeats: int = 7) -> dict:
@@ -207,5 +230,5 @@ def run(areas: list[str] | None = None, repeats: int = 7) -> dict:
     chosen = [name for name in AREAS if not areas or name in areas]
     for k, name in enumerate(chosen):
         with step(f"bench {k + 1}/{len(chosen)}: {name}", delay=0.0):
-            out.update(fn(repeats))
+            out.update(AREAS[name](repeats))
     return out

@@ -5,7 +5,11 @@
 * ``sea.naive_3h_s``: the same record from the same components, the sum of cosines taken in a plain
   Python loop over components and channels (the baseline);
 * ``sea.realisation_speedup``: their ratio;
-* ``sea.stats_1000_s``: significant pedestal and vessel responses for 1000 JONSWAP sea states.
+* ``sea.stats_1000_s``: significant pedestal and vessel responses for 1000 JONSWAP sea states;
+* ``sea.window_ms``: one 60 s window at 20 Hz of a cached record (`record.SeaRecord.window`, what every
+  consumer asks for), beside ``sea.window_synthesis_ms``: the same 60 s synthesised on its own as a
+  300-component realisation (what each consumer did before one record per sea), and
+  ``sea.record_build_s``: building the 30-minute record once (the cache's first call).
 """
 from __future__ import annotations
 
@@ -54,7 +58,21 @@ def run(repeats: int = 5) -> dict:
         return response_statistics_batch(dens, omega, vessel.rao, 150.0, PEDESTAL)
 
     stats_t = _median_time(stats, repeats)
-    return {"sea.realisation_3h_s": fast, "sea.naive_3h_s": naive, "sea.realisation_speedup": naive / fast,
+
+    from .record import record_period, sea_record
+    from .report import base_motion_for_sea_state
+
+    times = np.arange(0.0, 60.0 + 1e-9, 0.05)
+    seeds = iter(range(1000, 10 ** 6))
+    build = _median_time(lambda: sea_record(3.0, 10.0, 3.3, 150.0, 0.0, PEDESTAL, next(seeds),
+                                            period=record_period()), repeats)
+    rec = sea_record(3.0, 10.0, 3.3, 150.0, 0.0, PEDESTAL, 1)
+    starts = iter(np.linspace(0.0, rec.period, 101))
+    window = _median_time(lambda: rec.window(float(next(starts)), times), max(repeats, 20))
+    synthesis = _median_time(lambda: base_motion_for_sea_state(3.0, 10.0, 3.3, 150.0, 0.0, PEDESTAL, 60.0, 0.05, 1),
+                             max(repeats, 5))
+    return {"sea.window_ms": 1e3 * window, "sea.window_synthesis_ms": 1e3 * synthesis,
+            "sea.record_build_s": build,"sea.realisation_3h_s": fast, "sea.naive_3h_s": naive, "sea.realisation_speedup": naive / fast,
             "sea.stats_1000_s": stats_t, "sea.components": n, "sea.samples_3h": int(round(duration / dt)) + 1}
 
 
