@@ -19,6 +19,7 @@ returns the work buffers (`CraneData`), like `pinocchio.Data`.
 from __future__ import annotations
 
 import math
+import threading
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field, replace
 from importlib import resources
@@ -140,7 +141,7 @@ def urdf_from_parameters(params: dict, source: str = "<parameters>") -> str:
     the configuration-dependent cylinder limits).
     """
     draft = _crane_from_xml(_urdf_text(params, {}), source, params)
-    efforts = {"slew": params["rotary_support"]["slew_torque"]}
+    efforts = {"slew": draft.slew.torque_capacity}
     for cyl, (_, transmission) in zip(draft.cylinders, _check_strokes(draft, source)):
         efforts[cyl.joint] = cyl.push_capacity * float(np.max(np.abs(transmission)))
     return _urdf_text(params, efforts)
@@ -233,6 +234,59 @@ class Cylinder:
 
 
 @dataclass(frozen=True)
+class SlewDrive:
+    """The hydraulic slew drive on joint `joint_index`: rack-and-pinion cylinders (bore, pinion pitch radius,
+    racks pushing at once), a motor (displacement per revolution, gear ratio), or only a torque rating.
+
+    Its oil per radian D = racks * pi bore^2 / 4 * pinion radius (the racks move r per radian), or
+    V_rev * gear ratio / (2 pi) for a motor, or torque / (eta p); its torque capacity eta p D, and it
+    takes D |q'| of the pump's oil (like a cylinder's A |l'|)."""
+
+    joint_index: int
+    pressure: float
+    efficiency: float
+    bore: float | None = None
+    pinion_radius: float | None = None
+    racks: int = 2
+    motor_displacement: float | None = None   # m^3 per revolution of the motor
+    gear_ratio: float = 1.0
+    rated_torque: float | None = None         # N m, when only the torque is given
+
+    @property
+    def displacement(self) -> float:
+        """Oil per radian of slew D (m^3/rad)."""
+        if self.bore is not None:
+            return self.racks * math.pi * self.bore ** 2 / 4 * self.pinion_radius
+        if self.motor_displacement is not None:
+            return self.motor_displacement * self.gear_ratio / (2 * math.pi)
+        return self.rated_torque / (self.efficiency * self.pressure)
+
+    @property
+    def torque_capacity(self) -> float:
+        """eta p D (N m)."""
+        return self.efficiency * self.pressure * self.displacement
+
+    def at_pressure(self, pressure: float) -> "SlewDrive":
+        """The same drive at another system pressure (a torque-only rating keeps its oil per radian)."""
+        if self.rated_torque is not None:
+            return replace(self, pressure=pressure, rated_torque=self.rated_torque * pressure / self.pressure)
+        return replace(self, pressure=pressure)
+
+    def with_bore(self, bore: float) -> "SlewDrive":
+        """The rack-and-pinion drive with another bore (`liftplan size`)."""
+        return replace(self, bore=bore, motor_displacement=None, rated_torque=None,
+                       pinion_radius=self.pinion_radius if self.pinion_radius is not None else 0.073)
+
+    def describe(self) -> str:
+        if self.bore is not None:
+            return (f"{self.racks} rack cylinder(s) of bore {self.bore * 1e3:.0f} mm on a pinion of "
+                    f"{self.pinion_radius * 1e3:.0f} mm")
+        if self.motor_displacement is not None:
+            return f"a motor of {self.motor_displacement * 1e6:.0f} cm3/rev, gear ratio {self.gear_ratio:g}"
+        return f"a drive rated {self.rated_torque / 1e3:.1f} kN m"
+
+
+@dataclass(frozen=True)
 class SystemLimits:
     pressure: float          # Pa
     pump_flow: float         # m^3/s
@@ -258,6 +312,9 @@ class Crane:
     parameters: dict | None = None
     urdf: str = field(default="", repr=False)
     load_mass: float = 0.0           # mass of the link named "load" (the payload at C), kg
+    slew: SlewDrive | None = None    # the hydraulic slew drive (a parameter file), None for a bare URDF
+    # each thread's own work buffer for calls that pass none (`default_data`); a new crane, a new one
+    _local: threading.local = field(default_factory=threading.local, init=False, repr=False, compare=False)
 
     def with_load(self, mass: float) -> "Crane":
         """The same crane carrying a payload of `mass` kg on its link "load" instead of `load_mass`.
@@ -286,7 +343,16 @@ class Crane:
         return np.clip(np.zeros(self.nq), self.lower, self.upper)
 
     def make_data(self) -> "CraneData":
+        """A new work buffer (like `pinocchio.Model.createData`)."""
         return CraneData(self)
+
+    def default_data(self) -> "CraneData":
+        """This thread's work buffer for this crane, for callers that pass no `data` (thread-safe: one per
+        thread)."""
+        data = getattr(self._local, "data", None)
+        if data is None:
+            data = self._local.data = CraneData(self)
+        return data
 
     def cylinder(self, name: str) -> Cylinder:
         for cyl in self.cylinders:
@@ -304,10 +370,41 @@ class Crane:
 
 
 class CraneData:
-    """Work buffers for one crane (Pinocchio `Data` of its fixed-base model); not shared between threads."""
+    """Work buffers for one crane, like `pinocchio.Data`: not shared between threads; functions take it
+    explicitly (`data=`), or use `crane.default_data()`, the calling thread's own.
+
+    pin: Data of the fixed-base model; floating / floating_data: the model with a free-flyer root for a
+    moving base (`models.dynamics`), built on first use; limits: the crane's own `models.limits.Limits`;
+    symbolic: CasADi functions the planners build once per crane (keyed by what they are)."""
 
     def __init__(self, crane: Crane):
+        self.crane = crane
         self.pin = crane.model.createData()
+        self._floating = None
+        self._limits = None
+        self.symbolic: dict = {}
+
+    @property
+    def floating(self):
+        if self._floating is None:
+            from .dynamics import floating_base_model
+
+            model = floating_base_model(self.crane)
+            self._floating = (model, model.createData())
+        return self._floating[0]
+
+    @property
+    def floating_data(self):
+        self.floating
+        return self._floating[1]
+
+    @property
+    def limits(self):
+        if self._limits is None:
+            from .limits import Limits
+
+            self._limits = Limits.of(self.crane)
+        return self._limits
 
 
 def joint_motion_axis(model: pin.Model, j: int) -> tuple[bool, np.ndarray]:
@@ -372,11 +469,15 @@ def _crane_from_xml(text: str, source: str, params: dict | None = None) -> Crane
     lower = np.where(model.lowerPositionLimit <= -UNBOUNDED, -np.inf, model.lowerPositionLimit)
     upper = np.where(model.upperPositionLimit >= UNBOUNDED, np.inf, model.upperPositionLimit)
     crane_name = root.get("name", Path(source).stem)
-    system = None
+    system = slew = None
     if params is not None:
-        s = params["system"]
+        s, rs = params["system"], params["rotary_support"]
+        if "slew" in joint_names:
+            slew = SlewDrive(joint_names.index("slew"), s["pressure"], s["cylinder_efficiency"], rs["slew_bore"],
+                             rs["slew_pinion_radius"], int(rs["slew_racks"]), rs["slew_motor"], rs["slew_gear_ratio"],
+                             rs["slew_torque"])
         system = SystemLimits(s["pressure"], s["pump_flow"], s["cylinder_efficiency"],
-                              params["rotary_support"]["slew_torque"])
+                              slew.torque_capacity if slew is not None else None)
     cylinders = tuple(_find_cylinders(model, frames, joint_names, params, source))
     load_mass = 0.0
     for link in root.findall("link"):
@@ -385,7 +486,7 @@ def _crane_from_xml(text: str, source: str, params: dict | None = None) -> Crane
             load_mass = float(mass.get("value", 0.0))
     return Crane(name=crane_name, source=source, model=model, joint_names=joint_names, lower=lower, upper=upper,
                  velocity_limit=model.velocityLimit.copy(), effort_limit=model.effortLimit.copy(), frames=frames,
-                 cylinders=cylinders, system=system, parameters=params, urdf=text, load_mass=load_mass)
+                 cylinders=cylinders, system=system, parameters=params, urdf=text, load_mass=load_mass, slew=slew)
 
 
 def _support_joints(model: pin.Model, frame_id: int) -> list[int]:

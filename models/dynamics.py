@@ -24,8 +24,6 @@ fictitious upward acceleration of the base, expressed in base axes.
 """
 from __future__ import annotations
 
-import weakref
-
 import casadi as ca
 import numpy as np
 import pinocchio as pin
@@ -39,17 +37,13 @@ __all__ = ["BaseMotion", "BaseState", "inverse_dynamics", "forward_dynamics", "m
            "symbolic_cylinder_kinematics", "gravity_torque", "base_inputs"]
 
 
-class _DynamicsWork:
-    """Per-crane work buffers: the free-flyer model and its Data (the crane itself stays immutable)."""
-
-    def __init__(self, crane: Crane):
-        # prepend a free flyer to the crane's fixed-base tree: the base is then an ordinary moving body
-        ff = _free_flyer_model()
-        floating = pin.appendModel(ff, crane.model, ff.getFrameId("base_body"), pin.SE3.Identity())
-        floating.gravity = crane.model.gravity
-        self.floating = floating
-        self.floating_data = floating.createData()
-        self.data = crane.model.createData()
+def floating_base_model(crane: Crane) -> pin.Model:
+    """The crane's fixed-base tree with a free flyer prepended: the base is then an ordinary moving body
+    (held in `CraneData.floating`; the crane itself stays immutable)."""
+    ff = _free_flyer_model()
+    floating = pin.appendModel(ff, crane.model, ff.getFrameId("base_body"), pin.SE3.Identity())
+    floating.gravity = crane.model.gravity
+    return floating
 
 
 def _free_flyer_model() -> pin.Model:
@@ -57,16 +51,6 @@ def _free_flyer_model() -> pin.Model:
     j = m.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
     m.addFrame(pin.Frame("base_body", j, pin.SE3.Identity(), pin.FrameType.BODY))
     return m
-
-
-_WORK: "weakref.WeakKeyDictionary[Crane, _DynamicsWork]" = weakref.WeakKeyDictionary()
-
-
-def _work(crane: Crane) -> _DynamicsWork:
-    work = _WORK.get(crane)
-    if work is None:
-        work = _WORK[crane] = _DynamicsWork(crane)
-    return work
 
 
 def _base_configuration(state: BaseState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -106,19 +90,20 @@ def _as_rows(crane: Crane, *arrays):
     return out, np.asarray(arrays[0]).ndim == 1
 
 
-def inverse_dynamics(crane: Crane, q, v, a, base=None) -> np.ndarray:
+def inverse_dynamics(crane: Crane, q, v, a, base=None, data=None) -> np.ndarray:
     """Joint torques/forces tau = M(q) a + b(q, v, base) with the base moving (Pinocchio RNEA).
 
     q, v, a: (n,) or (N, n). base: None (fixed base, gravity -z), a `BaseState`,
-    or a `BaseMotion` with one sample or N samples matching the rows.
+    or a `BaseMotion` with one sample or N samples matching the rows. data: the work buffer
+    (`crane.make_data()`; default the calling thread's own).
     """
     (Q, V, A), single = _as_rows(crane, q, v, a)
     states = _states(base, Q.shape[0])
-    work = _work(crane)
+    work = data if data is not None else crane.default_data()
     tau = np.empty_like(Q)
     if states is None:
         for i in range(Q.shape[0]):
-            tau[i] = pin.rnea(crane.model, work.data, Q[i], V[i], A[i])
+            tau[i] = pin.rnea(crane.model, work.pin, Q[i], V[i], A[i])
     else:
         fm, fd = work.floating, work.floating_data
         for i, state in enumerate(states):
@@ -128,30 +113,30 @@ def inverse_dynamics(crane: Crane, q, v, a, base=None) -> np.ndarray:
     return tau[0] if single else tau
 
 
-def gravity_torque(crane: Crane, q, base=None) -> np.ndarray:
+def gravity_torque(crane: Crane, q, base=None, data=None) -> np.ndarray:
     """Static holding torques: inverse dynamics at rest (v = a = 0)."""
     z = np.zeros_like(np.asarray(q, dtype=float))
-    return inverse_dynamics(crane, q, z, z, base)
+    return inverse_dynamics(crane, q, z, z, base, data)
 
 
-def mass_matrix(crane: Crane, q) -> np.ndarray:
+def mass_matrix(crane: Crane, q, data=None) -> np.ndarray:
     """Joint-space mass matrix M(q) (Pinocchio CRBA); it does not depend on the base's motion."""
-    work = _work(crane)
-    M = pin.crba(crane.model, work.data, np.asarray(q, dtype=float))
+    work = data if data is not None else crane.default_data()
+    M = pin.crba(crane.model, work.pin, np.asarray(q, dtype=float))
     return np.triu(M) + np.triu(M, 1).T
 
 
-def forward_dynamics(crane: Crane, q, v, tau, base=None) -> np.ndarray:
+def forward_dynamics(crane: Crane, q, v, tau, base=None, data=None) -> np.ndarray:
     """Joint accelerations a = M(q)^-1 (tau - b(q, v, base)), the base's motion imposed."""
     q = np.asarray(q, dtype=float)
-    b = inverse_dynamics(crane, q, v, np.zeros_like(q), base)
-    return np.linalg.solve(mass_matrix(crane, q), np.asarray(tau, dtype=float) - b)
+    b = inverse_dynamics(crane, q, v, np.zeros_like(q), base, data)
+    return np.linalg.solve(mass_matrix(crane, q, data), np.asarray(tau, dtype=float) - b)
 
 
-def inverse_dynamics_derivatives(crane: Crane, q, v, a, base=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def inverse_dynamics_derivatives(crane: Crane, q, v, a, base=None, data=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(dtau/dq, dtau/dv, dtau/da = M) at one state, from Pinocchio's analytic RNEA derivatives."""
     state = base if isinstance(base, BaseState) else (FIXED_BASE if base is None else _states(base, 1)[0])
-    work = _work(crane)
+    work = data if data is not None else crane.default_data()
     qb, vb, ab = _base_configuration(state)
     fm, fd = work.floating, work.floating_data
     dq, dv, da = pin.computeRNEADerivatives(fm, fd, np.concatenate([qb, q]), np.concatenate([vb, v]),

@@ -24,20 +24,24 @@ on the rod side pulling. Flow into the cylinder: Q = A1 l' extending, A2 |l'| re
 
 Buckling of the rod (cylinder makers' practice, e.g. Bosch Rexroth RE 07100): buckling length
 L_K = end factor x pin-to-pin length l, slenderness lambda = L_K / i = 4 L_K / d. Euler,
-F_K = pi^2 E I / L_K^2 with I = pi d^4 / 64, for lambda >= the limit slenderness (89 for
-E335-class rod steel); Tetmajer below it, F_K = (a - b lambda) pi d^2 / 4 (E335: a = 335 MPa,
-b = 0.62 MPa; Roloff/Matek, Dubbel). Allowed push force F_K / safety factor (3.5 by default).
+F_K = pi^2 E I / L_K^2 with I = pi d^4 / 64, and Tetmajer, F_K = (a - b lambda) pi d^2 / 4 (E335:
+a = 335 MPa, b = 0.62 MPa; Roloff/Matek, Dubbel); the rule is the lower of the two (one rule for every
+planner and the check, `models.limits.critical_force`). Allowed push force F_K / safety factor (3.5 by
+default).
+
+Every limit itself (force, buckling, flows, drive torque) is defined once in `models.limits`; the
+functions here run it along states and collect what a report needs.
 """
 from __future__ import annotations
 
 import math
-import weakref
 from dataclasses import dataclass
 
 import numpy as np
 
 from .crane import Crane, joint_motion_axis
 from .errors import LiftplanError
+from .limits import SINGULAR_TRANSMISSION, Limits, allowed_push_force, critical_force, oil_flow
 
 # ISO 3320 (fluid power cylinders: bore and rod diameters), mm
 ISO_3320_BORES_MM = (8, 10, 12, 16, 20, 25, 32, 40, 50, 63, 80, 100, 125, 160, 200, 250, 320, 400, 500)
@@ -46,7 +50,6 @@ ISO_3320_RODS_MM = (4, 5, 6, 8, 10, 12, 14, 16, 18, 20, 22, 25, 28, 32, 36, 40, 
 # nominal area ratios phi = A1 / A2 of ISO 7181 used for crane cylinders
 AREA_RATIOS = (1.25, 1.4, 1.6, 2.0)
 
-SINGULAR_TRANSMISSION = 1e-3   # |dl/dq| below this (m/rad or m/m): no leverage, the force is undefined
 
 
 # ----------------------------------------------------------------------------------------------
@@ -95,8 +98,7 @@ def chamber_pressure(force, bore, rod, efficiency=1.0):
 
 def cylinder_flow(speed, bore, rod):
     """Oil flow into the cylinder (m^3/s, >= 0) at extension speed l': A1 l' extending, A2 |l'| retracting."""
-    speed = np.asarray(speed, float)
-    return np.where(speed >= 0, piston_area(bore) * speed, -annulus_area(bore, rod) * speed)
+    return oil_flow(np.asarray(speed, float), piston_area(bore), annulus_area(bore, rod))
 
 
 def return_flow(speed, bore, rod):
@@ -141,59 +143,23 @@ def slenderness(rod, length, end_factor: float = 1.0):
     return 4 * end_factor * np.asarray(length, float) / np.asarray(rod, float)
 
 
-def _euler_force(rod, L_K, mat: RodMaterial):
-    """Euler's critical force pi^2 E I / L_K^2 of a solid rod, I = pi d^4 / 64 (numbers, arrays or CasADi)."""
-    return np.pi ** 2 * mat.youngs_modulus * (np.pi * rod ** 4 / 64) / L_K ** 2
-
-
-def _tetmajer_force(rod, L_K, mat: RodMaterial, maximum=np.maximum):
-    """Tetmajer's critical force (a - b lambda) A, lambda = 4 L_K / d, never below zero."""
-    return maximum(mat.tetmajer_a - mat.tetmajer_b * 4 * L_K / rod, 0.0) * np.pi * rod ** 2 / 4
-
-
 def buckling_force(rod, length, buckling: Buckling = Buckling()):
     """Critical (not yet divided by the safety factor) buckling force F_K (N) of a solid rod of diameter
-    `rod` at pin-to-pin length `length`: Euler above the limit slenderness, Tetmajer below."""
-    mat = buckling.material
-    if np.ndim(rod) == 0 and np.ndim(length) == 0:   # one cylinder at one instant: plain floats
-        rod, L_K = float(rod), max(buckling.end_factor * float(length), 1e-12)
-        if 4 * L_K / rod >= mat.slenderness_limit:
-            return _euler_force(rod, L_K, mat)
-        return _tetmajer_force(rod, L_K, mat, max)
-    rod = np.asarray(rod, float)
-    lam = slenderness(rod, length, buckling.end_factor)
-    L_K = np.maximum(buckling.end_factor * np.asarray(length, float), 1e-12)
-    return np.where(lam >= mat.slenderness_limit, _euler_force(rod, L_K, mat), _tetmajer_force(rod, L_K, mat))
-
-
-def symbolic_allowed_push(rod: float, length, buckling: Buckling = Buckling()):
-    """`allowed_push` for a CasADi length (the optimal control problem): min(Euler, Tetmajer) / safety
-    factor. The minimum is continuous where the piecewise rule jumps at the limit slenderness (89 for the
-    default steel); it equals that rule except just below the limit (lambda 86..89 here), where it takes
-    the lower Euler value: conservative by at most 7 %."""
-    import casadi as ca
-
-    mat = buckling.material
-    L_K = buckling.end_factor * length
-    return ca.fmin(_euler_force(rod, L_K, mat), _tetmajer_force(rod, L_K, mat, ca.fmax)) / buckling.safety_factor
+    `rod` at pin-to-pin length `length`: the lower of Euler and Tetmajer (`models.limits.critical_force`)."""
+    rod, length = np.asarray(rod, float), np.asarray(length, float)
+    return critical_force(rod, np.maximum(buckling.end_factor * length, 1e-12), buckling.material)
 
 
 def allowed_push(rod, length, buckling: Buckling = Buckling()):
     """Largest push force the rod may carry against buckling: F_K / safety factor (N)."""
-    return buckling_force(rod, length, buckling) / buckling.safety_factor
-
-
-_OWN_BUCKLING: "weakref.WeakKeyDictionary[Crane, dict]" = weakref.WeakKeyDictionary()
+    return allowed_push_force(np.asarray(rod, float), np.asarray(length, float), buckling)
 
 
 def buckling_options(crane: Crane, buckling=None) -> dict[str, Buckling]:
     """Buckling options per cylinder name: None = each cylinder's own end factor from the crane file
     (`buckling_end_factor`, 1 without one) and the default safety factor; one `Buckling` = for all; a dict
     name -> Buckling = those, the crane's own for the rest."""
-    own = _OWN_BUCKLING.get(crane)
-    if own is None:
-        own = _OWN_BUCKLING[crane] = {c.name: Buckling(end_factor=getattr(c, "buckling_end_factor", 1.0) or 1.0)
-                                      for c in crane.cylinders}
+    own = {c.name: Buckling(end_factor=getattr(c, "buckling_end_factor", 1.0) or 1.0) for c in crane.cylinders}
     if buckling is None:
         return dict(own)
     if isinstance(buckling, Buckling):
@@ -203,27 +169,6 @@ def buckling_options(crane: Crane, buckling=None) -> dict[str, Buckling]:
         raise LiftplanError(f"buckling options for unknown cylinders {', '.join(sorted(unknown))}", key="buckling",
                             valid=", ".join(own))
     return {**own, **buckling}
-
-
-def _allowed_push_columns(names, rod, length, buckling):
-    """allowed_push for columns of cylinders; buckling one `Buckling` or a dict name -> Buckling (others default)."""
-    if isinstance(buckling, Buckling):
-        return allowed_push(rod, length, buckling)
-    unknown = set(buckling) - set(names)
-    if unknown:
-        raise LiftplanError(f"buckling options for unknown cylinders {', '.join(sorted(unknown))}", key="buckling",
-                            valid=", ".join(names))
-    length = np.asarray(length, float)
-    options = [buckling.get(name, Buckling()) for name in names]
-    first = options[0]
-    if all(b.safety_factor == first.safety_factor and b.material == first.material for b in options):
-        # one call for all: the buckling length end_factor * length is all that differs between them
-        factors = np.array([b.end_factor for b in options])
-        return allowed_push(rod, length * factors, Buckling(1.0, first.safety_factor, first.material))
-    out = np.empty_like(length)
-    for k, b in enumerate(options):
-        out[..., k] = allowed_push(rod[k], length[..., k], b)
-    return out
 
 
 # ----------------------------------------------------------------------------------------------
@@ -249,13 +194,8 @@ class _CylinderGeometry:
     kb: float      # revolute: b.e
 
 
-_GEOMETRY: "weakref.WeakKeyDictionary[Crane, tuple[_CylinderGeometry, ...]]" = weakref.WeakKeyDictionary()
-
-
 def _geometry(crane: Crane) -> tuple[_CylinderGeometry, ...]:
-    geo = _GEOMETRY.get(crane)
-    if geo is not None:
-        return geo
+    """Each cylinder reduced to its joint (made once per crane, into `CraneData.limits`)."""
     model = crane.model
     out = []
     for cyl in crane.cylinders:
@@ -283,44 +223,18 @@ def _geometry(crane: Crane) -> tuple[_CylinderGeometry, ...]:
             d = R0 @ w
             e = R0 @ r + p0 - pf
             out.append(_CylinderGeometry(cyl.joint_index, False, float(e @ e), float(d @ e), 0.0))
-    geo = _GEOMETRY[crane] = tuple(out)
-    return geo
+    return tuple(out)
 
 
-def lengths_and_transmissions(crane: Crane, q) -> tuple[np.ndarray, np.ndarray]:
+def lengths_and_transmissions(crane: Crane, q, data=None) -> tuple[np.ndarray, np.ndarray]:
     """Cylinder lengths l (N, m) and transmissions dl/dq_joint (N, m) at configurations q (N, n) or (n,).
 
     The transmission is the driven joint's column of u^T (J_rod - J_base) (module docstring), reduced to
-    closed form per cylinder (`_CylinderGeometry`) and evaluated for all states at once; other joints do
-    not change a cylinder's length.
+    closed form per cylinder (`_CylinderGeometry`, `models.limits.cylinder_length_transmission`) and
+    evaluated for all states at once; other joints do not change a cylinder's length.
     """
-    geo = _geometry(crane)
-    if np.ndim(q) == 1:   # one state (a control cycle): plain floats, no array overhead
-        L, J = np.empty(len(geo)), np.empty(len(geo))
-        for k, g in enumerate(geo):
-            x = float(q[g.joint_index])
-            if g.revolute:
-                c, s = math.cos(x), math.sin(x)
-                L[k] = math.sqrt(g.k0 + 2 * (g.ka * c + g.kb * s))
-                J[k] = (g.kb * c - g.ka * s) / L[k]
-            else:
-                L[k] = math.sqrt(x * x + 2 * g.ka * x + g.k0)
-                J[k] = (x + g.ka) / L[k]
-        return L, J
-    Q = np.atleast_2d(np.asarray(q, float))
-    L = np.empty((Q.shape[0], len(geo)))
-    J = np.empty((Q.shape[0], len(geo)))
-    for k, g in enumerate(geo):
-        x = Q[:, g.joint_index]
-        if g.revolute:
-            c, s = np.cos(x), np.sin(x)
-            length = np.sqrt(g.k0 + 2 * (g.ka * c + g.kb * s))
-            J[:, k] = (g.kb * c - g.ka * s) / length
-        else:
-            length = np.sqrt(x * x + 2 * g.ka * x + g.k0)
-            J[:, k] = (x + g.ka) / length
-        L[:, k] = length
-    return L, J
+    limits = (data if data is not None else crane.default_data()).limits
+    return limits.kinematics(np.asarray(q, float))
 
 
 def transmission_matrix(crane: Crane, q, data=None) -> np.ndarray:
@@ -415,7 +329,7 @@ class CylinderLoads:
     cylinder's valve rating (0 without one). pump_flow (N,): all cylinders
     together; pump_pressure (N,): the highest inflow-chamber pressure (load-sensing pump);
     pump_power (N,): pump_pressure * pump_flow. joint_torque_utilisation (N, n): |tau| over the
-    effort limit for actuated joints without a cylinder (the slew drive), 0 elsewhere.
+    capacity of actuated joints without a cylinder (the slew drive), 0 elsewhere.
     """
 
     names: tuple[str, ...]
@@ -436,54 +350,68 @@ class CylinderLoads:
     pump_power: np.ndarray
     joint_torque_utilisation: np.ndarray
     valve_utilisation: np.ndarray
+    limit_names: tuple = ()             # every limit of `models.limits` ...
+    limit_utilisation: np.ndarray | None = None   # ... and its utilisation (N, k)
 
 
 def loads_from_torques(crane: Crane, q, v, tau, *, sizes: CylinderSizes | None = None,
-                       buckling: Buckling | dict | None = None, load_factor: float = 1.0) -> CylinderLoads:
+                       buckling: Buckling | dict | None = None, load_factor: float = 1.0,
+                       pump_flow: float | None = None, limits: Limits | None = None) -> CylinderLoads:
     """Cylinder loads from joint torques tau (N, n) (any source: Pinocchio, CasADi, a planner's model).
 
-    F_i = load_factor * tau_j / (dl_i/dq_j) (tau_actuated = J_l^T F); singular states are flagged,
-    never divided by. buckling: see `buckling_options` (None: the crane's own end factors).
+    Every utilisation is `models.limits.Limits.evaluate` (F_i = load_factor * tau_j / (dl_i/dq_j),
+    tau_actuated = J_l^T F); singular states are flagged, never divided by. buckling: see
+    `buckling_options` (None: the crane's own end factors). limits: a ready `Limits` (then sizes, buckling,
+    load_factor and pump_flow are its own).
     """
     Q, V, T = (np.atleast_2d(np.asarray(x, float)) for x in (q, v, tau))
-    sizes = sizes or CylinderSizes.from_crane(crane)
-    L, J = lengths_and_transmissions(crane, Q)
-    idx = [c.joint_index for c in crane.cylinders]
-    tj = T[:, idx] * load_factor
+    if limits is None:
+        if sizes is None and buckling is None and load_factor == 1.0 and pump_flow is None:
+            limits = crane.default_data().limits
+        else:
+            limits = Limits.of(crane, sizes=sizes or CylinderSizes.from_crane(crane), buckling=buckling,
+                               pump_flow=pump_flow, load_factor=load_factor)
+    if limits.sizes is None:
+        raise LiftplanError(f"cylinders {', '.join(c.name for c in crane.cylinders)} have no hydraulic data "
+                            f"(a bare URDF)", file=crane.source, valid="a crane parameter file (.toml)")
+    sizes, load_factor = limits.sizes, limits.load_factor
+    U = limits.evaluate(Q, V, T)
+    col = {name: k for k, name in enumerate(limits.names())}
+    L, J = limits.kinematics(Q)
+    idx = limits.joints
     singular = np.abs(J) < SINGULAR_TRANSMISSION
-    any_singular = bool(singular.any())
-    force = tj / (np.where(singular, 1.0, J) if any_singular else J)
-    if any_singular:
-        force[singular] = np.nan
-    F0 = np.where(singular, 0.0, force) if any_singular else force
+    with np.errstate(divide="ignore", invalid="ignore"):
+        force = load_factor * T[:, idx] / np.where(singular, np.nan, J)
+    F0 = np.where(singular, 0.0, force)
     pushing = F0 >= 0
-    push_cap, pull_cap = sizes.push_capacity, sizes.pull_capacity
-    cap = np.where(pushing, push_cap, pull_cap)
-    util = np.abs(F0) / cap
+    cap = np.where(pushing, limits.push, limits.pull)
+    util = U[:, [col[f"{n}.force"] for n in sizes.names]]
+    buck = U[:, [col[f"{n}.buckling"] for n in sizes.names]]
     # the loaded chamber's pressure: F / (eta A1) = (F / push capacity) p, likewise pulling
     pressure = util * sizes.pressure
     speed = J * V[:, idx]
-    extending = speed >= 0
-    flow = speed * np.where(extending, piston_area(sizes.bore), -annulus_area(sizes.bore, sizes.rod))
-    buck = np.maximum(F0, 0.0) / _allowed_push_columns(sizes.names, sizes.rod, L, buckling_options(crane, buckling))
-    if any_singular:
-        util[singular] = pressure[singular] = buck[singular] = np.inf
+    flows = limits.flows(Q, V, transmissions=J)
+    m = len(sizes.names)
+    flow = np.stack(flows[:m], axis=1) if m else np.zeros((Q.shape[0], 0))
     stroke_pos = (L - sizes.retracted) / sizes.stroke
     # load-sensing pump: the highest pressure of an inflow chamber that carries the load (piston side
-    # extending while pushing, rod side retracting while pulling); overrunning loads need none
-    inflow_p = np.where((extending == pushing) & (flow > 0), np.where(singular, 0.0, pressure) if any_singular
-                        else pressure, 0.0)
+    # extending while pushing, rod side retracting while pulling; the slew drive while it drives, not
+    # brakes, at |tau| / (eta D)); overrunning loads need none
+    extending = speed >= 0
+    inflow_p = np.where((extending == pushing) & (flow > 0) & ~singular, pressure, 0.0)
     pump_pressure = inflow_p.max(axis=1, initial=0.0)
-    pump_flow = flow.sum(axis=1)
-    valve_flow = sizes.valve_flow if sizes.valve_flow is not None else np.full(len(sizes.names), np.inf)
-    valve = flow / valve_flow
-    # actuated joints without a cylinder (the slew drive): torque against the joint's effort limit
     jt = np.zeros_like(T)
-    free = [i for i in range(crane.nq) if i not in idx and crane.effort_limit[i] > 0]
-    if free:
-        jt[:, free] = load_factor * np.abs(T[:, free]) / crane.effort_limit[free]
+    for j in limits.drive_capacity:
+        jt[:, j] = U[:, col[f"{crane.joint_names[j]}.torque"]]
+    for act, f in zip(limits.actuators[m:], flows[m:]):
+        p_drive = load_factor * np.abs(T[:, act.joint]) / (sizes.efficiency * act.area_out)
+        driving = (T[:, act.joint] * V[:, act.joint] > 0) & (f > 0)
+        pump_pressure = np.maximum(pump_pressure, np.where(driving, p_drive, 0.0))
+    pump_flow_total = np.sum(flows, axis=0) if flows else np.zeros(Q.shape[0])
+    valve = flow / (sizes.valve_flow if sizes.valve_flow is not None else np.inf)
     return CylinderLoads(sizes.names, T, L, J, speed, force, cap, util, pressure, flow, buck, stroke_pos, singular,
-                         pump_flow, pump_pressure, pump_pressure * pump_flow, jt, valve)
+                         pump_flow_total, pump_pressure, pump_pressure * pump_flow_total, jt, valve,
+                         tuple(col), U)
 
 
 def cylinder_loads(crane: Crane, q, v, a, base=None, **options) -> CylinderLoads:
@@ -495,80 +423,25 @@ def cylinder_loads(crane: Crane, q, v, a, base=None, **options) -> CylinderLoads
     return loads_from_torques(crane, q, v, tau, **options)
 
 
-_SIZES: "weakref.WeakKeyDictionary[Crane, CylinderSizes]" = weakref.WeakKeyDictionary()
-
-
-def _own_sizes(crane: Crane) -> "CylinderSizes":
-    """The crane's own cylinder sizes, made once per crane (it is immutable)."""
-    sizes = _SIZES.get(crane)
-    if sizes is None:
-        sizes = _SIZES[crane] = CylinderSizes.from_crane(crane)
-    return sizes
-
-
 def joint_torque_bounds(crane: Crane, q, *, sizes: CylinderSizes | None = None, buckling: Buckling | dict | None = None,
-                        load_factor: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """Per-state bounds lower <= tau <= upper (N, n) of the actuated joint torques the cylinders can give:
-    for cylinder i on joint j, tau_j = J F with -pull <= F <= min(push, buckling allowance), divided by the
-    load factor; slew-like joints without a cylinder get +-effort limit; others unbounded. The form a
-    time-optimal planner needs (tau = M q'' + c + g is linear in (s'', s'^2) along a path)."""
-    single = np.ndim(q) == 1
-    if single and sizes is None and buckling is None and load_factor == 1.0:
-        return _own_torque_bounds(crane, q)
-    Q = np.atleast_2d(np.asarray(q, float))
-    upper = np.full(Q.shape, np.inf)
-    lower = np.full(Q.shape, -np.inf)
-    idx = [c.joint_index for c in crane.cylinders]
-    if idx:
-        sizes = sizes or _own_sizes(crane)
-        L, J = (np.atleast_2d(x) for x in lengths_and_transmissions(crane, q if single else Q))
-        fmax = np.minimum(sizes.push_capacity,
-                          _allowed_push_columns(sizes.names, sizes.rod, L, buckling_options(crane, buckling))) / load_factor
-        fmin = -sizes.pull_capacity / load_factor
-        a, b = J * fmax, J * fmin
-        upper[:, idx], lower[:, idx] = np.maximum(a, b), np.minimum(a, b)
-    free = [i for i in range(crane.nq) if i not in idx and crane.effort_limit[i] > 0]
-    upper[:, free] = crane.effort_limit[free] / load_factor
-    lower[:, free] = -crane.effort_limit[free] / load_factor
-    return (lower[0], upper[0]) if single else (lower, upper)
-
-
-def _own_torque_bounds(crane: Crane, q) -> tuple[np.ndarray, np.ndarray]:
-    """`joint_torque_bounds` at one state with the crane's own sizes and buckling options, in plain floats
-    (the control-cycle path of `planner.online`); the same formulas as the batched path."""
-    consts = _BOUND_CONSTANTS.get(crane)
-    if consts is None:
-        sizes, options = _own_sizes(crane), buckling_options(crane)
-        cyl = [(c.joint_index, float(p), float(f), float(r), options[c.name]) for c, p, f, r in
-               zip(crane.cylinders, sizes.push_capacity, sizes.pull_capacity, sizes.rod)]
-        idx = {c.joint_index for c in crane.cylinders}
-        free = [(i, float(crane.effort_limit[i])) for i in range(crane.nq) if i not in idx and crane.effort_limit[i] > 0]
-        consts = _BOUND_CONSTANTS[crane] = (cyl, free)
-    cyl, free = consts
-    upper = np.full(crane.nq, np.inf)
-    lower = np.full(crane.nq, -np.inf)
-    if cyl:
-        L, J = lengths_and_transmissions(crane, q)
-        for k, (j, push, pull, rod, option) in enumerate(cyl):
-            fmax = min(push, float(allowed_push(rod, L[k], option)))
-            a, b = J[k] * fmax, -J[k] * pull
-            upper[j], lower[j] = max(a, b), min(a, b)
-    for i, limit in free:
-        upper[i], lower[i] = limit, -limit
-    return lower, upper
-
-
-_BOUND_CONSTANTS: "weakref.WeakKeyDictionary[Crane, tuple]" = weakref.WeakKeyDictionary()
+                        load_factor: float = 1.0, data=None) -> tuple[np.ndarray, np.ndarray]:
+    """Per-state bounds lower <= tau <= upper (N, n) of the actuated joint torques the actuators can give
+    (`models.limits.Limits.torque_bounds`): for cylinder i on joint j, tau_j = J F with
+    -pull <= F <= min(push, buckling allowance), divided by the load factor; drives (the slew) +-their
+    torque capacity; others unbounded. The form a time-optimal planner needs."""
+    if sizes is None and buckling is None and load_factor == 1.0:
+        limits = (data if data is not None else crane.default_data()).limits
+    else:
+        limits = Limits.of(crane, sizes=sizes, buckling=buckling, load_factor=load_factor)
+    return limits.torque_bounds(q)
 
 
 def pump_flow_per_path_speed(crane: Crane, q, dq_ds, *, sizes: CylinderSizes | None = None) -> np.ndarray:
-    """Total pump flow per unit path speed s' > 0 along a path q(s) (N,): sum_i A_i(sign) |J_i q_j'(s)|, so that
-    the pump limit reads s' * c(s) <= pump flow."""
+    """Total pump flow (every cylinder and the slew drive) per unit path speed s' > 0 along a path q(s) (N,),
+    so that the pump limit reads s' * c(s) <= pump flow."""
     Q, D = np.atleast_2d(np.asarray(q, float)), np.atleast_2d(np.asarray(dq_ds, float))
-    sizes = sizes or CylinderSizes.from_crane(crane)
-    _, J = lengths_and_transmissions(crane, Q)
-    idx = [c.joint_index for c in crane.cylinders]
-    return cylinder_flow(J * D[:, idx], sizes.bore, sizes.rod).sum(axis=1)
+    limits = crane.default_data().limits if sizes is None else Limits.of(crane, sizes=sizes)
+    return np.sum(limits.flows(Q, D), axis=0)
 
 
 # ----------------------------------------------------------------------------------------------

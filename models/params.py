@@ -18,11 +18,12 @@ from .files import read_toml
 # unit suffix -> factor to SI (degrees are converted with math.radians)
 UNITS: dict[str, float] = {
     "mm": 1e-3, "m": 1.0, "kg": 1.0, "kgm2": 1.0, "deg": math.pi / 180, "deg_s": math.pi / 180,
-    "m_s": 1.0, "bar": 1e5, "lpm": 1e-3 / 60, "Nm": 1.0, "N": 1.0, "s": 1.0,
+    "m_s": 1.0, "bar": 1e5, "lpm": 1e-3 / 60, "Nm": 1.0, "N": 1.0, "s": 1.0, "cm3": 1e-6,
 }
 UNIT_NAMES = {"mm": "millimetres", "m": "metres", "kg": "kilograms", "kgm2": "kg m^2", "deg": "degrees",
               "deg_s": "degrees per second", "m_s": "metres per second", "bar": "bar", "lpm": "litres per minute",
-              "Nm": "newton metres", "N": "newtons", "s": "seconds"}
+              "Nm": "newton metres", "N": "newtons", "s": "seconds",
+              "cm3": "cubic centimetres"}
 
 
 @dataclass(frozen=True)
@@ -59,7 +60,15 @@ SCHEMA: dict[str, Any] = {
                "cylinder_efficiency": Field("number", "fraction", required=False, default=0.95)},
     "rotary_support": {"pedestal_height_mm": Field("number", NN), **BODY_SCHEMA,
                        "slew_limits_deg": Field("pair"), "slew_speed_deg_s": Field("number", P),
-                       "slew_torque_Nm": Field("number", P)},
+                       # the slew drive, one of: rack-and-pinion cylinders (bore, pinion pitch radius, racks
+                       # pushing at once), a hydraulic motor (displacement per revolution, gear ratio), or
+                       # only its torque at the system pressure (then its oil per radian is torque / (eta p))
+                       "slew_bore_mm": Field("number", P, required=False, default=None),
+                       "slew_pinion_radius_mm": Field("number", P, required=False, default=None),
+                       "slew_racks": Field("number", P, required=False, default=2.0),
+                       "slew_motor_cm3": Field("number", P, required=False, default=None),
+                       "slew_gear_ratio": Field("number", P, required=False, default=1.0),
+                       "slew_torque_Nm": Field("number", P, required=False, default=None)},
     "column": {"pivot_mm": Field("vec3"), "length_OK_mm": Field("number", P),
                "tilt_at_alpha_zero_deg": Field("number"), "alpha_limits_deg": Field("pair"),
                "alpha_speed_deg_s": Field("number", P), **BODY_SCHEMA},
@@ -190,6 +199,22 @@ def _check_consistency(p: dict, file: str) -> None:
         if cyl["base"]["body"] == cyl["rod_end"]["body"]:
             raise LiftplanError("base and rod end are on the same body", file=file,
                                 key=f"cylinders.{name}.rod_end.body", valid="two bodies joined by the driven joint")
+    rs = p["rotary_support"]
+    rack = rs["slew_bore"] is not None or rs["slew_pinion_radius"] is not None
+    described = [k for k, given in (("slew_bore_mm and slew_pinion_radius_mm", rack),
+                                    ("slew_motor_cm3", rs["slew_motor"] is not None),
+                                    ("slew_torque_Nm", rs["slew_torque"] is not None)) if given]
+    if len(described) != 1:
+        raise LiftplanError(f"the slew drive is described {len(described)} ways ({', '.join(described) or 'none'})",
+                            file=file, key="rotary_support.slew_bore_mm",
+                            valid="one of: slew_bore_mm + slew_pinion_radius_mm (+ slew_racks), slew_motor_cm3 "
+                                  "(+ slew_gear_ratio), slew_torque_Nm")
+    if rack and (rs["slew_bore"] is None or rs["slew_pinion_radius"] is None):
+        raise LiftplanError("a rack-and-pinion slew needs both", file=file, key="rotary_support.slew_pinion_radius_mm",
+                            valid="slew_bore_mm and slew_pinion_radius_mm")
+    if rs["slew_racks"] != int(rs["slew_racks"]) or rs["slew_racks"] > 8:
+        raise LiftplanError(f"slew_racks = {rs['slew_racks']:g}", file=file, key="rotary_support.slew_racks",
+                            valid="a whole number of rack cylinders pushing at once, 1 .. 8")
     if not 0 < p["boom"]["angle_at_phi_zero"] < math.pi:
         raise LiftplanError("must lie between 0 and 180 degrees", file=file, key="boom.angle_at_phi_zero_deg")
 

@@ -42,7 +42,7 @@
     <child link="slew_housing"/>
     <origin xyz="0 0 1.5" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.31612557879" upper="3.31612557879" velocity="0.436332312999" effort="25000"/>
+    <limit lower="-3.31612557879" upper="3.31612557879" velocity="0.436332312999" effort="25054.9868105"/>
   </joint>
   <joint name="alpha" type="revolute">
     <parent link="slew_housing"/>

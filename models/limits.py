@@ -1,0 +1,371 @@
+"""Every actuator limit of the crane, defined once, for every planner and the check.
+
+Each limit is a utilisation (<= 1 holds) written once below as an expression over an array namespace
+`xp`: numpy for the numeric path (vectorised over N states, columns of arrays), CasADi for the symbolic
+path (the optimal control problem). Both paths run the very same Python expressions, so a planner and the
+check cannot disagree. Names are DESIGN.md's vocabulary:
+
+    <cylinder>.force     rod force F = tau_j / J_l (virtual work, Poletaykin & Kolesnikov eq. 13) within
+                         [-eta p A2, eta p A1]
+    <cylinder>.buckling  push F within min(Euler, Tetmajer) / safety factor at the actual pin-to-pin length
+    <cylinder>.stroke    the length inside [retracted, retracted + stroke]
+    <cylinder>.valve     the cylinder's inflow within its valve section's rated flow
+    pump.flow            the oil of every cylinder and of the slew drive within the pump's flow
+    <joint>.torque       a drive's torque (the slew: eta p D, D its oil per radian) within its capacity
+    <joint>.speed        |q'_j| within the joint speed limit
+    <joint>.position     q_j within the joint's range
+
+Buckling, one rule for everyone: F_K = min(pi^2 E I / L_K^2, (a - b lambda) A), lambda = 4 L_K / d,
+L_K = end factor x length (Euler and Tetmajer, e.g. Roloff/Matek; the lower of the two is continuous where
+the textbook switch at the limit slenderness jumps, and never above it).
+
+Linear rows. The force rows are `gain(q) * tau_j <= capacity(q)` (toppra's canonical form, the OCP's
+constraints); flows are `A_out max(r, 0) + A_in max(-r, 0)` with the actuator rate r = J_l q'_j for a
+cylinder (A1, A2) and r = q'_slew for the slew drive (D, D).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import LiftplanError
+
+SINGULAR_TRANSMISSION = 1e-3   # |dl/dq| below this (m/rad or m/m): no leverage, the rod force is undefined
+
+
+class _Numpy:
+    """The numeric namespace: numpy, vectorised over states."""
+    sqrt, cos, sin, fmin, fmax, fabs = np.sqrt, np.cos, np.sin, np.minimum, np.maximum, np.abs
+    symbolic = False
+
+    @staticmethod
+    def column(q, j):
+        return q[..., j]
+
+    @staticmethod
+    def stack(items):
+        return np.stack(np.broadcast_arrays(*items), axis=-1)
+
+
+class _Casadi:
+    """The symbolic namespace: CasADi expressions of one state."""
+    symbolic = True
+
+    def __init__(self):
+        import casadi as ca
+        self.ca = ca
+        self.sqrt, self.cos, self.sin, self.fmin, self.fmax, self.fabs = ca.sqrt, ca.cos, ca.sin, ca.fmin, ca.fmax, ca.fabs
+
+    @staticmethod
+    def column(q, j):
+        return q[j]
+
+    def stack(self, items):
+        return self.ca.vertcat(*items)
+
+
+NUMERIC = _Numpy()
+
+
+def _symbolic():
+    return _Casadi()
+
+
+# ----------------------------------------------------------------------------------------------
+# the expressions (one definition each)
+# ----------------------------------------------------------------------------------------------
+
+def euler_force(rod, L_K, youngs_modulus):
+    """Euler's critical force pi^2 E I / L_K^2 of a solid rod, I = pi d^4 / 64."""
+    return math.pi ** 2 * youngs_modulus * (math.pi * rod ** 4 / 64) / L_K ** 2
+
+
+def tetmajer_force(rod, L_K, a, b, xp=NUMERIC):
+    """Tetmajer's critical force (a - b lambda) pi d^2 / 4, lambda = 4 L_K / d, never below zero."""
+    return xp.fmax(a - b * 4 * L_K / rod, 0.0) * math.pi * rod ** 2 / 4
+
+
+def critical_force(rod, L_K, material, xp=NUMERIC):
+    """The one buckling rule: F_K = min(Euler, Tetmajer) at buckling length L_K (module docstring)."""
+    return xp.fmin(euler_force(rod, L_K, material.youngs_modulus),
+                   tetmajer_force(rod, L_K, material.tetmajer_a, material.tetmajer_b, xp))
+
+
+def allowed_push_force(rod, length, buckling, xp=NUMERIC):
+    """Push the rod may carry at pin-to-pin `length`: F_K(end factor x length) / safety factor (N)."""
+    L_K = xp.fmax(buckling.end_factor * length, 1e-12)
+    return critical_force(rod, L_K, buckling.material, xp) / buckling.safety_factor
+
+
+def oil_flow(rate, area_out, area_in, xp=NUMERIC):
+    """Oil an actuator takes at rate r: A_out r extending (piston side, or the slew's D), A_in |r| retracting."""
+    return area_out * xp.fmax(rate, 0.0) - area_in * xp.fmin(rate, 0.0)
+
+
+def cylinder_length_transmission(geometry, x, xp=NUMERIC):
+    """Length l and dl/dq of a cylinder at its joint's coordinate x (closed form, `_CylinderGeometry`)."""
+    g = geometry
+    if g.revolute:
+        c, s = xp.cos(x), xp.sin(x)
+        length = xp.sqrt(g.k0 + 2 * (g.ka * c + g.kb * s))
+        return length, (g.kb * c - g.ka * s) / length
+    length = xp.sqrt(x * x + 2 * g.ka * x + g.k0)
+    return length, (x + g.ka) / length
+
+
+# ----------------------------------------------------------------------------------------------
+# the crane's limits
+# ----------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ForceRow:
+    """One force row gain(q) tau_joint <= capacity(q); `cylinder` indexes Limits.cylinders (None: a drive)."""
+
+    name: str
+    joint: int
+    cylinder: int | None
+    sign: float      # +1 push / positive torque, -1 pull / negative torque
+    kind: str        # "push", "pull", "buckling", "torque"
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """An oil consumer: a cylinder (rate J_l q'_j, areas A1, A2) or a hydraulic drive (rate q'_j, D, D)."""
+
+    name: str
+    joint: int
+    cylinder: int | None
+    area_out: float
+    area_in: float
+    valve_flow: float          # inf: no valve rating of its own
+
+
+class Limits:
+    """Every limit of one crane with given sizes (immutable). Built by `Limits.of(crane, ...)`; the crane's own
+    is `crane.make_data().limits`. Numeric methods take q, v, tau of shape (N, n) or (n,)."""
+
+    def __init__(self, crane, sizes, buckling: dict, pump_flow: float, slew=None, load_factor: float = 1.0):
+        from .hydraulics import _geometry
+
+        self.crane = crane
+        self.sizes = sizes
+        self.load_factor = float(load_factor)
+        names = [c.name for c in crane.cylinders] if sizes is None else list(sizes.names)
+        self.cylinder_names = tuple(names)
+        self.geometry = _geometry(crane) if crane.cylinders else ()
+        self.joints = np.array([c.joint_index for c in crane.cylinders], int)
+        self.pump_flow = float(pump_flow)
+        self.buckling = tuple(buckling[n] for n in names) if sizes is not None else ()
+        if sizes is not None:
+            a1 = math.pi * sizes.bore ** 2 / 4
+            a2 = math.pi * (sizes.bore ** 2 - sizes.rod ** 2) / 4
+            self.push = sizes.efficiency * sizes.pressure * a1
+            self.pull = sizes.efficiency * sizes.pressure * a2
+            self.area_out, self.area_in = a1, a2
+        rows, actuators = [], []
+        for i, name in enumerate(self.cylinder_names):
+            j = int(self.joints[i])
+            if sizes is None:
+                continue
+            rows += [ForceRow(f"{name}.force", j, i, 1.0, "push"), ForceRow(f"{name}.force", j, i, -1.0, "pull"),
+                     ForceRow(f"{name}.buckling", j, i, 1.0, "buckling")]
+            actuators.append(Actuator(name, j, i, float(a1[i]), float(a2[i]),
+                                      float(sizes.valve_flow[i]) if sizes.valve_flow is not None else math.inf))
+        # drives on the joints no cylinder moves: the hydraulic slew (torque eta p D, oil D per radian), or a
+        # joint effort limit (a URDF without hydraulics)
+        driven = set(int(j) for j in self.joints)
+        self.drive_capacity = {}
+        self.slew = slew if slew is not None else getattr(crane, "slew", None)
+        for j, joint in enumerate(crane.joint_names):
+            if j in driven:
+                continue
+            if self.slew is not None and self.slew.joint_index == j:
+                capacity = self.slew.torque_capacity
+                actuators.append(Actuator(joint, j, None, self.slew.displacement, self.slew.displacement, math.inf))
+            elif crane.effort_limit[j] > 0:
+                capacity = float(crane.effort_limit[j])
+            else:
+                continue
+            self.drive_capacity[j] = capacity
+            rows += [ForceRow(f"{joint}.torque", j, None, 1.0, "torque"),
+                     ForceRow(f"{joint}.torque", j, None, -1.0, "torque")]
+        self.rows = tuple(rows)
+        self.actuators = tuple(actuators)
+        speed = np.asarray(crane.velocity_limit, float)
+        self.speed_limit = np.where(speed > 0, speed, np.inf)
+
+    # --- construction ------------------------------------------------------------------------
+    @classmethod
+    def of(cls, crane, *, sizes=None, buckling=None, pressure: float | None = None, pump_flow: float | None = None,
+           slew=None, load_factor: float = 1.0) -> "Limits":
+        """The limits of `crane` with its own sizes, or other cylinder sizes / pressure / pump flow / slew drive."""
+        from .hydraulics import CylinderSizes, buckling_options
+
+        hydraulic = bool(crane.cylinders) and all(c.bore is not None for c in crane.cylinders)
+        if sizes is None and (hydraulic or pressure is not None):
+            sizes = CylinderSizes.from_crane(crane, pressure=pressure) if crane.cylinders else None
+        if pump_flow is None:
+            pump_flow = crane.system.pump_flow if crane.system is not None else math.inf
+        if slew is None and getattr(crane, "slew", None) is not None and pressure is not None:
+            slew = crane.slew.at_pressure(pressure)
+        return cls(crane, sizes, buckling_options(crane, buckling) if crane.cylinders else {}, pump_flow, slew,
+                   load_factor)
+
+    # --- kinematics --------------------------------------------------------------------------
+    def kinematics(self, q, xp=NUMERIC):
+        """Cylinder lengths and transmissions dl/dq_joint: (N, m) arrays, or CasADi vectors."""
+        pairs = [cylinder_length_transmission(g, xp.column(q, g.joint_index), xp) for g in self.geometry]
+        if not pairs:
+            empty = np.zeros(np.shape(q)[:-1] + (0,))
+            return (empty, empty) if not xp.symbolic else (xp.ca.SX(0, 1), xp.ca.SX(0, 1))
+        return xp.stack([p[0] for p in pairs]), xp.stack([p[1] for p in pairs])
+
+    # --- force rows ------------------------------------------------------------------------
+    def force_rows(self, q, xp=NUMERIC, lengths=None, transmissions=None):
+        """(gain, capacity) per row of `rows`, gain * tau_joint <= capacity; each (N,) or a CasADi scalar.
+        The gain of a cylinder row is +-1/J_l (undefined where |J_l| < SINGULAR_TRANSMISSION; the numeric
+        path gives inf there), of a drive row +-1; capacities are divided by the load factor."""
+        L, J = (lengths, transmissions) if lengths is not None else self.kinematics(q, xp)
+        out = []
+        for row in self.rows:
+            if row.cylinder is None:
+                gain, cap = row.sign, self.drive_capacity[row.joint]
+            else:
+                i = row.cylinder
+                Ji = xp.column(J, i)
+                if xp.symbolic:
+                    gain = row.sign / Ji
+                else:
+                    with np.errstate(divide="ignore"):
+                        gain = row.sign / np.where(np.abs(Ji) < SINGULAR_TRANSMISSION, 0.0, Ji)
+                if row.kind == "push":
+                    cap = float(self.push[i])
+                elif row.kind == "pull":
+                    cap = float(self.pull[i])
+                else:
+                    cap = allowed_push_force(float(self.sizes.rod[i]), xp.column(L, i), self.buckling[i], xp)
+            out.append((gain, cap / self.load_factor))
+        return out
+
+    # --- flows ----------------------------------------------------------------------------
+    def rates(self, q, v, xp=NUMERIC, transmissions=None):
+        """Per actuator: the rate r (cylinder l' = J_l q'_j, m/s; drive q'_j, rad/s)."""
+        J = transmissions if transmissions is not None else self.kinematics(q, xp)[1]
+        out = []
+        for act in self.actuators:
+            vj = xp.column(v, act.joint)
+            out.append(vj if act.cylinder is None else xp.column(J, act.cylinder) * vj)
+        return out
+
+    def flows(self, q, v, xp=NUMERIC, transmissions=None):
+        """Per actuator: the oil it takes (m^3/s) at velocity v (`oil_flow`)."""
+        return [oil_flow(r, a.area_out, a.area_in, xp)
+                for r, a in zip(self.rates(q, v, xp, transmissions), self.actuators)]
+
+    # --- every limit ----------------------------------------------------------------------
+    def names(self) -> list[str]:
+        """The limit names in the order of `utilisation`'s columns."""
+        out = []
+        for name in self.cylinder_names if self.sizes is not None else ():
+            out += [f"{name}.force", f"{name}.buckling", f"{name}.stroke"]
+        out += [f"{a.name}.valve" for a in self.actuators if math.isfinite(a.valve_flow)]
+        if self.actuators:
+            out.append("pump.flow")
+        out += [f"{self.crane.joint_names[j]}.torque" for j in self.drive_capacity]
+        out += [f"{name}.speed" for name in self.crane.joint_names]
+        out += [f"{name}.position" for name in self.crane.joint_names]
+        return out
+
+    def utilisation(self, q, v, tau, xp=NUMERIC):
+        """Every limit's utilisation (<= 1 holds) in the order of `names()`: (N, k) numeric, or a CasADi
+        vector. Force and torque: the larger of the two directions; stroke and position: |2 x - 1| over the
+        range, x the position in it (0..1)."""
+        L, J = self.kinematics(q, xp)
+        rows = self.force_rows(q, xp, L, J)
+        use = [gain * xp.column(tau, row.joint) / cap for row, (gain, cap) in zip(self.rows, rows)]
+        by_name: dict[str, list] = {}
+        for row, u in zip(self.rows, use):
+            by_name.setdefault(row.name, []).append(u)
+        cols = []
+        flows = self.flows(q, v, xp, J)
+        for i, name in enumerate(self.cylinder_names if self.sizes is not None else ()):
+            cols.append(xp.fmax(*by_name[f"{name}.force"]))
+            cols.append(xp.fmax(by_name[f"{name}.buckling"][0], 0.0))
+            pos = (xp.column(L, i) - float(self.sizes.retracted[i])) / float(self.sizes.stroke[i])
+            cols.append(xp.fabs(2 * pos - 1))
+        for a, f in zip(self.actuators, flows):
+            if math.isfinite(a.valve_flow):
+                cols.append(f / a.valve_flow)
+        if self.actuators:
+            total = flows[0]
+            for f in flows[1:]:
+                total = total + f
+            cols.append(total / self.pump_flow)
+        for j in self.drive_capacity:
+            cols.append(xp.fmax(*by_name[f"{self.crane.joint_names[j]}.torque"]))
+        for j in range(self.crane.nq):
+            cols.append(xp.fabs(xp.column(v, j)) / float(self.speed_limit[j]))
+        lo, hi = self.crane.lower, self.crane.upper
+        for j in range(self.crane.nq):
+            if math.isfinite(lo[j]) and math.isfinite(hi[j]):
+                cols.append(xp.fabs(2 * (xp.column(q, j) - float(lo[j])) / float(hi[j] - lo[j]) - 1))
+            else:
+                cols.append(0 * xp.column(q, j))
+        if xp.symbolic:
+            return xp.stack(cols)
+        Q = np.asarray(q, float)
+        out = np.stack([np.broadcast_to(np.asarray(c, float), Q.shape[:-1]) for c in cols], axis=-1)
+        return out
+
+    def evaluate(self, q, v, tau) -> np.ndarray:
+        """Numeric utilisation of every limit (N, k) (or (k,)), inf where a cylinder has no leverage."""
+        Q, V, T = (np.asarray(x, float) for x in (q, v, tau))
+        with np.errstate(invalid="ignore"):
+            U = self.utilisation(Q, V, T)
+        if self.sizes is not None and self.geometry:
+            J = self.kinematics(Q)[1]
+            singular = np.abs(J) < SINGULAR_TRANSMISSION
+            if singular.any():
+                names = self.names()
+                for i, name in enumerate(self.cylinder_names):
+                    for col in (names.index(f"{name}.force"), names.index(f"{name}.buckling")):
+                        U[..., col] = np.where(singular[..., i], np.inf, U[..., col])
+        return U
+
+    def symbolic(self):
+        """casadi.Function u = limits(q, v, tau), u in the order of `names()` (the same expressions)."""
+        import casadi as ca
+
+        n = self.crane.nq
+        q, v, tau = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("tau", n)
+        return ca.Function("limits", [q, v, tau], [self.utilisation(q, v, tau, _symbolic())], ["q", "v", "tau"],
+                           ["utilisation"])
+
+    def torque_bounds(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """Per-state bounds lower <= tau <= upper (N, n) of the joint torques the actuators allow (every force
+        row tau_j <= cap / gain or >= cap / gain, by the gain's sign); unbounded joints +-inf."""
+        Q = np.atleast_2d(np.asarray(q, float))
+        lower, upper = np.full(Q.shape, -np.inf), np.full(Q.shape, np.inf)
+        for row, (gain, cap) in zip(self.rows, self.force_rows(Q)):
+            gain = np.broadcast_to(gain, Q.shape[:1])
+            with np.errstate(divide="ignore", invalid="ignore"):
+                bound = cap / gain
+            j = row.joint
+            up = gain > 0
+            upper[:, j] = np.where(up, np.minimum(upper[:, j], bound), upper[:, j])
+            lower[:, j] = np.where(~up & (gain < 0), np.maximum(lower[:, j], bound), lower[:, j])
+        return (lower[0], upper[0]) if np.ndim(q) == 1 else (lower, upper)
+
+    def check_leverage(self, q, where: str = "") -> None:
+        """A LiftplanError naming the first cylinder without leverage at states q (N, n)."""
+        if not self.geometry:
+            return
+        J = np.atleast_2d(self.kinematics(np.atleast_2d(q))[1])
+        bad = np.abs(J) < SINGULAR_TRANSMISSION
+        if bad.any():
+            i, k = (int(x) for x in np.argwhere(bad)[0])
+            raise LiftplanError(f"cylinder '{self.cylinder_names[k]}' has no leverage (dl/dq = {J[i, k]:.2e}) at "
+                                f"q = {np.round(np.atleast_2d(q)[i], 4).tolist()}{where}: the path passes a singular pose",
+                                valid=f"poses where |dl/dq| >= {SINGULAR_TRANSMISSION:g}")
