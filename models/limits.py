@@ -15,9 +15,10 @@ check cannot disagree. Names are DESIGN.md's vocabulary:
     <joint>.speed        |q'_j| within the joint speed limit
     <joint>.position     q_j within the joint's range
 
-Buckling, one rule for everyone: F_K = min(pi^2 E I / L_K^2, (a - b lambda) A), lambda = 4 L_K / d,
-L_K = end factor x length (Euler and Tetmajer, e.g. Roloff/Matek; the lower of the two is continuous where
-the textbook switch at the limit slenderness jumps, and never above it).
+Buckling, one rule for everyone: F_K = min(pi^2 E I / L_K^2, (a - b min(lambda, lambda_0)) A),
+lambda = 4 L_K / d, L_K = end factor x length, lambda_0 the limit slenderness (Euler and Tetmajer,
+Roloff/Matek): Euler above lambda_0, the lower of the two below it. Continuous where the textbook switch
+at lambda_0 jumps (for E335 between lambda 86 and 89 it takes Euler, up to 7 % lower), never above it.
 
 Linear rows. The force rows are `gain(q) * tau_j <= capacity(q)` (toppra's canonical form, the OCP's
 constraints); flows are `A_out max(r, 0) + A_in max(-r, 0)` with the actuator rate r = J_l q'_j for a
@@ -67,10 +68,7 @@ class _Casadi:
 
 
 NUMERIC = _Numpy()
-
-
-def _symbolic():
-    return _Casadi()
+SYMBOLIC = _Casadi()
 
 
 # ----------------------------------------------------------------------------------------------
@@ -82,15 +80,18 @@ def euler_force(rod, L_K, youngs_modulus):
     return math.pi ** 2 * youngs_modulus * (math.pi * rod ** 4 / 64) / L_K ** 2
 
 
-def tetmajer_force(rod, L_K, a, b, xp=NUMERIC):
-    """Tetmajer's critical force (a - b lambda) pi d^2 / 4, lambda = 4 L_K / d, never below zero."""
-    return xp.fmax(a - b * 4 * L_K / rod, 0.0) * math.pi * rod ** 2 / 4
+def tetmajer_force(rod, L_K, a, b, slenderness_limit, xp=NUMERIC):
+    """Tetmajer's critical force (a - b lambda) pi d^2 / 4, lambda = 4 L_K / d, held at its value at the
+    limit slenderness beyond it (where Euler is the lower one anyway)."""
+    lam = xp.fmin(4 * L_K / rod, slenderness_limit)
+    return (a - b * lam) * math.pi * rod ** 2 / 4
 
 
 def critical_force(rod, L_K, material, xp=NUMERIC):
-    """The one buckling rule: F_K = min(Euler, Tetmajer) at buckling length L_K (module docstring)."""
+    """The one buckling rule: F_K = min(Euler, Tetmajer) at buckling length L_K (module docstring): Euler
+    above the limit slenderness, the lower of the two below it; continuous everywhere."""
     return xp.fmin(euler_force(rod, L_K, material.youngs_modulus),
-                   tetmajer_force(rod, L_K, material.tetmajer_a, material.tetmajer_b, xp))
+                   tetmajer_force(rod, L_K, material.tetmajer_a, material.tetmajer_b, material.slenderness_limit, xp))
 
 
 def allowed_push_force(rod, length, buckling, xp=NUMERIC):
@@ -340,7 +341,7 @@ class Limits:
 
         n = self.crane.nq
         q, v, tau = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("tau", n)
-        return ca.Function("limits", [q, v, tau], [self.utilisation(q, v, tau, _symbolic())], ["q", "v", "tau"],
+        return ca.Function("limits", [q, v, tau], [self.utilisation(q, v, tau, SYMBOLIC)], ["q", "v", "tau"],
                            ["utilisation"])
 
     def torque_bounds(self, q) -> tuple[np.ndarray, np.ndarray]:

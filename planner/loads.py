@@ -23,6 +23,7 @@ from liftplan.models.crane import Crane, load_crane
 from liftplan.models.dynamics import inverse_dynamics
 from liftplan.models.errors import LiftplanError
 from liftplan.models.files import read_toml
+from liftplan.models.limits import SINGULAR_TRANSMISSION, Limits
 from liftplan.models.hydraulics import (Buckling, allowed_push, buckling_options, SizeChoice, CylinderLoads, CylinderSizes, SingularTransmission, SizeRequirement,
                                cylinder_flow, lengths_and_transmissions, loads_from_torques, select_size,
                                standard_sizes)
@@ -89,8 +90,8 @@ class LimitResult:
     """One limit over the trajectory: its largest utilisation, where (sample, time, configuration), what
     was asked of it there (`value`) against what it allows (`limit`), in `unit`."""
 
-    name: str            # "<cylinder>.force", "<cylinder>.buckling", "<cylinder>.stroke", "<cylinder>.valve_flow",
-    #                      "pump.flow", "<joint>.torque"
+    name: str            # "<cylinder>.force", "<cylinder>.buckling", "<cylinder>.stroke", "<cylinder>.valve",
+    #                      "pump.flow", "<joint>.torque", "<joint>.speed", "<joint>.position" (models.limits)
     utilisation_max: float
     index: int
     t: float
@@ -133,8 +134,8 @@ class CheckReport:
 
     @property
     def worst(self) -> LimitResult:
-        """The most utilised limit; stroke ends (the joint limits) only when one is exceeded."""
-        ranked = [r for r in self.limits if not r.name.endswith(".stroke") or not r.passed]
+        """The most utilised limit; stroke ends and joint positions (the joint limits) only when one is exceeded."""
+        ranked = [r for r in self.limits if not r.name.endswith((".stroke", ".position")) or not r.passed]
         return max(ranked or self.limits, key=lambda r: r.utilisation_max)
 
     def limit(self, name: str) -> LimitResult:
@@ -152,18 +153,10 @@ class CheckReport:
         return [names[j] if u >= threshold else None for j, u in zip(k, top)]
 
     def _utilisation_table(self) -> tuple[list[str], np.ndarray]:
-        ld, cols, names = self.loads, [], []
-        for k, name in enumerate(ld.names):
-            for what, col in (("force", ld.utilisation[:, k]), ("buckling", ld.buckling_utilisation[:, k]),
-                              ("valve_flow", ld.valve_utilisation[:, k])):
-                names.append(f"{name}.{what}")
-                cols.append(col)
-        names.append("pump.flow")
-        cols.append(ld.pump_flow / self.pump_capacity)
-        for j in _torque_joints(self.crane):
-            names.append(f"{self.crane.joint_names[j]}.torque")
-            cols.append(ld.joint_torque_utilisation[:, j])
-        return names, np.stack(cols, axis=1)
+        """Every limit of `models.limits` but the stroke ends and joint positions, per sample."""
+        ld = self.loads
+        keep = [k for k, n in enumerate(ld.limit_names) if not n.endswith((".stroke", ".position"))]
+        return [ld.limit_names[k] for k in keep], ld.limit_utilisation[:, keep]
 
     def cylinder_summary(self) -> list[dict]:
         """Per cylinder: max push and pull force, capacities, utilisations, where, flow."""
@@ -200,8 +193,8 @@ class CheckReport:
 
 
 def _torque_joints(crane: Crane) -> list[int]:
-    driven = {c.joint_index for c in crane.cylinders}
-    return [j for j in range(crane.nq) if j not in driven and crane.effort_limit[j] > 0]
+    """The joints driven by a drive with a torque limit (the slew), as `models.limits` finds them."""
+    return list(crane.default_data().limits.drive_capacity)
 
 
 def _limit(name, util, value_limit, unit, t, Q) -> LimitResult:
@@ -233,29 +226,40 @@ def check_trajectory(crane: Crane, t, q, v, a, base=None, *, load_kg: float | No
     mass = crane.load_mass if load_kg is None else load_kg
     loaded = crane.with_load(mass * daf) if (mass * daf != crane.load_mass) else crane
     sizes = sizes or CylinderSizes.from_crane(crane, pressure=pressure)
+    lim = Limits.of(crane, sizes=sizes, buckling=buckling, pressure=pressure, pump_flow=pump_flow,
+                    load_factor=load_factor)
     tau = np.atleast_2d(inverse_dynamics(loaded, Q, V, A, _base_for(base, t)))
-    ld = loads_from_torques(crane, Q, V, tau, sizes=sizes, buckling=buckling, load_factor=load_factor)
+    ld = loads_from_torques(crane, Q, V, tau, limits=lim)
     if ld.singular.any():
         _raise_singular(crane, ld, t, Q, source)
-    pump_cap = pump_flow if pump_flow is not None else (crane.system.pump_flow if crane.system else np.inf)
+    pump_cap = lim.pump_flow
+    col = {n: k for k, n in enumerate(ld.limit_names)}
+    U = ld.limit_utilisation
     limits = []
     for k, name in enumerate(ld.names):
         F, L, pos = ld.force[:, k], ld.length[:, k], ld.stroke_position[:, k]
         bk = buckling[name]
-        limits.append(_limit(f"{name}.force", ld.utilisation[:, k],
+        limits.append(_limit(f"{name}.force", U[:, col[f"{name}.force"]],
                              lambda i: (F[i], ld.capacity[i, k] if F[i] >= 0 else -ld.capacity[i, k]), "N", t, Q))
-        limits.append(_limit(f"{name}.buckling", ld.buckling_utilisation[:, k],
+        limits.append(_limit(f"{name}.buckling", U[:, col[f"{name}.buckling"]],
                              lambda i: (max(F[i], 0.0), allowed_push(sizes.rod[k], L[i], bk)), "N", t, Q))
-        limits.append(_limit(f"{name}.stroke", np.abs(2 * pos - 1),
+        limits.append(_limit(f"{name}.stroke", U[:, col[f"{name}.stroke"]],
                              lambda i: (L[i], sizes.retracted[k] + (sizes.stroke[k] if pos[i] >= 0.5 else 0.0)), "m",
                              t, Q))
-        if sizes.valve_flow is not None and np.isfinite(sizes.valve_flow[k]):
-            limits.append(_limit(f"{name}.valve_flow", ld.valve_utilisation[:, k],
+        if f"{name}.valve" in col:
+            limits.append(_limit(f"{name}.valve", U[:, col[f"{name}.valve"]],
                                  lambda i: (ld.flow[i, k], sizes.valve_flow[k]), "m3/s", t, Q))
-    limits.append(_limit("pump.flow", ld.pump_flow / pump_cap, lambda i: (ld.pump_flow[i], pump_cap), "m3/s", t, Q))
-    for j in _torque_joints(crane):
-        limits.append(_limit(f"{crane.joint_names[j]}.torque", ld.joint_torque_utilisation[:, j],
-                             lambda i: (load_factor * ld.tau[i, j], crane.effort_limit[j]), "N m", t, Q))
+    limits.append(_limit("pump.flow", U[:, col["pump.flow"]], lambda i: (ld.pump_flow[i], pump_cap), "m3/s", t, Q))
+    for j, capacity in lim.drive_capacity.items():
+        joint = crane.joint_names[j]
+        limits.append(_limit(f"{joint}.torque", U[:, col[f"{joint}.torque"]],
+                             lambda i: (load_factor * ld.tau[i, j], capacity), "N m", t, Q))
+    for j, joint in enumerate(crane.joint_names):
+        vmax, lo, hi = lim.speed_limit[j], crane.lower[j], crane.upper[j]
+        limits.append(_limit(f"{joint}.speed", U[:, col[f"{joint}.speed"]],
+                             lambda i: (V[i, j], math.copysign(vmax, V[i, j])), "rad/s or m/s", t, Q))
+        limits.append(_limit(f"{joint}.position", U[:, col[f"{joint}.position"]],
+                             lambda i: (Q[i, j], hi if Q[i, j] >= (lo + hi) / 2 else lo), "rad or m", t, Q))
     options = {"load_kg": float(mass), "daf": daf, "load_factor": load_factor, "pressure_Pa": sizes.pressure,
                "buckling_end_factor": {n: b.end_factor for n, b in buckling.items()},
                "buckling_safety_factor": {n: b.safety_factor for n, b in buckling.items()},

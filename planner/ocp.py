@@ -21,17 +21,18 @@ of (q, v, a): no mass-matrix solve inside the NLP and a sparser Hessian.
 Multiple shooting with an exact integrator is chosen over collocation because
 the state equations are exactly linear; all nonlinearity sits in the limits.
 
-Limits, checked at both ends of every interval with that interval's
-acceleration (the motion really passes both with it), as toppra's
-interpolation scheme does:
+Limits, at both ends and the middle of every interval (q and the flows are not linear inside an
+interval; the middle catches what a joint limit, a keep-out box or the pump would lose between nodes),
+every one the symbolic path of `models.limits` (the same expressions as the check):
 
 * cylinder rod force F_i = tau_j / J_l,i(q) within [-pull, min(push, buckling(l_i(q)))];
-* drive torques (the slew) within the effort limit;
-* the pump: sum_i (A1 e_i + A2 r_i) <= Q_pump with l'_i = J_l v = e_i - r_i,
+* drive torques (the slew) within their capacity;
+* the pump: sum_a (A_out e_a + A_in r_a) <= Q_pump over every actuator a (cylinders: A1, A2 and
+  r_a = l'_a = J_l v; the slew drive: its oil per radian D both ways and r_a = q'_slew), r_a = e_a - r_a,
   e, r >= 0: |l'| and the choice of piston or annulus area, both non-smooth,
   become linear in two slack variables per cylinder and node (exact at the
   solution, see `_pump_flow`), better for IPOPT than a smoothed |x|, whose
-  curvature near rest (1/eps) spoils the Hessian;
+  curvature near rest (1/eps) spoils the Hessian; each cylinder's valve flow in the same form;
 * joint position and speed limits; optional keep-out boxes for C and the boom tip;
 * start and end at rest relative to the deck (v = 0 at both ends).
 
@@ -57,7 +58,7 @@ from liftplan.models.basemotion import STANDARD_GRAVITY, BaseMotion
 from liftplan.models.crane import Crane
 from liftplan.models.dynamics import frame_position_expressions, symbolic_cylinder_kinematics, symbolic_inverse_dynamics
 from liftplan.models.errors import LiftplanError
-from liftplan.models.hydraulics import buckling_options, symbolic_allowed_push
+from liftplan.models.limits import SYMBOLIC
 
 from .path import KeepOutBox
 
@@ -121,6 +122,8 @@ class LiftOCP:
             raise LiftplanError(f"crane '{crane.name}' has no cylinder data: the OCP needs a parameter file",
                                 file=crane.source)
         self.crane, self.N, self.capacity_factor = crane, N, capacity_factor
+        self.limits = crane.default_data().limits
+        self.flow_split: dict = {}
         self.q0, self.q1 = np.asarray(pickup, float), np.asarray(transport, float)
         n = crane.nq
         self.base, self.start_time = base, start_time
@@ -158,11 +161,17 @@ class LiftOCP:
         opti.subject_to(Q[:, N] == self.q1)
         opti.subject_to(V[:, 0] == 0)
         opti.subject_to(V[:, N] == 0)
-        opti.subject_to(opti.bounded(1e-2, self.T, 600.0))
+        # the free final time stays inside the sea record the base motion is read from
+        self.T_max = float(horizon) if (base is not None and horizon is not None) else 600.0
+        opti.subject_to(opti.bounded(1e-2, self.T, self.T_max))
         lo = np.where(np.isfinite(crane.lower), crane.lower, -1e3)
         hi = np.where(np.isfinite(crane.upper), crane.upper, 1e3)
+        # q(t) is quadratic on an interval: its middle as well as its ends inside the range
+        middle_q = Q[:, :-1] + h / 2 * V[:, :-1] + h ** 2 / 8 * A
         if path is None:
             constrain("joint limits", (ca.repmat(ca.DM(lo), 1, N + 1), Q, ca.repmat(ca.DM(hi), 1, N + 1)))
+            constrain("joint limits (middle of intervals)", (ca.repmat(ca.DM(lo), 1, N), middle_q,
+                                                              ca.repmat(ca.DM(hi), 1, N)))
         speed = ca.repmat(ca.DM(np.where(crane.velocity_limit > 0, crane.velocity_limit, 1e3)), 1, N + 1)
         constrain("joint speeds", (-speed, V, speed))
 
@@ -171,13 +180,11 @@ class LiftOCP:
         # at its middle: the sea's own variation within an interval is then checked too
         node = self._node_function(capacity_factor)
         self.node = node
-        base_fn = _base_functions(base, start_time, horizon if horizon is not None else 60.0)
+        base_fn = _base_functions(base, start_time, self.T_max if base is not None else 60.0)
         self.base_fn = base_fn
         points = {"start": (Q[:, :-1], V[:, :-1], ca.DM(np.arange(N)) * h),
-                  "end": (Q[:, 1:], V[:, 1:], ca.DM(np.arange(1, N + 1)) * h)}
-        if base_fn is not None:
-            points["middle"] = (Q[:, :-1] + h / 2 * V[:, :-1] + h ** 2 / 8 * A, V[:, :-1] + h / 2 * A,
-                                ca.DM(np.arange(N) + 0.5) * h)
+                  "end": (Q[:, 1:], V[:, 1:], ca.DM(np.arange(1, N + 1)) * h),
+                  "middle": (middle_q, V[:, :-1] + h / 2 * A, ca.DM(np.arange(N) + 0.5) * h)}
         if not check_interval_ends:
             points = {"start": points["start"]}
         self.force_use, self.power = [], {}
@@ -194,43 +201,35 @@ class LiftOCP:
             constrain(f"cylinder pull ({label} of intervals)", (-ca.inf, pull_use, 1))
             constrain(f"rod buckling ({label} of intervals)", (-ca.inf, buck_use, 1))
             if drive_use.shape[0]:
-                constrain(f"drive torque ({label} of intervals)", (-1, drive_use, 1))
-            if label == "start":
-                self._pump_flow(rates, V)
+                constrain(f"drive torque ({label} of intervals)", (-ca.inf, drive_use, 1))
+            if label in ("start", "middle"):   # the last node is at rest: no flow
+                self._pump_flow(rates, label)
             self.force_use += [push_use, pull_use, buck_use]
             self.power[label] = power
         self.h = h
         for box in keep_out:
-            self._keep_out(box, Q)
+            self._keep_out(box, Q, "nodes")
+            self._keep_out(box, middle_q, "middle of intervals")
         self._problems: dict = {}
 
     def _node_function(self, capacity_factor: float) -> ca.Function:
-        """(q, v, a, base) -> push, pull and buckling use of every cylinder, drive-torque use, pump-flow use
-        speed l' and the power F l' (W) of every cylinder."""
-        crane = self.crane
+        """(q, v, a, base) -> push, pull and buckling use of every cylinder, drive-torque use (both signs),
+        the rate of every oil consumer (`Limits.rates`) and the power F l' (W) of every cylinder: the
+        symbolic path of the crane's `models.limits.Limits`."""
+        crane, limits = self.crane, self.limits
         n = crane.nq
-        sym = ca.SX.sym
+        sym, xp = ca.SX.sym, SYMBOLIC
         q, v, a, bv, ba, bg = sym("q", n), sym("v", n), sym("a", n), sym("bv", 6), sym("ba", 6), sym("bg", 3)
         tau = symbolic_inverse_dynamics(crane)(q, v, a, bv, ba, bg)
-        lengths, J = symbolic_cylinder_kinematics(crane)(q)
-        options = buckling_options(crane)
-        push, pull, buck, flows, power = [], [], [], [], []
-        for i, cyl in enumerate(crane.cylinders):
-            j = cyl.joint_index
-            Jl = J[i, j]
-            force = tau[j] / Jl
-            rate = Jl * v[j]
-            push.append(force / (capacity_factor * cyl.push_capacity))
-            pull.append(-force / (capacity_factor * cyl.pull_capacity))
-            buck.append(force / (capacity_factor * symbolic_allowed_push(cyl.rod, lengths[i], options[cyl.name])))
-            flows.append(rate)
-            power.append(force * rate)
-        driven = {c.joint_index for c in crane.cylinders}
-        drives = [tau[j] / (capacity_factor * crane.effort_limit[j]) for j in range(n)
-                  if j not in driven and crane.effort_limit[j] > 0]
+        L, J = limits.kinematics(q, xp)
+        use = {"push": [], "pull": [], "buckling": [], "torque": []}
+        for row, (gain, cap) in zip(limits.rows, limits.force_rows(q, xp, L, J)):
+            use[row.kind].append(gain * tau[row.joint] / (capacity_factor * cap))
+        rates = limits.rates(q, v, xp, J)
+        power = [tau[int(j)] / J[i] * (J[i] * v[int(j)]) for i, j in enumerate(limits.joints)]
+        stack = [ca.vertcat(*use[k]) if use[k] else ca.SX(0, 1) for k in ("push", "pull", "buckling", "torque")]
         return ca.Function("node_limits", [q, v, a, bv, ba, bg],
-                           [ca.vertcat(*push), ca.vertcat(*pull), ca.vertcat(*buck),
-                            ca.vertcat(*drives) if drives else ca.SX(0, 1), ca.vertcat(*flows), ca.vertcat(*power)])
+                           stack + [ca.vertcat(*rates) if rates else ca.SX(0, 1), ca.vertcat(*power)])
 
     def _energy(self, opti):
         """The work the cylinders take from the oil, int sum_i max(0, F_i l'_i) dt in kJ, trapezoid over
@@ -249,25 +248,33 @@ class LiftOCP:
             slacks.append((P, power / 1e3))
         return total * self.h / 2, slacks
 
-    def _pump_flow(self, rates, V) -> None:
-        """The pump's flow at nodes 0..N-1 (the last node is at rest): each cylinder's extension speed
-        l' = e - r split into its extending and retracting parts e, r >= 0 (slack variables), the flow
-        A1 e + A2 r. Exact where e r = 0, and a solution never gains from both being positive (it would
-        only spend flow), so this linear form replaces |l'| without smoothing."""
-        opti, crane = self.opti, self.crane
-        m = len(crane.cylinders)
+    def _pump_flow(self, rates, label: str) -> None:
+        """The pump's flow and each valve's at nodes 0..N-1 (the last node is at rest) or at the middle of
+        every interval: each actuator's rate r = e - x split into its extending and retracting parts
+        e, x >= 0 (slack variables), the flow A_out e + A_in x (`models.limits.oil_flow`). Exact where
+        e x = 0, and a solution never gains from both being positive (it would only spend flow), so this
+        linear form replaces |r| without smoothing."""
+        opti, limits = self.opti, self.limits
+        m = len(limits.actuators)
         ext, ret = opti.variable(m, self.N), opti.variable(m, self.N)
         opti.subject_to(ca.vec(ext) >= 0)
         opti.subject_to(ca.vec(ret) >= 0)
         opti.subject_to(rates == ext - ret)
-        a1 = ca.DM([c.piston_area for c in crane.cylinders])
-        a2 = ca.DM([c.annulus_area for c in crane.cylinders])
-        flow = (a1.T @ ext + a2.T @ ret) / (self.capacity_factor * crane.system.pump_flow)
+        a_out = ca.DM([act.area_out for act in limits.actuators])
+        a_in = ca.DM([act.area_in for act in limits.actuators])
+        flows = ca.diag(a_out) @ ext + ca.diag(a_in) @ ret
+        flow = ca.sum1(flows) / (self.capacity_factor * limits.pump_flow)
         opti.subject_to(flow <= 1)
-        self.groups["pump flow"] = (-ca.inf, flow, 1)
-        self.flow_split = (ext, ret)
+        where = "nodes" if label == "start" else "middle of intervals"
+        self.groups[f"pump flow ({where})"] = (-ca.inf, flow, 1)
+        for k, act in enumerate(limits.actuators):
+            if math.isfinite(act.valve_flow):
+                valve = flows[k, :] / (self.capacity_factor * act.valve_flow)
+                opti.subject_to(valve <= 1)
+                self.groups[f"{act.name} valve ({where})"] = (-ca.inf, valve, 1)
+        self.flow_split[label] = (ext, ret)
 
-    def _keep_out(self, box: KeepOutBox, Q) -> None:
+    def _keep_out(self, box: KeepOutBox, Q, where: str) -> None:
         """C and the boom tip outside the box at every node: the smooth maximum over the six faces,
         log-sum-exp minus its overshoot log(6)/kappa, is positive (which implies the true maximum is)."""
         crane = self.crane
@@ -278,16 +285,14 @@ class LiftOCP:
         for p in frame_position_expressions(crane.model, q, frames):
             d = ca.vertcat(ca.DM(box.lower) - p, p - ca.DM(box.upper))
             exprs.append(ca.log(ca.sum1(ca.exp(kappa * d))) / kappa - math.log(6) / kappa)
-        f = ca.Function("keep_out", [q], [ca.vertcat(*exprs)]).map(self.N + 1)
+        f = ca.Function("keep_out", [q], [ca.vertcat(*exprs)]).map(Q.shape[1])
         self.opti.subject_to(f(Q) >= 0)
-        self.groups[f"keep-out box {box.name}"] = (0, f(Q), ca.inf)
+        self.groups[f"keep-out box {box.name} ({where})"] = (0, f(Q), ca.inf)
 
     # --- solving ----------------------------------------------------------------------------
     def warm_start(self, t, q, v, a) -> None:
         """Initial guess from another plan (toppra's), resampled at the OCP's nodes; the accelerations are
         taken from the resampled velocities so that the guess satisfies the integrator closely."""
-        from liftplan.models.hydraulics import lengths_and_transmissions
-
         t, q, v = (np.asarray(x, float) for x in (t, q, v))
         duration = float(t[-1] - t[0])
         nodes = np.linspace(t[0], t[-1], self.N + 1)
@@ -302,9 +307,12 @@ class LiftOCP:
                      (self.SDD, acc[:, k] / d[k], 2)]
         else:
             guess = [(self.Q, qs.T, 0), (self.V, vs.T, 1), (self.A, acc.T, 2)]
-        _, J = lengths_and_transmissions(self.crane, qs[:-1])
-        rates = (J * vs[:-1, [c.joint_index for c in self.crane.cylinders]]).T
-        guess += [(self.flow_split[0], np.maximum(rates, 0), 1), (self.flow_split[1], np.maximum(-rates, 0), 1)]
+        h = duration / self.N
+        at = {"start": (qs[:-1], vs[:-1]),
+              "middle": (qs[:-1] + h / 2 * vs[:-1] + h ** 2 / 8 * acc, vs[:-1] + h / 2 * acc)}
+        for label, (ext, ret) in self.flow_split.items():
+            rates = np.stack(self.limits.rates(*at[label]), axis=0)
+            guess += [(ext, np.maximum(rates, 0), 1), (ret, np.maximum(-rates, 0), 1)]
         self._guess, self._guess_duration = guess, duration
 
     def _problem(self, objective: str, duration: float | None, weights: dict | None, max_iter: int,

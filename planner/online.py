@@ -31,7 +31,7 @@ from ruckig import InputParameter, OutputParameter, Result, Ruckig
 from liftplan.models.basemotion import BaseMotion, BaseState
 from liftplan.models.crane import Crane
 from liftplan.models.errors import LiftplanError
-from liftplan.models.hydraulics import joint_torque_bounds, lengths_and_transmissions
+from liftplan.models.hydraulics import joint_torque_bounds
 
 from .timing import CALM, BaseEnvelope
 
@@ -83,10 +83,10 @@ class OnlineGenerator:
         self.axes = list(range(n)) if axes is None else list(axes)   # the joints this generator moves
         self.otg = Ruckig(n, cycle)
         self.inp, self.out = InputParameter(n), OutputParameter(n)
-        self.data = crane.model.createData()
-        self._floating = None
-        self.cylinders = [c for c in crane.cylinders if c.bore is not None]
-        self.pump_flow = crane.system.pump_flow if crane.system is not None and self.cylinders else None
+        self.work = crane.make_data()            # this generator's own buffers (one per control thread)
+        self.data = self.work.pin
+        self.limits = self.work.limits
+        self.pump_flow = self.limits.pump_flow if crane.system is not None and self.limits.actuators else None
 
     # --- limits ---------------------------------------------------------------------------------
     def _bias(self, q, v, base: BaseState | None) -> np.ndarray:
@@ -95,12 +95,12 @@ class OnlineGenerator:
             return pin.rnea(self.crane.model, self.data, q, v, np.zeros_like(q))
         from liftplan.models.dynamics import inverse_dynamics
 
-        return inverse_dynamics(self.crane, q, v, np.zeros_like(q), base)
+        return inverse_dynamics(self.crane, q, v, np.zeros_like(q), base, self.work)
 
-    def limits(self, q, v, target, base: BaseState | None = None) -> CycleLimits:
+    def cycle_limits(self, q, v, target, base: BaseState | None = None) -> CycleLimits:
         """The velocity and acceleration limits per axis at this configuration (module docstring)."""
         crane = self.crane
-        lower, upper = joint_torque_bounds(crane, q)
+        lower, upper = joint_torque_bounds(crane, q, data=self.work)
         lower, upper = self.capacity_factor * lower, self.capacity_factor * upper
         bias = self._bias(q, v, base)
         reserve = 0.0
@@ -135,24 +135,24 @@ class OnlineGenerator:
                 unit = np.zeros(6)
                 unit[k] = -1.0 if k < 3 else 1.0   # base_acceleration: g_eff = g - a, so a = -e_k
                 state = BaseState(rotation=np.eye(3), acceleration=unit)
-                tau = inverse_dynamics(self.crane, q, z, z, state) - inverse_dynamics(self.crane, q, z, z)
+                tau = (inverse_dynamics(self.crane, q, z, z, state, self.work)
+                       - inverse_dynamics(self.crane, q, z, z, None, self.work))
                 reserve += np.abs(tau) * h
         return reserve
 
     def _flow_limited_speed(self, q, target) -> np.ndarray:
-        lengths, J = lengths_and_transmissions(self.crane, q)
-        oil = np.zeros(len(self.cylinders))
-        for i, cyl in enumerate(self.cylinders):
-            step = J[i] * (target[cyl.joint_index] - q[cyl.joint_index])
-            oil[i] = (cyl.piston_area if step >= 0 else cyl.annulus_area) * abs(step)
+        """The pump's flow shared among the oil consumers (cylinders and the slew drive, `Limits.flows`) in
+        proportion to the oil each must still take to reach the target; each axis's speed from its share."""
+        lim = self.limits
+        oil = np.array(lim.flows(q, target - q), float)
         share = oil / oil.sum() if oil.sum() > 0 else np.full(len(oil), 1.0 / len(oil))
+        J = lim.kinematics(q)[1]
         speed = np.full(self.crane.nq, np.inf)
-        for i, cyl in enumerate(self.cylinders):
-            if abs(J[i]) > 1e-9 and share[i] > 0:
-                # either direction may be needed within the cycle: the larger (piston) area is the safe one
-                speed[cyl.joint_index] = self.pump_flow * share[i] / (cyl.piston_area * abs(J[i]))
-            elif share[i] == 0:
-                speed[cyl.joint_index] = self.pump_flow * 1e-3 / (cyl.piston_area * max(abs(J[i]), 1e-9))
+        for k, act in enumerate(lim.actuators):
+            gain = abs(float(J[act.cylinder])) if act.cylinder is not None else 1.0
+            # either direction may be needed within the cycle: the larger (piston) area is the safe one
+            area = max(act.area_out, act.area_in) * max(gain, 1e-9)
+            speed[act.joint] = self.pump_flow * (share[k] if share[k] > 0 else 1e-3) / area
         return speed
 
     # --- one cycle ------------------------------------------------------------------------------
@@ -162,7 +162,7 @@ class OnlineGenerator:
         Returns (q, v, a) after one cycle, the limits used, and whether the target is reached."""
         q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
         target = np.clip(np.asarray(target, dtype=float), self.crane.lower, self.crane.upper)
-        lim = self.limits(q, v, target, base)
+        lim = self.cycle_limits(q, v, target, base)
         inp = self.inp
         inp.current_position, inp.current_velocity, inp.current_acceleration = q.tolist(), v.tolist(), a.tolist()
         inp.target_position = target.tolist()

@@ -31,7 +31,6 @@ its Coriolis terms are linear in s', which no canonical form carries.
 from __future__ import annotations
 
 import math
-import weakref
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -44,7 +43,7 @@ from liftplan.models.basemotion import STANDARD_GRAVITY
 from liftplan.models.crane import Crane
 from liftplan.models.dynamics import rnea_expression
 from liftplan.models.errors import LiftplanError
-from liftplan.models.hydraulics import allowed_push, buckling_options, cylinder_flow, lengths_and_transmissions
+from liftplan.models.limits import Limits
 
 from .path import LiftPath
 
@@ -144,13 +143,12 @@ class _PathTerms:
         return [np.asarray(x).T for x in fmap(q.T, qs.T, qss.T)]
 
 
-_TERMS: "weakref.WeakKeyDictionary[Crane, _PathTerms]" = weakref.WeakKeyDictionary()
-
-
-def path_terms(crane: Crane) -> _PathTerms:
-    terms = _TERMS.get(crane)
+def path_terms(crane: Crane, data=None) -> _PathTerms:
+    """The crane's path terms, built once into its work buffer (`CraneData.symbolic`)."""
+    data = data if data is not None else crane.default_data()
+    terms = data.symbolic.get("timing.path_terms")
     if terms is None:
-        terms = _TERMS[crane] = _PathTerms(crane)
+        terms = data.symbolic["timing.path_terms"] = _PathTerms(crane)
     return terms
 
 
@@ -158,56 +156,24 @@ def path_terms(crane: Crane) -> _PathTerms:
 # constraints in toppra's canonical form
 # ------------------------------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class ActuatorRow:
-    """One actuator limit: the force of `name` (a cylinder, through its transmission, or a direct drive)
-    within [-lower, upper]."""
-
-    name: str
-    joint: int
-    cylinder: int | None   # index into crane.cylinders, None for a direct drive
-    upper: float           # push capacity, or torque limit
-    lower: float           # pull capacity, or torque limit
-
-
-def actuator_rows(crane: Crane, capacity_factor: float = 1.0) -> list[ActuatorRow]:
-    """Cylinders with hydraulic data, and a direct drive on every other joint with an effort limit."""
-    rows, driven = [], set()
-    for i, cyl in enumerate(crane.cylinders):
-        if cyl.bore is not None:
-            rows.append(ActuatorRow(cyl.name, cyl.joint_index, i, capacity_factor * cyl.push_capacity,
-                                    capacity_factor * cyl.pull_capacity))
-            driven.add(cyl.joint_index)
-    for j, name in enumerate(crane.joint_names):
-        limit = crane.effort_limit[j]
-        if j not in driven and limit > 0:
-            drive = "slew drive" if name == "slew" else f"{name} drive"
-            rows.append(ActuatorRow(drive, j, None, capacity_factor * limit, capacity_factor * limit))
-    return rows
-
-
 class ActuatorForceConstraint(LinearConstraint):
-    """Rod forces and drive torques within their capacity, with the base inside an envelope (module doc)."""
+    """Rod forces, rod buckling and drive torques within their capacity (`models.limits.Limits.force_rows`:
+    gain(q) tau_j <= capacity(q)), with the base inside an envelope (module doc)."""
 
-    def __init__(self, crane: Crane, envelope: BaseEnvelope = CALM, capacity_factor: float = 1.0):
+    def __init__(self, crane: Crane, envelope: BaseEnvelope = CALM, capacity_factor: float = 1.0, data=None,
+                 limits: Limits | None = None):
         super().__init__()
         self.crane, self.envelope, self.capacity_factor = crane, envelope, capacity_factor
-        self.rows = actuator_rows(crane, capacity_factor)
-        if not self.rows:
+        data = data if data is not None else crane.default_data()
+        self.limits = limits if limits is not None else data.limits
+        if not self.limits.rows:
             raise LiftplanError(f"crane '{crane.name}' has neither cylinders nor joint effort limits to plan with",
                                 file=crane.source)
-        self.terms = path_terms(crane)
+        self.terms = path_terms(crane, data)
         # Interpolation: each interval's (u, x) must hold at both its ends, where the motion really
         # passes with that u; collocation checks the start only and overshoots between gridpoints
         self.set_discretization_type(DiscretizationType.Interpolation)
-        self.names = []
-        for r in self.rows:
-            # the limit names of `planner.loads` (plan.json's limits_active): <cylinder>.force (either
-            # direction), <cylinder>.buckling, <joint>.torque for a drive
-            if r.cylinder is not None:
-                self.names += [f"{r.name}.force", f"{r.name}.force", f"{r.name}.buckling"]
-            else:
-                self.names += [f"{self.crane.joint_names[r.joint]}.torque"] * 2
+        self.names = [row.name for row in self.limits.rows]
         self.last = None
 
     def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
@@ -218,30 +184,12 @@ class ActuatorForceConstraint(LinearConstraint):
         a, b, c = out[0], out[1], out[2]
         sensitivities, halfwidths = out[3:], halfwidths[list(active)]
         N, n = q.shape
+        self.limits.check_leverage(q)
         F = np.zeros((N, len(self.names), n))
         g = np.zeros((N, len(self.names)))
-        if self.crane.cylinders:
-            lengths, J = lengths_and_transmissions(self.crane, q)
-            allowed = {name: b for name, b in buckling_options(self.crane).items()}
-        k = 0
-        for row in self.rows:
-            if row.cylinder is None:
-                gain = np.ones(N)
-            else:
-                gain = J[:, row.cylinder]
-                weakest = int(np.argmin(np.abs(gain)))
-                if abs(gain[weakest]) < 1e-6:
-                    raise LiftplanError(f"cylinder '{row.name}' has no leverage (dl/dq = {gain[weakest]:.2e}) at "
-                                        f"q = {np.round(q[weakest], 4).tolist()}: the path passes a singular pose")
-                gain = 1.0 / gain          # rod force = tau_j / J_l
-            F[:, k, row.joint], g[:, k] = gain, row.upper          # push (or drive torque +)
-            F[:, k + 1, row.joint], g[:, k + 1] = -gain, row.lower  # pull (or drive torque -)
-            k += 2
-            if row.cylinder is not None:   # the rod may push only as hard as buckling allows at its length
-                cyl = self.crane.cylinders[row.cylinder]
-                F[:, k, row.joint] = gain
-                g[:, k] = self.capacity_factor * allowed_push(cyl.rod, lengths[:, row.cylinder], allowed[cyl.name])
-                k += 1
+        for k, (row, (gain, cap)) in enumerate(zip(self.limits.rows, self.limits.force_rows(q))):
+            F[:, k, row.joint] = gain
+            g[:, k] = self.capacity_factor * cap
         self.capacity = g.copy()
         # worst case of the base over the envelope box, row by row
         for S, h in zip(sensitivities, halfwidths):
@@ -259,31 +207,31 @@ class ActuatorForceConstraint(LinearConstraint):
 
 
 class PumpFlowConstraint(LinearConstraint):
-    """sum_i A_i |dl_i/ds| s' <= Q_pump, and A_i |dl_i/ds| s' <= Q_valve,i: bounds on x = s'^2."""
+    """sum_a flow_a(q'(s)) s' <= Q_pump over every actuator (cylinders and the slew drive) and
+    flow_i(q'(s)) s' <= Q_valve,i (`models.limits.Limits.flows`, positively homogeneous in the speed, so per
+    unit s' along the path): bounds on x = s'^2."""
 
-    def __init__(self, crane: Crane, capacity_factor: float = 1.0):
+    def __init__(self, crane: Crane, capacity_factor: float = 1.0, data=None, limits: Limits | None = None):
         super().__init__()
         self.crane, self.capacity_factor = crane, capacity_factor
-        self.cylinders = [(i, c) for i, c in enumerate(crane.cylinders) if c.bore is not None]
-        if crane.system is None or not self.cylinders:
+        self.limits = limits if limits is not None else (data if data is not None else crane.default_data()).limits
+        if crane.system is None or not self.limits.actuators:
             raise LiftplanError(f"crane '{crane.name}' has no pump and cylinder data", file=crane.source)
-        self.names = ["pump.flow"] + [f"{c.name}.valve_flow" for _, c in self.cylinders if c.valve_flow]
+        self.valves = [k for k, a in enumerate(self.limits.actuators) if math.isfinite(a.valve_flow)]
+        self.names = ["pump.flow"] + [f"{self.limits.actuators[k].name}.valve" for k in self.valves]
         self.last = None
 
     def flow_per_unit_speed(self, q: np.ndarray, qs: np.ndarray) -> np.ndarray:
-        """(N, m) oil flow of each cylinder per unit s' (m^3 per unit s)."""
-        _, J = lengths_and_transmissions(self.crane, q)
-        flows = [cylinder_flow(J[:, i] * qs[:, cyl.joint_index], cyl.bore, cyl.rod) for i, cyl in self.cylinders]
-        return np.stack(flows, axis=1)
+        """(N, k) oil flow of each actuator per unit s' (m^3 per unit s)."""
+        return np.stack(self.limits.flows(q, qs), axis=1)
 
     def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
         q, qs = path(gridpoints), path(gridpoints, 1)
         flows = self.flow_per_unit_speed(q, qs)
         share = self.capacity_factor
-        bounds = [share * self.crane.system.pump_flow / np.maximum(flows.sum(axis=1), 1e-12)]
-        for k, (_, cyl) in enumerate(self.cylinders):
-            if cyl.valve_flow:
-                bounds.append(share * cyl.valve_flow / np.maximum(flows[:, k], 1e-12))
+        bounds = [share * self.limits.pump_flow / np.maximum(flows.sum(axis=1), 1e-12)]
+        for k in self.valves:
+            bounds.append(share * self.limits.actuators[k].valve_flow / np.maximum(flows[:, k], 1e-12))
         sdot_max = np.stack(bounds, axis=1)
         self.last = (np.asarray(gridpoints), sdot_max)
         xbound = np.zeros((len(gridpoints), 2))
@@ -298,8 +246,8 @@ class PumpFlowConstraint(LinearConstraint):
 class JointSpeedConstraint(JointVelocityConstraint):
     """toppra's joint velocity limits, remembering the bound for the active-limit report."""
 
-    def __init__(self, crane: Crane):
-        vlim = np.where(crane.velocity_limit > 0, crane.velocity_limit, np.inf)
+    def __init__(self, crane: Crane, data=None):
+        vlim = (data if data is not None else crane.default_data()).limits.speed_limit
         super().__init__(np.stack([-vlim, vlim], axis=1))
         self.speed_limit = vlim
         self.names = [f"{name}.speed" for name in crane.joint_names]
@@ -351,11 +299,11 @@ class TimedLift:
         return q, v, a
 
 
-def default_constraints(crane: Crane, envelope: BaseEnvelope = CALM, capacity_factor: float = 1.0) -> list:
+def default_constraints(crane: Crane, envelope: BaseEnvelope = CALM, capacity_factor: float = 1.0, data=None) -> list:
     """Every limit the crane has: actuator forces, pump and valve flows (when it has cylinders), joint speeds."""
-    constraints = [JointSpeedConstraint(crane), ActuatorForceConstraint(crane, envelope, capacity_factor)]
+    constraints = [JointSpeedConstraint(crane, data), ActuatorForceConstraint(crane, envelope, capacity_factor, data)]
     if crane.system is not None and any(c.bore is not None for c in crane.cylinders):
-        constraints.append(PumpFlowConstraint(crane, capacity_factor))
+        constraints.append(PumpFlowConstraint(crane, capacity_factor, data))
     return constraints
 
 

@@ -59,7 +59,10 @@ def test_check_maxima_equal_independent_forces(crane):
         J = np.array([transmission_matrix(crane, q[i], data)[k] @ v[i] for i in range(len(t))])
         flow = np.where(J > 0, cyl.piston_area * J, -cyl.annulus_area * J)
         assert np.allclose(report.loads.flow[:, k], flow)
-    assert report.limit("pump.flow").value == pytest.approx(report.loads.flow.sum(axis=1).max())
+    # the slew drive's oil too: two rack cylinders of bore 100 mm on a 73 mm pinion (urdf/default_crane.toml)
+    # take D = 2 * pi 0.1^2 / 4 * 0.073 = 1.14668e-3 m^3 per radian
+    slew_oil = 1.14668e-3 * np.abs(v[:, crane.joint_names.index("slew")])
+    assert report.limit("pump.flow").value == pytest.approx((report.loads.flow.sum(axis=1) + slew_oil).max(), rel=1e-5)
 
 
 def test_slow_lift_passes_fast_lift_fails_on_the_pump(crane):
@@ -67,7 +70,8 @@ def test_slow_lift_passes_fast_lift_fails_on_the_pump(crane):
     assert slow.ok
     fast = check_trajectory(crane, *lift(3.0))
     assert not fast.ok
-    assert [r.name for r in fast.failed] == ["pump.flow"]
+    # the pump, and the slew faster than its 25 deg/s
+    assert [r.name for r in fast.failed] == ["pump.flow", "slew.speed"]
     # the same motion at 1/10 of the time needs 10 times the flow (l' scales with 1/T)
     assert fast.limit("pump.flow").value == pytest.approx(slow.limit("pump.flow").value * 10, rel=1e-9)
     assert "FAIL: pump.flow" in fast.format_table()
@@ -131,7 +135,8 @@ def test_plan_blocks(crane):
                                                                        -F / cyl.pull_capacity)))
     assert blocks["pump"]["capacity_m3s"] == pytest.approx(crane.system.pump_flow)
     flows = np.sum([blocks["cylinders"][c.name]["flow_m3s"] for c in crane.cylinders], axis=0)
-    assert np.allclose(blocks["pump"]["flow_m3s"], flows)
+    slew_oil = 1.14668e-3 * np.abs(v[:, crane.joint_names.index("slew")])   # m^3/rad, see above
+    assert np.allclose(blocks["pump"]["flow_m3s"], flows + slew_oil, rtol=1e-5)
     active = blocks["limits_active"]
     assert len(active) == len(t)
     # at 5.85 s the pump runs at over 98 % of its flow mid-lift and nothing else is near its limit
@@ -150,7 +155,7 @@ def test_check_plan_and_cli(tmp_path, crane_path, capsys):
     bad = write_plan(tmp_path / "fast.json", crane_path, *lift(3.0))
     assert main(["check", str(bad), "--json"]) == 1
     report = json.loads(capsys.readouterr().out)
-    assert report["ok"] is False and report["failed"] == ["pump.flow"]
+    assert report["ok"] is False and report["failed"] == ["pump.flow", "slew.speed"]
     # the payload of the plan is used
     light = write_plan(tmp_path / "light.json", crane_path, *lift(30.0), load_kg=0.0)
     assert check_plan(light).loads.force[-1, 1] < check_plan(ok).loads.force[-1, 1]
