@@ -137,7 +137,6 @@ def _plan_and_write(lift, method: str, out_plan, out_report=None, objective: str
     else:
         raise LiftplanError(f"unknown planning method '{method}'", key="--method", valid="toppra, ocp")
     if not planned.result.feasible:
-        print(f"infeasible lift: {planned.result.message}")
         return 1, planned
     write_plan(out_plan, planned.doc)
     if out_report is not None:
@@ -160,7 +159,16 @@ def cmd_plan(args) -> int:
             raise LiftplanError(f"--start-time {args.start_time}", key="--start-time", valid=">= 0 s")
         lift = dataclasses.replace(lift, sea=dataclasses.replace(lift.sea, start_time=args.start_time))
     status, planned = _plan_and_write(lift, args.method, args.output, args.report, args.objective, args.duration)
-    if planned.result.feasible:
+    if not planned.result.feasible:
+        # every exceeded limit (planner.infeasibility): JSON on stdout with --json, else text on stderr
+        report = getattr(planned.result, "infeasibility", None)
+        if args.json:
+            _print_json(report.to_dict() if report is not None else
+                        {"feasible": False, "method": args.method, "summary": planned.result.message, "exceeded": []})
+        else:
+            print(report.text() if report is not None else f"infeasible lift: {planned.result.message}",
+                  file=sys.stderr)
+    elif planned.result.feasible:
         if args.json:
             _print_json({"plan": str(args.output), "duration_s": planned.doc["duration_s"], "ok": planned.ok,
                          "limits_active_share": limit_shares(planned.doc["limits_active"]),

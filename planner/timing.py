@@ -282,6 +282,7 @@ class TimedLift:
     feasible: bool = True
     message: str = ""
     trajectories: list = field(default_factory=list, repr=False)   # toppra trajectory per segment
+    infeasibility: object = None      # planner.infeasibility.Infeasibility when not feasible
 
     @property
     def duration(self) -> float:
@@ -338,6 +339,16 @@ def _diagnose(constraints, gridpoints) -> str:
     return "toppra found no feasible parameterisation (the limits leave no controllable speed)"
 
 
+def _static_infeasibility(crane, constraints, grid, where, seg_path):
+    """The force rows holding still breaks, as a report (`planner.infeasibility.from_toppra`), or None."""
+    from .infeasibility import from_toppra
+
+    for c in constraints:
+        if isinstance(c, ActuatorForceConstraint) and c.last is not None:
+            return from_toppra(crane, c, grid, where, seg_path)
+    return None
+
+
 def plan_time_optimal(crane: Crane, path: LiftPath, constraints: list | None = None, gridpoints: int = 200,
                       envelope: BaseEnvelope = CALM) -> TimedLift:
     """Time-optimal motion along each segment of the path, at rest where segments meet.
@@ -351,13 +362,29 @@ def plan_time_optimal(crane: Crane, path: LiftPath, constraints: list | None = N
         grid = np.linspace(0.0, 1.0, gridpoints)
         instance = ta.algorithm.TOPPRA(constraints, seg.path, gridpoints=grid, solver_wrapper="seidel",
                                        parametrizer="ParametrizeConstAccel")
-        traj = instance.compute_trajectory(0.0, 0.0)
+        where = f"segment {k + 1} '{seg.name}'"
+        # A row that holding still breaks where the path gives it no (u, x) dependence (a = b = 0: a joint
+        # that does not move on this segment, e.g. the slew under the sea's reserve) is 0 u + 0 x + c <= 0
+        # with c > 0; seidel's 2-D LP projects onto such a row and divides by a^2 + b^2 = 0. Every row
+        # holding still breaks makes the segment infeasible anyway, so it is reported before toppra runs.
+        report = _static_infeasibility(crane, constraints, grid, where, seg.path)
+        traj = None
+        if report is None:
+            try:
+                traj = instance.compute_trajectory(0.0, 0.0)
+            except (ZeroDivisionError, ValueError, FloatingPointError) as err:   # the solver's own failures
+                report = _static_infeasibility(crane, constraints, grid, where, seg.path)
+                if report is None:
+                    from .infeasibility import Infeasibility
+                    report = Infeasibility("toppra", f"{where}: toppra's solver failed ({type(err).__name__}: {err})")
         data = instance.problem_data
         if traj is None:
-            reason = _diagnose(constraints, grid)
+            if report is None:
+                from .infeasibility import Infeasibility
+                report = Infeasibility("toppra", f"{where}: {_diagnose(constraints, grid)}")
             return TimedLift(crane, path, np.array([]), np.zeros((0, crane.nq)), np.zeros((0, crane.nq)),
                              np.zeros((0, crane.nq)), [], seg_times, feasible=False,
-                             message=f"segment {k + 1} '{seg.name}': {reason}")
+                             message=report.text(), infeasibility=report)
         sd, sdd = np.asarray(data.sd_vec), np.asarray(data.sdd_vec)
         sdd = np.append(sdd, sdd[-1]) if len(sdd) == len(grid) - 1 else sdd
         t_grid = np.asarray(traj._ts) if hasattr(traj, "_ts") else None
