@@ -613,10 +613,11 @@ class SizingReport:
     requirements: tuple                # models.hydraulics.SizeRequirement per cylinder
     pump_flow_needed: float            # m^3/s, the largest over cases and sea states with the chosen sizes
     pump_flow_by_case: dict            # "case / sea state" -> m^3/s
+    slew: SlewChoice | None = None     # the slew drive (None: the crane has none)
 
     @property
     def ok(self) -> bool:
-        return all(c.chosen is not None for c in self.choices)
+        return all(c.chosen is not None for c in self.choices) and (self.slew is None or self.slew.passed)
 
     def toml_snippet(self) -> str:
         lines = ["# chosen by `liftplan size` (ISO 3320 bores and rods)"]
@@ -625,6 +626,12 @@ class SizingReport:
                 lines.append(f"# [cylinders.{c.name}]: no standard size passes")
                 continue
             lines += [f"[cylinders.{c.name}]", f"bore_mm = {c.chosen.bore * 1e3:.1f}", f"rod_mm = {c.chosen.rod * 1e3:.1f}"]
+        if self.slew is not None:
+            if self.slew.chosen is None:
+                lines.append(f"# [rotary_support]: {self.slew.text()}")
+            elif self.slew.chosen.bore is not None:
+                lines += ["[rotary_support]", f"slew_bore_mm = {self.slew.chosen.bore * 1e3:.1f}   "
+                          f"# {self.slew.chosen.torque_capacity / 1e3:.1f} kN m"]
         lines += ["[system]", f"pressure_bar = {self.inputs.pressure / 1e5:.1f}",
                   f"pump_flow_lpm = {math.ceil(self.pump_flow_needed * 6e4):.1f}   # the lift times need this"]
         return "\n".join(lines)
@@ -634,7 +641,13 @@ class SizingReport:
             return None if s is None else {"bore_m": s.bore, "rod_m": s.rod, "push": s.push, "pull": s.pull,
                                            "buckling": s.buckling, "stroke": s.stroke, "margin": s.margin,
                                            "passed": s.passed, "reasons": list(s.reasons)}
+        slew = None if self.slew is None else {
+            "needed_Nm": self.slew.needed, "passed": self.slew.passed, "reasons": list(self.slew.reasons),
+            "chosen_bore_m": None if self.slew.chosen is None else self.slew.chosen.bore,
+            "chosen_torque_Nm": None if self.slew.chosen is None else self.slew.chosen.torque_capacity,
+            "current_torque_Nm": self.slew.current.torque_capacity}
         return {"ok": self.ok, "pressure_Pa": self.inputs.pressure, "pump_flow_needed_m3s": self.pump_flow_needed,
+                "slew": slew,
                 "pump_flow_by_case_m3s": self.pump_flow_by_case,
                 "cylinders": {c.name: {"chosen": size(c.chosen), "next_smaller": size(c.next_smaller)}
                               for c in self.choices}}
@@ -655,6 +668,8 @@ class SizingReport:
             lines.append(f"  {c.name:<18} {now:>8} {s.bore * 1e3:.0f}/{s.rod * 1e3:.0f}".ljust(39) +
                          f"{100 * s.push:5.0f}% {100 * s.pull:5.0f}% {100 * s.buckling:5.0f}% {100 * s.stroke:5.0f}% "
                          f"{100 * s.margin:6.0f}%  {nxt}")
+        if self.slew is not None:
+            lines.append(f"  {self.slew.text()}")
         have = self.crane.system.pump_flow if self.crane.system else float("nan")
         lines.append(f"  pump flow needed for the lift times: {self.pump_flow_needed * 6e4:.1f} l/min "
                      f"(the crane has {have * 6e4:.1f} l/min)")
@@ -663,30 +678,106 @@ class SizingReport:
         return "\n".join(lines)
 
 
+@dataclass(frozen=True)
+class SlewChoice:
+    """The slew drive against the largest torque the cases ask of it (N m, the sea's envelope included):
+    for rack-and-pinion cylinders the smallest ISO 3320 bore that gives it (`chosen`), else whether the
+    drive described (a motor, a torque rating) suffices."""
+
+    needed: float
+    current: object            # models.crane.SlewDrive
+    chosen: object | None      # SlewDrive that passes (None: none)
+    reasons: tuple = ()
+
+    @property
+    def passed(self) -> bool:
+        return self.chosen is not None
+
+    def text(self) -> str:
+        need = f"needs {self.needed / 1e3:.1f} kN m"
+        if self.chosen is None:
+            return f"slew drive: {need}; " + "; ".join(self.reasons)
+        return (f"slew drive: {need}; {self.chosen.describe()} gives {self.chosen.torque_capacity / 1e3:.1f} kN m "
+                f"(now {self.current.describe()}, {self.current.torque_capacity / 1e3:.1f} kN m)")
+
+
+def select_slew(slew, needed: float, pressure: float) -> SlewChoice:
+    """The slew drive for a torque `needed` at `pressure` (`SlewChoice`)."""
+    from liftplan.models.hydraulics import ISO_3320_BORES_MM
+
+    current = slew.at_pressure(pressure)
+    if current.bore is not None:
+        for bore_mm in ISO_3320_BORES_MM:
+            drive = current.with_bore(bore_mm * 1e-3)
+            if drive.torque_capacity >= needed:
+                return SlewChoice(needed, current, drive)
+        return SlewChoice(needed, current, None, (f"no ISO 3320 bore up to {ISO_3320_BORES_MM[-1]} mm on a pinion of "
+                                                  f"{current.pinion_radius * 1e3:.0f} mm gives it",))
+    if current.torque_capacity >= needed:
+        return SlewChoice(needed, current, current)
+    D = needed / (current.efficiency * pressure)
+    if current.motor_displacement is not None:
+        why = (f"{current.describe()} gives {current.torque_capacity / 1e3:.1f} kN m: it needs "
+               f"{D * 2 * math.pi / current.gear_ratio * 1e6:.0f} cm3/rev (slew_motor_cm3)")
+    else:
+        why = f"it is rated {current.torque_capacity / 1e3:.1f} kN m (slew_torque_Nm)"
+    return SlewChoice(needed, current, None, (why,))
+
+
+def _sea_envelope(sea: "SeaState"):
+    """The toppra envelope of a sizing sea state (most probable maxima over 3 hours), CALM in calm water."""
+    from .timing import CALM, BaseEnvelope
+
+    if sea.hs is None:
+        return CALM
+    from liftplan.models.seakeeping.report import design_envelope
+
+    return BaseEnvelope.from_design(design_envelope(sea.hs, sea.tp, sea.gamma, sea.heading_deg, sea.speed,
+                                                    sea.pedestal))
+
+
 def size_cylinders(crane: Crane, inputs: SizingInput, candidates=None) -> SizingReport:
     """For every cylinder, the smallest ISO 3320 bore with a matching rod that carries the rod forces of every
     lift case in every sea state both ways, does not buckle at the lengths where it pushes, and has the stroke
-    the joint range needs (models.hydraulics.select_size); then the pump flow the lift times need with them.
-    Rod forces come from the crane's own model (the cylinders' masses as in its file)."""
+    the joint range needs (models.hydraulics.select_size); the slew drive for its torque (`select_slew`);
+    then the pump flow the lift times need with them (every cylinder's and the slew's oil, `models.limits`).
+
+    The forces are those of the realised sea and, as the planners see it, the level-base forces with the
+    sea's envelope reserve on either side (`timing.envelope_torque_reserve`), over the planners' share of
+    each capacity: a crane this passes can be planned by toppra in the same sea state."""
+    from .timing import PLANNING_SHARE, envelope_torque_reserve
+
     names = [c.name for c in crane.cylinders]
     idx = [c.joint_index for c in crane.cylinders]
-    forces, lengths, speeds, labels = [], [], [], []
+    lim = crane.default_data().limits
+    slew = crane.slew
+    forces, lengths, speeds, velocities, labels, slew_torque = [], [], [], [], [], []
     from .progress import progress
 
     for case in progress(inputs.cases, "sizing: lift cases"):
         loaded = crane.with_load(case.load_kg * inputs.daf)
+        L, J = lim.kinematics(case.q)
+        singular = np.abs(J) < SINGULAR_TRANSMISSION
+        if singular.any():
+            i, k = (int(x) for x in np.argwhere(singular)[0])
+            raise SingularTransmission(names[k], crane.cylinders[k].joint, float(J[i, k]), case.q[i], i,
+                                       float(case.t[i]), crane.joint_names, file=inputs.path)
+        level = np.atleast_2d(inverse_dynamics(loaded, case.q, case.v, case.a)) * inputs.load_factor
         for sea in inputs.sea_states:
             tau = np.atleast_2d(inverse_dynamics(loaded, case.q, case.v, case.a, sea.base_motion(case.t)))
-            L, J = lengths_and_transmissions(crane, case.q)
-            singular = np.abs(J) < 1e-3
-            if singular.any():
-                i, k = (int(x) for x in np.argwhere(singular)[0])
-                raise SingularTransmission(names[k], crane.cylinders[k].joint, float(J[i, k]), case.q[i], i,
-                                           float(case.t[i]), crane.joint_names, file=inputs.path)
-            forces.append(inputs.load_factor * tau[:, idx] / J)
-            lengths.append(L)
+            tau = tau * inputs.load_factor
+            reserve = envelope_torque_reserve(loaded, case.q, _sea_envelope(sea)) * inputs.load_factor
+            # rod force F = tau_j / J_l (models.limits force rows); the envelope both ways, as toppra takes it
+            F = tau[:, idx] / J
+            R = reserve[:, idx] / np.abs(J)
+            forces += [F, (level[:, idx] / J + R) / PLANNING_SHARE, (level[:, idx] / J - R) / PLANNING_SHARE]
+            lengths += [L, L, L]
             speeds.append(J * case.v[:, idx])
+            velocities.append(case.v)
             labels.append(f"{case.name} / {sea.name}")
+            if slew is not None:
+                j = slew.joint_index
+                slew_torque += [np.abs(tau[:, j]), (np.abs(level[:, j]) + reserve[:, j]) / PLANNING_SHARE]
     F, L = np.concatenate(forces), np.concatenate(lengths)
     own = buckling_options(crane)
     reqs, choices = [], []
@@ -700,14 +791,17 @@ def size_cylinders(crane: Crane, inputs: SizingInput, candidates=None) -> Sizing
                               inputs.dead_length, inputs.dead_length_per_bore)
         reqs.append(req)
         choices.append(select_size(req, candidates))
+    slew_choice = None
+    if slew is not None:
+        slew_choice = select_slew(slew, float(np.max(np.concatenate(slew_torque), initial=0.0)), inputs.pressure)
+    # the pump flow with the chosen sizes: every cylinder's and the slew drive's oil (models.limits)
+    sized = {c.name: ((c.chosen or c.next_smaller).bore, (c.chosen or c.next_smaller).rod) for c in choices}
+    chosen_limits = Limits.of(crane, sizes=CylinderSizes.from_crane(crane, inputs.pressure, sized),
+                              slew=(slew_choice.chosen or slew_choice.current) if slew_choice else None)
     by_case = {}
-    for label, sp in zip(labels, speeds):
-        flow = np.zeros(sp.shape[0])
-        for k, c in enumerate(choices):
-            size = c.chosen or c.next_smaller
-            flow += cylinder_flow(sp[:, k], size.bore, size.rod)
-        by_case[label] = float(flow.max())
-    return SizingReport(crane, inputs, tuple(choices), tuple(reqs), max(by_case.values()), by_case)
+    for label, case_v, case in zip(labels, velocities, [c for c in inputs.cases for _ in inputs.sea_states]):
+        by_case[label] = float(np.max(np.sum(chosen_limits.flows(case.q, case_v), axis=0)))
+    return SizingReport(crane, inputs, tuple(choices), tuple(reqs), max(by_case.values()), by_case, slew_choice)
 
 
 def run_size(args) -> int:

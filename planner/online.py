@@ -33,7 +33,7 @@ from liftplan.models.crane import Crane
 from liftplan.models.errors import LiftplanError
 from liftplan.models.hydraulics import joint_torque_bounds
 
-from .timing import CALM, BaseEnvelope
+from .timing import CALM, BaseEnvelope, envelope_torque_reserve
 
 
 @dataclass
@@ -105,8 +105,7 @@ class OnlineGenerator:
         bias = self._bias(q, v, base)
         reserve = 0.0
         if not self.envelope.is_calm:   # the sea's share: gravity tilt and base acceleration, worst direction
-            h = np.concatenate([self.envelope.gravity_halfwidth, self.envelope.angular_halfwidth])
-            reserve = self._envelope_reserve(q, h)
+            reserve = envelope_torque_reserve(crane, q, self.envelope, self.work)
         margin = np.minimum(upper - bias, bias - lower) - reserve
         margin = np.where(np.isfinite(margin), margin, np.inf)
         # sum_j |M_ij| d_j from the upper triangle Pinocchio's CRBA fills
@@ -123,22 +122,6 @@ class OnlineGenerator:
         if self.pump_flow is not None:
             velocity = np.minimum(velocity, self._flow_limited_speed(q, target))
         return CycleLimits(velocity, acceleration, margin)
-
-    def _envelope_reserve(self, q, halfwidths) -> np.ndarray:
-        """sum_k |dtau/d(g_eff, alpha)_k| h_k at q: the torque the sea may add in its worst direction."""
-        from liftplan.models.dynamics import inverse_dynamics
-
-        z = np.zeros_like(q)
-        reserve = np.zeros_like(q)
-        for k, h in enumerate(halfwidths):
-            if h > 0:
-                unit = np.zeros(6)
-                unit[k] = -1.0 if k < 3 else 1.0   # base_acceleration: g_eff = g - a, so a = -e_k
-                state = BaseState(rotation=np.eye(3), acceleration=unit)
-                tau = (inverse_dynamics(self.crane, q, z, z, state, self.work)
-                       - inverse_dynamics(self.crane, q, z, z, None, self.work))
-                reserve += np.abs(tau) * h
-        return reserve
 
     def _flow_limited_speed(self, q, target) -> np.ndarray:
         """The pump's flow shared among the oil consumers (cylinders and the slew drive, `Limits.flows`) in
