@@ -281,27 +281,37 @@ def plan_lift_ocp(lift: Lift, objective: str = "time", duration: float | None = 
     """The lift as an optimal control problem over the free path, the vessel's realised motion known in
     time, warm-started from the toppra plan of the same lift. A failed solve is a result (`result.success`
     False, its status and violated constraints), not an exception."""
+    from .loads import pose_to_pose
     from .ocp import LiftOCP
     from .planfile import plan_document
     from .timing import PLANNING_SHARE
 
     warm = warm or plan_lift_toppra(lift)
-    if not warm.result.feasible:
-        return PlannedLift({}, None, warm.result)
-    r = warm.result
-    horizon = 3.0 * max(r.duration, duration or 0.0)
+    if warm.result.feasible:
+        r = warm.result
+        guess, guess_duration = (r.t, r.q, r.v, r.a), r.duration
+    else:
+        # toppra's envelope plan is infeasible (the envelope is not the realised sea the OCP sees): start from
+        # a slow rest-to-rest interpolation of the two poses instead
+        guess_duration = duration or _slow_duration(lift)
+        guess = pose_to_pose(lift.pickup, lift.transport, guess_duration, 4 * N + 1)
+    horizon = 3.0 * max(guess_duration, duration or 0.0)
     record = _sea_record(lift, horizon)
     ocp = LiftOCP(lift.crane, lift.pickup, lift.transport, N=N, base=record, start_time=0.0, horizon=horizon,
                   keep_out=lift.keep_out, capacity_factor=lift.capacity_factor * PLANNING_SHARE)
-    ocp.warm_start(r.t, r.q, r.v, r.a)
+    ocp.warm_start(*guess)
     result = ocp.solve(objective, duration=duration)
     result.message = "" if result.success else (f"IPOPT: {result.status}; violated: " + ", ".join(
         f"{name} by {excess:.3g}" for name, excess in result.violations[:5]))
     if not result.success:
+        result.infeasibility = _ocp_infeasibility(lift, result, record)
+        result.message = result.infeasibility.text()
         return PlannedLift({}, None, result)
     # the plan at 4 samples per interval: the exact motion of the transcription between its nodes
     t = np.linspace(0.0, result.duration, 4 * N + 1)
     q, v, a = result.sample(t)
+    # IPOPT holds the joint ranges to its tolerance (1e-8): a pose on a joint limit may lie that far beyond
+    q = np.clip(q, lift.crane.lower, lift.crane.upper)
     base = None if record is None else record.sample(t)
     doc, check = plan_document(lift.crane, "ocp", t, q, v, a, load_kg=lift.load,
                                sea_state=None if lift.sea is None else lift.sea.to_dict(), base=base,
@@ -310,6 +320,39 @@ def plan_lift_ocp(lift: Lift, objective: str = "time", duration: float | None = 
                                               "solve_time_s": result.solve_time, "status": result.status,
                                               "cylinder_work_J": result.energy}})
     return PlannedLift(doc, check, result)
+
+
+def _slow_duration(lift: Lift) -> float:
+    """A duration the poses can surely be joined in: three times the slowest joint's travel at its speed
+    limit, at least 10 s."""
+    speed = np.where(lift.crane.velocity_limit > 0, lift.crane.velocity_limit, np.inf)
+    return max(10.0, 3.0 * float(np.max(np.abs(np.asarray(lift.transport) - np.asarray(lift.pickup)) / speed)))
+
+
+def _ocp_infeasibility(lift: Lift, result, record):
+    """The failed OCP's last iterate checked with the exact dynamics in the realised sea: every limit it
+    exceeds (`planner.infeasibility.from_check`), IPOPT's status as the summary."""
+    from .infeasibility import ExceededLimit, Infeasibility, from_check, suggestion
+    from .loads import check_trajectory
+
+    summary = f"IPOPT: {result.status}"
+    try:
+        t = np.linspace(0.0, result.duration, 4 * (len(result.t) - 1) + 1)
+        q, v, a = result.sample(t)
+        base = None if record is None else record.sample(t)
+        report = check_trajectory(lift.crane, t, q, v, a, base, load_kg=lift.load)
+    except (LiftplanError, ValueError, FloatingPointError) as err:
+        return Infeasibility("ocp", f"{summary}; its last iterate cannot be checked ({err})")
+    out = from_check(lift.crane, report, "ocp", summary)
+    for name, excess in result.violations:      # what the check does not see: the keep-out boxes
+        if name.startswith("keep-out box "):
+            box = name[len("keep-out box "):].rsplit(" (", 1)[0]
+            if any(x.name == f"keep_out.{box}" for x in out.limits):
+                continue
+            out.limits.append(ExceededLimit(f"keep_out.{box}", "the OCP's last iterate", {}, None, "m", excess, 0.0,
+                                            0.0, 0.0, -excess, math.inf, suggestion(lift.crane, f"keep_out.{box}",
+                                                                                     excess, 0.0, 0.0)))
+    return out
 
 
 def plan_lift(lift: Lift, method: str = "toppra", **options) -> PlannedLift:

@@ -81,6 +81,7 @@ class OCPResult:
     solve_time: float
     violations: list = field(default_factory=list)    # (constraint group, largest violation) when failed
     message: str = ""
+    infeasibility: object = None   # planner.infeasibility.Infeasibility when failed
 
     @property
     def feasible(self) -> bool:
