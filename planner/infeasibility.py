@@ -169,3 +169,29 @@ def from_check(crane: Crane, report, method: str, summary: str) -> Infeasibility
                                  unit or r.unit, need * f, cap * f, 0.0, cap * f, (cap - need) * f, r.utilisation_max,
                                  suggestion(crane, r.name, need, cap, 0.0, "pull" if r.value < 0 else "")))
     return Infeasibility(method, summary, out)
+
+
+def keep_out_violations(crane: Crane, path, boxes, frames=("C", "boom_inner"), samples: int = 200) -> Infeasibility | None:
+    """Where the path takes the load (C) or the boom tip into a keep-out box: one `keep_out.<box>` entry per
+    box at its deepest point (depth inside in m), or None when it stays outside them all."""
+    if not boxes:
+        return None
+    data = crane.make_data()
+    present = [f for f in frames if f in crane.frames]
+    worst: dict = {}
+    for k, seg in enumerate(path.segments):
+        for s in np.linspace(0, 1, samples):
+            q = seg(s)
+            for frame in present:
+                p = crane.frame_position(data, q, frame)
+                for box in boxes:
+                    if box.contains(p):
+                        depth = float(np.min(np.concatenate([p - np.asarray(box.lower), np.asarray(box.upper) - p])))
+                        if depth > worst.get(box.name, (-1.0,))[0]:
+                            worst[box.name] = (depth, f"segment {k + 1} '{seg.name}', s = {s:.3f} ({frame})", q)
+    if not worst:
+        return None
+    out = [ExceededLimit(f"keep_out.{name}", where, pose_in_joint_units(crane, q), load_position(crane, q), "m",
+                         depth, 0.0, 0.0, 0.0, -depth, math.inf, suggestion(crane, f"keep_out.{name}", depth, 0.0, 0.0))
+           for name, (depth, where, q) in worst.items()]
+    return Infeasibility("toppra", "the path enters " + ", ".join(x.name for x in out), out)

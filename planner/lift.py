@@ -248,12 +248,18 @@ def sea_envelope(lift: Lift):
 def plan_lift_toppra(lift: Lift) -> PlannedLift:
     """The time-optimal lift along the paper's path with toppra, the sea as its envelope; the plan checked
     against the realised sea. An infeasible lift raises nothing: `result.feasible` is False."""
-    from .path import check_keep_out
+    from .infeasibility import keep_out_violations
     from .planfile import plan_document
     from .timing import PLANNING_SHARE, default_constraints, plan_time_optimal
 
     path = lift.path()
-    check_keep_out(lift.crane, path, list(lift.keep_out))
+    entered = keep_out_violations(lift.crane, path, list(lift.keep_out))
+    if entered is not None:     # an infeasible lift, reported like every other limit
+        from .timing import TimedLift
+
+        empty = np.zeros((0, lift.crane.nq))
+        return PlannedLift({}, None, TimedLift(lift.crane, path, np.array([]), empty, empty, empty, [], [],
+                                               feasible=False, message=entered.text(), infeasibility=entered))
     envelope = sea_envelope(lift)
     constraints = default_constraints(lift.crane, envelope, lift.capacity_factor * PLANNING_SHARE)
     result = plan_time_optimal(lift.crane, path, constraints, lift.gridpoints, envelope)

@@ -305,6 +305,7 @@ class TimedLift:
     message: str = ""
     trajectories: list = field(default_factory=list, repr=False)   # toppra trajectory per segment
     infeasibility: object = None      # planner.infeasibility.Infeasibility when not feasible
+    active_usage: list = field(default_factory=list)   # per sample, the most used limit's share of capacity
 
     @property
     def duration(self) -> float:
@@ -330,7 +331,8 @@ def default_constraints(crane: Crane, envelope: BaseEnvelope = CALM, capacity_fa
     return constraints
 
 
-def _active_limits(constraints, gridpoints, sd, sdd) -> list:
+def _active_limits(constraints, gridpoints, sd, sdd, usage_out=None) -> list:
+    """Per gridpoint the binding limit's name (or None); its usage appended to `usage_out` (NaN: none)."""
     x, u = sd ** 2, sdd
     names, usage = [], []
     for c in constraints:
@@ -339,9 +341,13 @@ def _active_limits(constraints, gridpoints, sd, sdd) -> list:
         names += c.names
         usage.append(c.usage(u, x))
     if not usage:       # only foreign constraints (toppra's own classes): nothing to report
+        if usage_out is not None:
+            usage_out.extend([math.nan] * len(gridpoints))
         return [None] * len(gridpoints)
     usage = np.concatenate(usage, axis=1)
     best = np.argmax(usage, axis=1)
+    if usage_out is not None:
+        usage_out.extend(float(usage[i, j]) for i, j in enumerate(best))
     return [names[j] if usage[i, j] >= ACTIVE_TOLERANCE else None for i, j in enumerate(best)]
 
 
@@ -378,7 +384,7 @@ def plan_time_optimal(crane: Crane, path: LiftPath, constraints: list | None = N
     An infeasible lift is a result (feasible = False, the message naming the limit, the path position
     and by how much it is exceeded), not an exception."""
     constraints = constraints if constraints is not None else default_constraints(crane, envelope)
-    ts, qs, vs, as_, active, seg_times, trajs = [], [], [], [], [], [], []
+    ts, qs, vs, as_, active, seg_times, trajs, usages = [], [], [], [], [], [], [], []
     t_offset = 0.0
     for k, seg in enumerate(path.segments):
         grid = np.linspace(0.0, 1.0, gridpoints)
@@ -410,7 +416,8 @@ def plan_time_optimal(crane: Crane, path: LiftPath, constraints: list | None = N
         sd, sdd = np.asarray(data.sd_vec), np.asarray(data.sdd_vec)
         sdd = np.append(sdd, sdd[-1]) if len(sdd) == len(grid) - 1 else sdd
         t_grid = np.asarray(traj._ts) if hasattr(traj, "_ts") else None
-        seg_active = _active_limits(constraints, grid, sd, sdd)
+        seg_usage = []
+        seg_active = _active_limits(constraints, grid, sd, sdd, seg_usage)
         local = t_grid
         first = 0 if k == 0 else 1   # the junction sample is shared with the previous segment
         ts.append(local[first:] + t_offset)
@@ -418,8 +425,9 @@ def plan_time_optimal(crane: Crane, path: LiftPath, constraints: list | None = N
         vs.append(traj(local, 1)[first:])
         as_.append(traj(local, 2)[first:])
         active += seg_active[first:]
+        usages += seg_usage[first:]
         seg_times.append((t_offset, t_offset + traj.duration, seg.name))
         trajs.append(traj)
         t_offset += traj.duration
     return TimedLift(crane, path, np.concatenate(ts), np.concatenate(qs), np.concatenate(vs), np.concatenate(as_),
-                     active, seg_times, trajectories=trajs)
+                     active, seg_times, trajectories=trajs, active_usage=usages)

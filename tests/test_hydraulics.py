@@ -169,62 +169,113 @@ def test_static_hold_equals_lagrange_gravity(crane):
     assert checked == 20
 
 
-def test_loads_capacity_flow_pump(crane):
-    rng = np.random.default_rng(4)
-    Q = random_states(crane, 50, seed=4)
-    V = rng.normal(scale=0.2, size=Q.shape)
-    A = rng.normal(scale=0.2, size=Q.shape)
-    loads = cylinder_loads(crane, Q, V, A, buckling=Buckling())
-    sizes = CylinderSizes.from_crane(crane)
-    for k, cyl in enumerate(crane.cylinders):
-        F = loads.force[:, k]
-        cap = np.where(F >= 0, cyl.push_capacity, cyl.pull_capacity)   # the crane's own figures
-        assert np.allclose(loads.utilisation[:, k], np.abs(F) / cap)
-        assert np.allclose(loads.pressure[:, k] / crane.system.pressure, loads.utilisation[:, k])
-        speed = loads.transmission[:, k] * V[:, cyl.joint_index]
-        flow = np.where(speed > 0, cyl.piston_area * speed, -cyl.annulus_area * speed)
-        assert np.allclose(loads.flow[:, k], flow)
-        tl = L = loads.length[:, k]
-        assert np.allclose(loads.stroke_position[:, k], (tl - cyl.retracted_length) / cyl.stroke)
-        push = np.maximum(F, 0)
-        assert np.allclose(loads.buckling_utilisation[:, k], push * 3.5 / buckling_force(cyl.rod, L))
-    assert np.allclose(loads.pump_flow, loads.flow.sum(axis=1))
-    assert np.all(loads.pump_power >= 0)
-    # tau = J^T F: forces times transmissions give back the actuated torques
-    idx = [c.joint_index for c in crane.cylinders]
-    assert np.allclose(loads.force * loads.transmission, loads.tau[:, idx])
-    # the slew drive against its torque limit
-    islew = crane.joint_names.index("slew")
-    assert np.allclose(loads.joint_torque_utilisation[:, islew], np.abs(loads.tau[:, islew]) / crane.system.slew_torque)
-    # a load factor scales forces linearly
-    lf = loads_from_torques(crane, Q, V, loads.tau, sizes=sizes, load_factor=1.3)
-    assert np.allclose(lf.force, 1.3 * loads.force)
+# --- catalogue / hand-worked cases ---------------------------------------------------------------------
+# Bosch Rexroth RE 17328 (mill-type cylinder CDH1), table of areas, forces and flows, bore/rod 125/70:
+#   piston area A1 = 122.72 cm^2, annulus A3 = 84.23 cm^2; at 250 bar push 306.8 kN, pull 210.6 kN;
+#   flow at 0.1 m/s: 73.6 l/min extending, 50.5 l/min retracting.
+# The default crane (urdf/default_crane.toml): telescope_middle 80/56 at 230 bar, efficiency 0.95, base eye at
+#   x = 300 mm on the outer section, rod eye at x = -200 mm on the middle section whose origin lies at
+#   3400 + 250 mm + tele_middle: length 3150 mm + tele_middle, collinear (dl/dq = 1).
+#   A1 = pi 0.08^2 / 4 = 5.02655e-3 m^2, A2 = pi (0.08^2 - 0.056^2) / 4 = 2.56354e-3 m^2;
+#   push 0.95 * 230e5 * A1 = 109.830 kN, pull 0.95 * 230e5 * A2 = 56.013 kN.
+#   At tele_middle = 0.5 m: l = 3.65 m, lambda = 4 * 3.65 / 0.056 = 260.7 (Euler), I = pi 0.056^4 / 64 =
+#   4.82750e-7 m^4, F_E = pi^2 * 2.1e11 * I / 3.65^2 = 75.103 kN, allowed F_E / 3.5 = 21.458 kN.
+# The slew drive: 2 racks of bore 100 mm on a 73 mm pinion: D = 2 * pi 0.1^2 / 4 * 0.073 = 1.146681e-3 m^3/rad,
+#   torque 0.95 * 230e5 * D = 25.055 kN m; at 0.2 rad/s it takes 13.760 l/min.
+
+A1_125, A3_125 = 122.72e-4, 84.23e-4
 
 
-def test_torque_bounds_are_the_capacities(crane):
-    Q = random_states(crane, 40, seed=5)
-    lower, upper = joint_torque_bounds(crane, Q, buckling=Buckling())
-    L, J = lengths_and_transmissions(crane, Q)
-    for k, cyl in enumerate(crane.cylinders):
-        j = cyl.joint_index
-        push = np.minimum(cyl.push_capacity, buckling_force(cyl.rod, L[:, k]) / 3.5)
-        # transmissions are positive on this crane: pushing raises the joint torque
-        assert np.all(J[:, k] > 0)
-        assert np.allclose(upper[:, j], push * J[:, k])
-        assert np.allclose(lower[:, j], -cyl.pull_capacity * J[:, k])
-    # a torque at the upper bound is utilisation 1 (force or buckling)
-    tau = upper.copy()
-    tau[:, 0] = 0
-    loads = loads_from_torques(crane, Q, 0 * Q, tau, buckling=Buckling())
-    assert np.allclose(np.maximum(loads.utilisation, loads.buckling_utilisation).max(axis=1), 1.0)
+def telescope_state(crane, tele_middle=0.5, slew_rate=0.0, tele_rate=0.0):
+    q, v = crane.neutral(), np.zeros(crane.nq)
+    names = crane.joint_names
+    q[names.index("tele_middle")] = tele_middle
+    v[names.index("tele_middle")], v[names.index("slew")] = tele_rate, slew_rate
+    return q, v
 
 
-def test_pump_flow_per_path_speed(crane):
-    Q = random_states(crane, 10, seed=6)
-    D = np.random.default_rng(6).normal(size=Q.shape)
-    c = pump_flow_per_path_speed(crane, Q, D)
-    loads = loads_from_torques(crane, Q, 0.5 * D, np.zeros_like(Q))
-    assert np.allclose(0.5 * c, loads.pump_flow)
+def test_catalogue_cylinder_in_the_loads(crane):
+    """A 125/70 cylinder at 250 bar (efficiency 1) in place of the column cylinder: utilisation, pressure and
+    flow as the catalogue gives them, through the crane's own transmission."""
+    k = [c.name for c in crane.cylinders].index("column_cylinder")
+    j = crane.cylinders[k].joint_index
+    own = CylinderSizes.from_crane(crane)
+    sizes = CylinderSizes(own.names, own.bore.copy(), own.rod.copy(), own.retracted, own.stroke, 250e5, 1.0,
+                          own.valve_flow)
+    sizes.bore[k], sizes.rod[k] = 0.125, 0.070
+    q = crane.neutral()
+    q[j] = 0.3
+    J = lengths_and_transmissions(crane, q)[1][k]
+    tau, v = np.zeros(crane.nq), np.zeros(crane.nq)
+    tau[j], v[j] = 153.4e3 * J, 0.1 / J            # half the catalogue push, rod at 0.1 m/s out
+    loads = loads_from_torques(crane, q, v, tau, sizes=sizes)
+    assert loads.force[0, k] == pytest.approx(153.4e3, rel=1e-12)
+    assert loads.utilisation[0, k] == pytest.approx(153.4 / 306.8, rel=2e-4)
+    assert loads.pressure[0, k] == pytest.approx(125e5, rel=2e-4)
+    assert loads.flow[0, k] * 6e4 == pytest.approx(73.6, rel=1e-3)
+    tau[j], v[j] = -105.3e3 * J, -0.1 / J          # half the catalogue pull, retracting at 0.1 m/s
+    loads = loads_from_torques(crane, q, v, tau, sizes=sizes)
+    assert loads.utilisation[0, k] == pytest.approx(105.3 / 210.6, rel=2e-4)
+    assert loads.flow[0, k] * 6e4 == pytest.approx(50.5, rel=1e-3)
+    assert float(piston_area(0.125)) == pytest.approx(A1_125, rel=1e-4)
+    assert float(annulus_area(0.125, 0.07)) == pytest.approx(A3_125, rel=1e-4)
+
+
+def test_telescope_buckling_pump_and_slew_by_hand(crane):
+    q, v = telescope_state(crane, 0.5, slew_rate=0.2, tele_rate=0.1)
+    k = [c.name for c in crane.cylinders].index("telescope_middle")
+    j = crane.joint_names.index("tele_middle")
+    tau = np.zeros(crane.nq)
+    tau[j] = 10e3                                           # 10 kN push on the telescope
+    tau[0] = 12.5e3                                         # half the slew drive's 25.055 kN m
+    loads = loads_from_torques(crane, q, v, tau)
+    assert loads.length[0, k] == pytest.approx(3.65, abs=1e-12)
+    assert loads.buckling_utilisation[0, k] == pytest.approx(10e3 / 21.458e3, rel=1e-4)
+    assert loads.utilisation[0, k] == pytest.approx(10e3 / 109.830e3, rel=1e-5)
+    assert loads.joint_torque_utilisation[0, 0] == pytest.approx(12.5 / 25.055, rel=1e-4)
+    # the pump: the telescope's A1 * 0.1 m/s = 30.159 l/min and the slew's 13.760 l/min
+    assert loads.pump_flow[0] * 6e4 == pytest.approx(30.159 + 13.760, rel=1e-4)
+
+
+def test_torque_bounds_by_hand(crane):
+    q, _ = telescope_state(crane, 0.5)
+    lower, upper = joint_torque_bounds(crane, q)
+    j = crane.joint_names.index("tele_middle")
+    assert upper[j] == pytest.approx(21.458e3, rel=1e-4)     # buckling governs: 21.5 kN < 109.8 kN push
+    assert lower[j] == pytest.approx(-56.013e3, rel=1e-5)    # pull capacity
+    assert upper[0] == pytest.approx(25.055e3, rel=1e-4) and lower[0] == pytest.approx(-25.055e3, rel=1e-4)
+    # short: tele_middle = 0 (3.15 m): Euler F_E = pi^2 * 2.1e11 * 4.82750e-7 / 3.15^2 = 100.838 kN, / 3.5 = 28.811 kN
+    q0, _ = telescope_state(crane, 0.0)
+    assert joint_torque_bounds(crane, q0)[1][j] == pytest.approx(28.811e3, rel=1e-4)
+
+
+def test_pump_flow_per_path_speed_by_hand(crane):
+    """Moving tele_middle out 1 m and the slew 1 rad per unit s: A1(80) + D = 5.02655e-3 + 1.146681e-3 m^3."""
+    q, _ = telescope_state(crane, 0.5)
+    d = np.zeros(crane.nq)
+    d[crane.joint_names.index("tele_middle")], d[0] = 1.0, 1.0
+    assert pump_flow_per_path_speed(crane, q, d)[0] == pytest.approx(5.02655e-3 + 1.146681e-3, rel=1e-5)
+    d[crane.joint_names.index("tele_middle")] = -1.0           # retracting: the annulus 2.56354e-3
+    assert pump_flow_per_path_speed(crane, q, d)[0] == pytest.approx(2.56354e-3 + 1.146681e-3, rel=1e-5)
+
+
+def test_one_buckling_rule_in_the_euler_tetmajer_band():
+    """lambda = 87.5 (d = 70 mm, l = 1.53125 m), between where Euler and Tetmajer cross (86) and the limit
+    slenderness 89: Euler pi^2 2.1e11 / 87.5^2 * A = 1.04181 MN, Tetmajer (335 - 0.62 * 87.5) MPa * A =
+    1.08045 MN (A = 3.848451e-3 m^2); the rule takes the lower, Euler."""
+    assert float(buckling_force(0.07, 1.53125)) == pytest.approx(1.04181e6, rel=1e-5)
+    # and continuous across the limit slenderness: no jump at lambda = 89
+    l89 = 89 * 0.07 / 4
+    assert float(buckling_force(0.07, l89 * (1 - 1e-9))) == pytest.approx(float(buckling_force(0.07, l89 * (1 + 1e-9))),
+                                                                         rel=1e-6)
+
+
+def test_load_factor_scales_forces(crane):
+    Q = random_states(crane, 20, seed=4)
+    tau = np.random.default_rng(4).normal(scale=1e4, size=Q.shape)
+    one = loads_from_torques(crane, Q, 0 * Q, tau)
+    lf = loads_from_torques(crane, Q, 0 * Q, tau, load_factor=1.3)
+    assert np.allclose(lf.force, 1.3 * one.force) and np.allclose(lf.utilisation, 1.3 * one.utilisation)
 
 
 def test_singular_transmission_flagged_never_divided(crane):
