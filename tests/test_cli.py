@@ -28,7 +28,7 @@ def planned(tmp_path_factory):
 def test_plan_writes_a_plan_that_check_passes(planned):
     out, result = planned
     doc = json.loads((out / "plan.json").read_text())
-    assert doc["format"] == "liftplan.plan/1" and doc["method"] == "toppra"
+    assert doc["format"] == "liftplan.plan/2" and doc["method"] == "toppra"
     n = len(doc["t"])
     assert len(doc["q"]) == n and len(doc["limits_active"]) == n and len(doc["base_motion"]["t"]) == n
     assert set(doc["cylinders"]) == {"column_cylinder", "boom_cylinder", "telescope_middle", "telescope_inner"}
@@ -61,7 +61,8 @@ def test_infeasible_lift_exits_1_and_names_the_limit(tmp_path):
     path.write_text(default_lift_file().read_text().replace("load_kg = 1000.0", "load_kg = 4000.0"))
     result = run("plan", str(path), "-o", str(tmp_path / "plan.json"))
     assert result.returncode == 1
-    assert "infeasible" in result.stdout and "cylinder" in result.stdout
+    # the report is human text on stderr (JSON on stdout with --json: tests/test_infeasibility.py)
+    assert "infeasible" in result.stderr and "cylinder" in result.stderr and "Traceback" not in result.stderr
     assert not (tmp_path / "plan.json").exists()
 
 

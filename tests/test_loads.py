@@ -171,7 +171,10 @@ def test_plan_with_base_motion(tmp_path, crane_path):
     motion = BaseMotion(t, np.zeros((11, 3)), np.tile(np.eye(3), (11, 1, 1)), np.zeros((11, 6)),
                         np.tile(state.acceleration, (11, 1)))
     path = write_plan(tmp_path / "sea.json", crane_path, t, q, v, a, base_motion=motion.to_dict())
-    assert np.allclose(check_plan(path).loads.force, check_trajectory(load_crane_default(), t, q, v, a, state).loads.force)
+    # a format-1 plan is also checked halfway between its samples: its own samples are every other row
+    checked = check_plan(path)
+    assert np.array_equal(checked.t[::2], t)
+    assert np.allclose(checked.loads.force[::2], check_trajectory(load_crane_default(), t, q, v, a, state).loads.force)
 
 
 def load_crane_default():
@@ -206,7 +209,7 @@ def test_plan_nan_and_times(tmp_path, crane_path):
         read_plan(path)
     t2 = t.copy()
     t2[5] = t2[4]
-    with pytest.raises(LiftplanError, match="increase strictly"):
+    with pytest.raises(LiftplanError, match=r"t\[5\] = t\[4\] = 4 s with a different q or v"):
         read_plan(write_plan(tmp_path / "t.json", crane_path, t2, *lift(10.0, 11)[1:]))
     with pytest.raises(LiftplanError, match="shape"):
         read_plan(write_plan(tmp_path / "s.json", crane_path, t[:5], *lift(10.0, 11)[1:]))
@@ -291,13 +294,26 @@ transport = { slew_deg = 60, alpha_deg = 20, phi_deg = 45, tele_middle_mm = 300,
     t, q, v, a = pose_to_pose(np.radians([0, 5, 20, 0, 0]), [math.radians(60), math.radians(20), math.radians(45),
                                                              0.3, 0.3], 10.0, 21)
     check = check_trajectory(crane, t, q, v, a, load_kg=1000.0)
+    # (over the planners' share 0.999 of each capacity, which sizing leaves them as toppra does)
     for k, c in enumerate(report.choices):
         push_capacity = 0.95 * 230e5 * math.pi * c.chosen.bore ** 2 / 4
-        assert c.chosen.push == pytest.approx(max(check.loads.force[:, k].max(), 0) / push_capacity, rel=1e-9)
-    # the pump flow needed: the chosen areas times the extension speeds
+        assert c.chosen.push == pytest.approx(max(check.loads.force[:, k].max(), 0) / 0.999 / push_capacity,
+                                              rel=1e-9)
+    # the pump flow needed: the chosen areas times the extension speeds, and the chosen slew drive's oil
+    # per radian (2 racks, pinion 73 mm) times the slew rate
+    slew_bore = report.slew.chosen.bore
     flows = sum(np.where(check.loads.speed[:, k] > 0, math.pi * c.chosen.bore ** 2 / 4,
                          -math.pi * (c.chosen.bore ** 2 - c.chosen.rod ** 2) / 4) * check.loads.speed[:, k]
-                for k, c in enumerate(report.choices))
+                for k, c in enumerate(report.choices)) + 2 * math.pi * slew_bore ** 2 / 4 * 0.073 * np.abs(v[:, 0])
+    # the slew drive: the smallest ISO 3320 bore whose torque 2 * 0.95 * 230e5 * pi D^2 / 4 * 0.073 carries the
+    # largest slew torque of the lift
+    need = np.abs(check.loads.tau[:, 0]).max() / 0.999
+    torque = lambda bore: 2 * 0.95 * 230e5 * math.pi * bore ** 2 / 4 * 0.073   # noqa: E731
+    assert report.slew.needed == pytest.approx(need, rel=1e-9)
+    assert torque(slew_bore) >= need
+    from liftplan.models.hydraulics import ISO_3320_BORES_MM
+    smaller = [b for b in ISO_3320_BORES_MM if b * 1e-3 < slew_bore - 1e-9]
+    assert not smaller or torque(smaller[-1] * 1e-3) < need
     assert report.pump_flow_needed == pytest.approx(flows.max(), rel=1e-9)
     bad = tmp_path / "bad.toml"
     bad.write_text('[[cases]]\nname = "x"\nload_kg = 1.0\nlift_time_s = 5\npickup = { slew_deg = 0 }\n'
