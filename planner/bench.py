@@ -62,6 +62,28 @@ def bench_dynamics(repeats: int = 7) -> dict:
     return out
 
 
+def bench_limits(repeats: int = 7) -> dict:
+    """Every limit of `models.limits` (forces, buckling, strokes, pump and valve flows, the slew's torque,
+    joint speeds and positions) at 10 000 states on the numeric path, beside the numeric inverse dynamics
+    of 1000 states (`dynamics.pinocchio_loop1000_ms`'s work) scaled to the same count."""
+    from liftplan.models.crane import load_crane
+    from liftplan.models.dynamics import inverse_dynamics
+
+    crane = load_crane()
+    count, n = 10_000, crane.nq
+    rng = np.random.default_rng(3)
+    Q = rng.uniform(crane.lower, crane.upper, (count, n))
+    V, A = rng.normal(scale=0.2, size=(count, n)), rng.normal(scale=0.5, size=(count, n))
+    limits = crane.make_data().limits
+    tau = inverse_dynamics(crane, Q, V, A)
+    out = {"limits.eval_10k_us": 1e6 * median_time(lambda: limits.evaluate(Q, V, tau), repeats),
+           "limits.pinocchio_loop10k_us": 10 * 1e6 * median_time(
+               lambda: [inverse_dynamics(crane, Q[i], V[i], A[i]) for i in range(1000)], repeats),
+           "limits.count": len(limits.names())}
+    out["limits.eval_over_dynamics"] = out["limits.eval_10k_us"] / out["limits.pinocchio_loop10k_us"]
+    return out
+
+
 def bench_timing(repeats: int = 7) -> dict:
     """The default lift (the paper's synchronous lift, two segments of 200 gridpoints each, calm sea) with
     every cylinder, buckling, drive, pump and speed limit, beside plain toppra with joint velocity/acceleration boxes on the same
@@ -190,7 +212,7 @@ def bench_sea(repeats: int = 7) -> dict:
     return benchmark.run(repeats=min(repeats, 3))
 
 
-AREAS: dict[str, Callable[[int], dict]] = {"dynamics": bench_dynamics, "timing": bench_timing, "online": bench_online,
+AREAS: dict[str, Callable[[int], dict]] = {"dynamics": bench_dynamics, "limits": bench_limits, "timing": bench_timing, "online": bench_online,
                                            "loads": bench_loads, "sea": bench_sea, "ocp": bench_ocp}
 
 
@@ -207,5 +229,5 @@ def run(areas: list[str] | None = None, repeats: int = 7) -> dict:
     chosen = [name for name in AREAS if not areas or name in areas]
     for k, name in enumerate(chosen):
         with step(f"bench {k + 1}/{len(chosen)}: {name}", delay=0.0):
-            out.update(fn(repeats))
+            out.update(AREAS[name](repeats))
     return out
