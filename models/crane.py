@@ -591,7 +591,7 @@ def crane_from_text(text: str, file_type: str, source: str) -> Crane:
 def crane_summary(crane: Crane) -> dict:
     """What `liftplan info` shows, in SI units: joints and limits, cylinders with their capacity at the
     system pressure and their speed at the full pump flow, reach and height of C, total mass."""
-    joints = [{"name": name, "type": "prismatic" if _is_prismatic(crane, i) else "revolute",
+    joints = [{"name": name, "type": "prismatic" if is_prismatic(crane, i) else "revolute",
                "lower": float(crane.lower[i]), "upper": float(crane.upper[i]),
                "velocity_limit": float(crane.velocity_limit[i]), "effort_limit": float(crane.effort_limit[i])}
               for i, name in enumerate(crane.joint_names)]
@@ -617,8 +617,9 @@ def crane_summary(crane: Crane) -> dict:
     return summary
 
 
-def _is_prismatic(crane: Crane, i: int) -> bool:
-    return crane.model.joints[i + 1].shortname()[len("JointModel"):].startswith("P")
+def is_prismatic(crane: Crane, i: int) -> bool:
+    """Joint i (0-based, in q) slides (`joint_motion_axis`, the one test of a joint's kind)."""
+    return not joint_motion_axis(crane.model, i + 1)[0]
 
 
 def _reach(crane: Crane, budget: int = 3000) -> tuple[float, float]:

@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from liftplan.models.crane import Crane, joint_motion_axis
+from liftplan.models.crane import Crane, is_prismatic
 
 
 @dataclass(frozen=True)
@@ -65,7 +65,7 @@ def pose_in_joint_units(crane: Crane, q) -> dict:
     `<joint>_mm` for telescopes."""
     out = {}
     for i, name in enumerate(crane.joint_names):
-        revolute = joint_motion_axis(crane.model, i + 1)[0]
+        revolute = not is_prismatic(crane, i)
         out[f"{name}_deg" if revolute else f"{name}_mm"] = round(float(q[i]) * (180 / math.pi if revolute else 1e3), 6)
     return out
 

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from liftplan.models.basemotion import BaseMotion, BaseState
-from liftplan.models.crane import Crane, load_crane
+from liftplan.models.crane import Crane, is_prismatic, load_crane
 from liftplan.models.dynamics import inverse_dynamics
 from liftplan.models.errors import LiftplanError
 from liftplan.models.files import read_toml
@@ -416,7 +416,7 @@ def check_plan(path, *, crane: Crane | None = None, **options) -> CheckReport:
 def _config_text(crane: Crane, q) -> str:
     parts = []
     for j, x in enumerate(q):
-        prismatic = crane.model.joints[j + 1].shortname()[len("JointModel"):].startswith("P")
+        prismatic = is_prismatic(crane, j)
         parts.append(f"{crane.joint_names[j]} {x * 1e3:.0f} mm" if prismatic else
                      f"{crane.joint_names[j]} {math.degrees(x):.1f} deg")
     return ", ".join(parts)

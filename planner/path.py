@@ -83,7 +83,9 @@ def _segment(name: str, waypoints: np.ndarray) -> PathSegment:
 
 def telescope_joints(crane: Crane) -> list[int]:
     """Indices of the prismatic joints (the telescopic sections)."""
-    return [i for i in range(crane.nq) if crane.model.joints[i + 1].shortname()[len("JointModel"):].startswith("P")]
+    from liftplan.models.crane import is_prismatic
+
+    return [i for i in range(crane.nq) if is_prismatic(crane, i)]
 
 
 def synchronous_lift(crane: Crane, pickup, transport) -> LiftPath:

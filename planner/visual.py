@@ -749,7 +749,9 @@ def _save(fig, path: Path) -> Path:
 
 
 def _is_prismatic(crane, i: int) -> bool:
-    return crane.model.joints[i + 1].shortname()[len("JointModel"):].startswith("P")
+    from liftplan.models.crane import is_prismatic
+
+    return is_prismatic(crane, i)
 
 
 def _segments(ax, plan) -> None:
