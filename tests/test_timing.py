@@ -19,22 +19,34 @@ PICKUP = np.array([0.0, 0.0, D(45), 1.8, 1.8])
 TRANSPORT = np.array([0.0, D(40), D(80), 0.0, 0.0])
 
 
-def replay_usage(crane, t, q, v, a, base=None):
-    """Independent check: Pinocchio RNEA, frame-Jacobian transmissions, areas by hand. Largest usage of
-    each cylinder's capacity, of the pump, of each joint's speed."""
+def replay_usage(crane, t, q, v, a, base=None, valve_flow=None):
+    """Independent check: Pinocchio RNEA, frame-Jacobian transmissions, areas by hand, Euler and Tetmajer
+    written out. Largest usage of each cylinder's capacity and buckling allowance, of each valve (flows in
+    m^3/s by name), of the pump (with the slew drive's oil), of the slew torque, of each joint's speed."""
     tau = inverse_dynamics(crane, q, v, a, base)
     data = crane.make_data()
     usage, flow = {}, np.zeros(len(t))
     for cyl in crane.cylinders:
         J = np.array([cyl.transmission(crane, data, qi) for qi in q])
+        L = np.array([cyl.length(crane, data, qi) for qi in q])
         force = tau[:, cyl.joint_index] / J[:, cyl.joint_index]
         usage[cyl.name] = float(np.max(np.where(force >= 0, force / cyl.push_capacity, -force / cyl.pull_capacity)))
+        # buckling, pinned at both eyes: min(Euler, Tetmajer (335 - 0.62 min(lambda, 89)) MPa) / 3.5
+        lam = 4 * L / cyl.rod
+        euler = math.pi ** 2 * 2.1e11 * math.pi * cyl.rod ** 4 / 64 / L ** 2
+        tetmajer = (335e6 - 0.62e6 * np.minimum(lam, 89.0)) * math.pi * cyl.rod ** 2 / 4
+        usage[f"{cyl.name} buckling"] = float(np.max(np.maximum(force, 0) / (np.minimum(euler, tetmajer) / 3.5)))
         speed = np.einsum("nj,nj->n", J, v)
         a1 = math.pi * cyl.bore ** 2 / 4
         a2 = math.pi * (cyl.bore ** 2 - cyl.rod ** 2) / 4
-        flow += np.where(speed >= 0, a1 * speed, -a2 * speed)
+        own = np.where(speed >= 0, a1 * speed, -a2 * speed)
+        flow += own
+        if valve_flow and cyl.name in valve_flow:
+            usage[f"{cyl.name} valve"] = float(np.max(own) / valve_flow[cyl.name])
+    # the slew: two racks of bore 100 mm on a 73 mm pinion, 1.146681e-3 m^3/rad, 25.055 kN m (crane file)
+    flow += 1.146681e-3 * np.abs(v[:, 0])
     usage["pump"] = float(np.max(flow) / crane.system.pump_flow)
-    usage["slew"] = float(np.max(np.abs(tau[:, 0])) / crane.system.slew_torque)
+    usage["slew"] = float(np.max(np.abs(tau[:, 0])) / 25.055e3)
     usage["speed"] = float(np.max(np.abs(v) / crane.velocity_limit))
     return usage
 
@@ -66,6 +78,30 @@ def test_calm_replay_at_ten_times_finer_resolution(crane, calm_plan):
     # time optimal: some limit is reached all along the lift
     assert sum(x is not None for x in calm_plan.limits_active) > 0.9 * len(calm_plan.limits_active)
     assert usage["pump"] > 0.999
+
+
+def test_valve_limited_replay_at_ten_times_finer_resolution(crane):
+    """Valve sections of 40 l/min on the telescopes: the plan holds them (and every other limit) between its
+    gridpoints, and the valves bind where the telescopes retract."""
+    import dataclasses
+
+    from liftplan.models.hydraulics import CylinderSizes
+    from liftplan.models.limits import Limits
+    from liftplan.planner.timing import JointSpeedConstraint
+
+    own = CylinderSizes.from_crane(crane)
+    valve = {"telescope_middle": 40e-3 / 60, "telescope_inner": 40e-3 / 60}
+    sizes = dataclasses.replace(own, valve_flow=np.array([valve.get(n, np.inf) for n in own.names]))
+    limits = Limits.of(crane, sizes=sizes)
+    constraints = [JointSpeedConstraint(crane), ActuatorForceConstraint(crane, limits=limits),
+                   PumpFlowConstraint(crane, limits=limits)]
+    plan = plan_time_optimal(crane, synchronous_lift(crane, PICKUP, TRANSPORT), constraints, 200)
+    assert plan.feasible
+    t = np.linspace(0, plan.duration, 10 * len(plan.t))
+    usage = replay_usage(crane, t, *plan.sample(t), valve_flow=valve)
+    assert max(usage.values()) <= 1.001, usage
+    assert max(usage["telescope_middle valve"], usage["telescope_inner valve"]) > 0.999
+    assert any(name and name.endswith(".valve") for name in plan.limits_active)
 
 
 def test_flow_limited_retraction_equals_stroke_volumes_over_pump_flow(crane):
@@ -103,7 +139,7 @@ def test_infeasible_load_names_the_cylinder(crane):
     heavy = crane.with_load(4000.0)
     plan = plan_time_optimal(heavy, synchronous_lift(heavy, PICKUP, TRANSPORT), gridpoints=100)
     assert not plan.feasible
-    assert "cylinder" in plan.message and "over" in plan.message
+    assert "cylinder.force" in plan.message and "short by" in plan.message
 
 
 def test_urdf_with_joint_torque_limits(ur5):
