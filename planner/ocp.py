@@ -287,7 +287,7 @@ class LiftOCP:
             d = ca.vertcat(ca.DM(box.lower) - p, p - ca.DM(box.upper))
             exprs.append(ca.log(ca.sum1(ca.exp(kappa * d))) / kappa - math.log(6) / kappa)
         f = ca.Function("keep_out", [q], [ca.vertcat(*exprs)]).map(Q.shape[1])
-        self.opti.subject_to(f(Q) >= 0)
+        self.opti.subject_to(ca.vec(f(Q)) >= 0)     # element-wise (a non-square matrix is no matrix inequality)
         self.groups[f"keep-out box {box.name} ({where})"] = (0, f(Q), ca.inf)
 
     # --- solving ----------------------------------------------------------------------------

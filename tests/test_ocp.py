@@ -121,3 +121,40 @@ def test_failed_solve_reports_status_and_violations(calm):
     assert not result.success
     assert result.status and result.violations
     assert any("cylinder" in name or "buckling" in name for name, _ in result.violations)
+
+
+def test_ocp_runs_where_toppra_cannot_and_holds_valves_keep_out_and_joint_range(calm, tmp_path):
+    """A keep-out box on toppra's path makes its plan infeasible; `--method ocp` plans anyway from an
+    interpolation of the poses, and its plan, replayed at 10 x its resolution with the exact dynamics, holds
+    every limit within 0.1 %: the valve sections (40 l/min on the telescopes), the joint ranges and the box
+    (guarded at the middle of every interval too)."""
+    from liftplan.models.crane import default_crane_path, load_crane
+    from liftplan.planner.infeasibility import load_position
+    from liftplan.planner.lift import plan_lift_ocp, plan_lift_toppra
+    from liftplan.planner.path import KeepOutBox
+
+    text = default_crane_path().read_text()
+    for name in ("telescope_middle", "telescope_inner"):
+        text = text.replace(f"[cylinders.{name}]", f"[cylinders.{name}]\nvalve_flow_lpm = 40.0", 1)
+    crane_file = tmp_path / "valved.toml"
+    crane_file.write_text(text)
+    crane = load_crane(crane_file)
+    path = calm.path()
+    centre = np.array(load_position(crane, path.segments[1](0.5)))
+    box = KeepOutBox("container", tuple(centre - 0.25), tuple(centre + 0.25))
+    lift = dataclasses.replace(calm, crane=crane, keep_out=(box,))
+    assert not plan_lift_toppra(lift).feasible
+    planned = plan_lift_ocp(lift, N=60)
+    assert planned.feasible, planned.message
+    result = planned.result
+    worst = replay_worst(crane, result, lift.load)
+    assert "telescope_middle.valve" in worst and "alpha.position" in worst
+    assert max(worst.values()) <= 1.001, worst
+    t = np.linspace(0, result.duration, 10 * (len(result.t) - 1) + 1)
+    q, _, _ = result.sample(t)
+    data = crane.make_data()
+    for qi in q:
+        for frame in ("C", "boom_inner"):
+            p = crane.frame_position(data, qi, frame)
+            depth = np.min(np.concatenate([p - np.array(box.lower), np.array(box.upper) - p]))
+            assert depth <= 1e-3, (frame, p, depth)     # outside, or at most 1 mm into the box
