@@ -34,7 +34,7 @@ from .errors import LiftplanError
 
 __all__ = ["BaseMotion", "BaseState", "inverse_dynamics", "forward_dynamics", "mass_matrix",
            "inverse_dynamics_derivatives", "symbolic_inverse_dynamics", "symbolic_forward_dynamics",
-           "symbolic_cylinder_kinematics", "gravity_torque", "base_inputs"]
+           "gravity_torque", "base_inputs"]
 
 
 def floating_base_model(crane: Crane) -> pin.Model:
@@ -239,16 +239,6 @@ def frame_position_expressions(model: pin.Model, q, frame_ids) -> list:
         Rj, pj = world[frame.parentJoint]
         out.append(pj + Rj @ ca.DM(frame.placement.translation))
     return out
-
-
-def symbolic_cylinder_kinematics(crane: Crane) -> ca.Function:
-    """casadi.Function (length, transmission) = f(q): cylinder lengths l (m,) and J_l = dl/dq (m, n),
-    exact derivative of the distance between each cylinder's `<name>_base` and `<name>_rod` frames."""
-    q = ca.SX.sym("q", crane.nq)
-    ends = frame_position_expressions(crane.model, q, [f for c in crane.cylinders for f in (c.base_frame, c.rod_frame)])
-    lengths = ca.vertcat(*[ca.norm_2(ends[2 * i + 1] - ends[2 * i]) for i in range(len(crane.cylinders))])
-    return ca.Function("cylinder_kinematics", [q], [lengths, ca.jacobian(lengths, q)], ["q"],
-                       ["length", "transmission"])
 
 
 def _symbols(crane: Crane):

@@ -246,14 +246,6 @@ def transmission_matrix(crane: Crane, q, data=None) -> np.ndarray:
     return np.array(rows).reshape(len(crane.cylinders), crane.nq)
 
 
-def planar_pivot_transmission(O, A, B, axis) -> float:
-    """Closed form of a cylinder A (base) -> B (rod eye) whose rod end turns about the axis through O:
-    dl/dq = ((B - O) x (B - A)) . z / l, z the unit axis (the moment arm of the rod line about O)."""
-    O, A, B, z = (np.asarray(x, float) for x in (O, A, B, axis))
-    z = z / np.linalg.norm(z)
-    return float(np.cross(B - O, B - A) @ z / np.linalg.norm(B - A))
-
-
 # ----------------------------------------------------------------------------------------------
 # Per-state loads
 # ----------------------------------------------------------------------------------------------

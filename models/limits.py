@@ -176,7 +176,7 @@ class Limits:
                                       float(sizes.valve_flow[i]) if sizes.valve_flow is not None else math.inf))
         # drives on the joints no cylinder moves: the hydraulic slew (torque eta p D, oil D per radian), or a
         # joint effort limit (a URDF without hydraulics)
-        driven = set(int(j) for j in self.joints)
+        driven = set(int(j) for j in self.joints) if sizes is not None else set()   # bare URDF: its efforts
         self.drive_capacity = {}
         self.slew = slew if slew is not None else getattr(crane, "slew", None)
         for j, joint in enumerate(crane.joint_names):

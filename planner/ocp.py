@@ -56,7 +56,7 @@ import numpy as np
 
 from liftplan.models.basemotion import STANDARD_GRAVITY, BaseMotion
 from liftplan.models.crane import Crane
-from liftplan.models.dynamics import frame_position_expressions, symbolic_cylinder_kinematics, symbolic_inverse_dynamics
+from liftplan.models.dynamics import frame_position_expressions, symbolic_inverse_dynamics
 from liftplan.models.errors import LiftplanError
 from liftplan.models.limits import SYMBOLIC
 

@@ -153,14 +153,23 @@ def test_batched_calls_follow_a_base_motion(crane):
 
 
 def test_symbolic_cylinder_kinematics_equals_pinocchio_jacobians(crane):
-    from liftplan.models.dynamics import symbolic_cylinder_kinematics
+    """The OCP's cylinder kinematics (`models.limits`, CasADi path): lengths and dl/dq against Pinocchio's
+    frame placements and Jacobians, and dl/dq against CasADi's own derivative of the length."""
+    import casadi as ca
 
-    f = symbolic_cylinder_kinematics(crane)
+    from liftplan.models.limits import SYMBOLIC
+
+    limits = crane.make_data().limits
+    qs = ca.SX.sym("q", crane.nq)
+    L, J = limits.kinematics(qs, SYMBOLIC)
+    f = ca.Function("kin", [qs], [L, J, ca.jacobian(L, qs)])
     data = crane.make_data()
     rng = np.random.default_rng(9)
     for _ in range(20):
         q = rng.uniform(crane.lower, crane.upper)
-        lengths, J = (np.array(x) for x in f(q))
+        lengths, trans, exact = (np.array(x) for x in f(q))
         for i, cyl in enumerate(crane.cylinders):
             assert abs(lengths[i, 0] - cyl.length(crane, data, q)) < 1e-12
-            assert np.allclose(J[i], cyl.transmission(crane, data, q), atol=1e-12)
+            row = cyl.transmission(crane, data, q)
+            assert abs(trans[i, 0] - row[cyl.joint_index]) < 1e-12
+            assert np.allclose(exact[i], row, atol=1e-12)

@@ -14,7 +14,7 @@ from liftplan.models.errors import LiftplanError
 from liftplan.models.hydraulics import (Buckling, CylinderSizes, allowed_push, annulus_area, buckling_force, chamber_pressure,
                                check_cylinder_data, cylinder_flow, cylinder_loads, joint_torque_bounds,
                                lengths_and_transmissions, loads_from_torques, matching_rods, piston_area,
-                               planar_pivot_transmission, pull_capacity, push_capacity, slenderness,
+                               pull_capacity, push_capacity, slenderness,
                                standard_sizes, transmission_matrix, pump_flow_per_path_speed)
 from liftplan.models.lagrange import LagrangeModel
 
@@ -119,6 +119,14 @@ def test_transmission_equals_pinocchio_frame_jacobians_and_finite_differences(cr
             dq[cyl.joint_index] = h
             fd = (cyl.length(crane, data, q + dq) - cyl.length(crane, data, q - dq)) / (2 * h)
             assert abs(fd - J[i, k]) < 1e-7
+
+
+def planar_pivot_transmission(O, A, B, axis) -> float:
+    """Closed form of a cylinder A (base) -> B (rod eye) whose rod end turns about the axis through O:
+    dl/dq = ((B - O) x (B - A)) . z / l, z the unit axis (the moment arm of the rod line about O)."""
+    O, A, B, z = (np.asarray(x, float) for x in (O, A, B, axis))
+    z = z / np.linalg.norm(z)
+    return float(np.cross(B - O, B - A) @ z / np.linalg.norm(B - A))
 
 
 def test_transmission_equals_planar_pivot_closed_form(crane):

@@ -331,3 +331,31 @@ def test_example_cases_file_reads(crane):
 
     inputs = read_cases(Path(__file__).parent.parent / "examples" / "size_cases.toml", crane)
     assert len(inputs.cases) == 2 and inputs.sea_states[1].hs == 1.5
+
+
+def test_size_fails_a_slew_drive_too_small_naming_it(tmp_path, crane_path, capsys):
+    """A slew drive given only as a torque rating (no bore to choose): sizing fails when the lift needs more
+    of it, and says which drive and what it needs; a rack-and-pinion slew gets its bore chosen instead."""
+    text = crane_path.read_text()
+    start = text.index("slew_bore_mm")
+    end = text.index("slew_racks = 2") + len("slew_racks = 2")
+    weak = tmp_path / "weak_slew.toml"
+    weak.write_text(text[:start] + "slew_torque_Nm = 500.0" + text[end:])
+    cases = tmp_path / "cases.toml"
+    cases.write_text("""
+pressure_bar = 230.0
+samples = 21
+[[cases]]
+name = "slew out"
+load_kg = 1000.0
+lift_time_s = 6.0
+pickup = { slew_deg = 0, alpha_deg = 10, phi_deg = 40, tele_middle_mm = 1800, tele_inner_mm = 1800 }
+transport = { slew_deg = 90, alpha_deg = 10, phi_deg = 40, tele_middle_mm = 1800, tele_inner_mm = 1800 }
+""")
+    assert main(["size", "--crane", str(weak), "--cases", str(cases)]) == 1
+    out = capsys.readouterr().out
+    assert "slew drive: needs" in out and "rated 0.5 kN m" in out
+    assert main(["size", "--crane", str(crane_path), "--cases", str(cases), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["slew"]["passed"] and doc["slew"]["chosen_torque_Nm"] >= doc["slew"]["needed_Nm"]
+    assert "slew_bore_mm" in doc["toml"]
