@@ -160,7 +160,6 @@ def _plan_and_write(lift, method: str, out_plan, out_report=None, objective: str
         raise LiftplanError(f"unknown planning method '{method}'", key="--method", valid="toppra, ocp")
     _raise_if_interrupted()
     if not planned.feasible:
-        print(f"infeasible lift: {planned.message}")
         return 1, planned
     write_plan(out_plan, planned.doc)
     if out_report is not None:
@@ -186,7 +185,16 @@ def cmd_plan(args) -> int:
     if args.duration is not None and not (math.isfinite(args.duration) and 0 < args.duration <= MAX_DURATION_S):
         raise LiftplanError(f"--duration {args.duration:g}", key="--duration", valid=f"0 < s <= {MAX_DURATION_S:g}")
     status, planned = _plan_and_write(lift, args.method, args.output, args.report, args.objective, args.duration)
-    if planned.feasible:
+    if not planned.feasible:
+        # every exceeded limit (planner.infeasibility): JSON on stdout with --json, else text on stderr
+        report = getattr(planned.result, "infeasibility", None)
+        if args.json:
+            _print_json(report.to_dict() if report is not None else
+                        {"feasible": False, "method": args.method, "summary": planned.result.message, "exceeded": []})
+        else:
+            print(report.text() if report is not None else f"infeasible lift: {planned.result.message}",
+                  file=sys.stderr)
+    else:
         if args.json:
             _print_json({"plan": str(args.output), "duration_s": planned.doc["duration_s"], "ok": planned.ok,
                          "limits_active_share": limit_shares(planned.doc["limits_active"]),

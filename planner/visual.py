@@ -44,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+from liftplan.models.crane import is_prismatic
 from liftplan.models.errors import LiftplanError
 
 DEFAULT_FPS = 30
@@ -971,12 +972,6 @@ def _line_style(i: int, n_samples: int, n_lines: int) -> dict:
             "markevery": (int(i * step / max(n_lines, 1)) % step, step)}
 
 
-def _is_revolute(crane, i: int) -> bool:
-    from liftplan.models.crane import joint_motion_axis
-
-    return joint_motion_axis(crane.model, i + 1)[0]
-
-
 def plan_segments(plan) -> list[tuple[str, float, float]]:
     """(name, start, end) (s) of the plan's `segments` that carry a name and finite times, in time order."""
     out = []
@@ -1021,9 +1016,9 @@ def _time_axis(ax) -> None:
 def joints_figure(plan):
     """Joint angles (deg) and telescope extensions (mm) in separate rows, positions left, speeds right."""
     crane = plan.crane
-    groups = [([i for i in range(crane.nq) if _is_revolute(crane, i)], 180.0 / math.pi,
+    groups = [([i for i in range(crane.nq) if not is_prismatic(crane, i)], 180.0 / math.pi,
                "joint angle (deg)", "angular speed (deg/s)"),
-              ([i for i in range(crane.nq) if not _is_revolute(crane, i)], 1e3,
+              ([i for i in range(crane.nq) if is_prismatic(crane, i)], 1e3,
                "extension (mm)", "extension speed (mm/s)")]
     groups = [g for g in groups if g[0]]
     fig, axes = _figure(len(groups), 2, 2.9 * len(groups) + 1.0, width=12.0, sharex=True)

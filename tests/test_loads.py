@@ -59,7 +59,10 @@ def test_check_maxima_equal_independent_forces(crane):
         J = np.array([transmission_matrix(crane, q[i], data)[k] @ v[i] for i in range(len(t))])
         flow = np.where(J > 0, cyl.piston_area * J, -cyl.annulus_area * J)
         assert np.allclose(report.loads.flow[:, k], flow)
-    assert report.limit("pump.flow").value == pytest.approx(report.loads.flow.sum(axis=1).max())
+    # the slew drive's oil too: two rack cylinders of bore 100 mm on a 73 mm pinion (urdf/default_crane.toml)
+    # take D = 2 * pi 0.1^2 / 4 * 0.073 = 1.14668e-3 m^3 per radian
+    slew_oil = 1.14668e-3 * np.abs(v[:, crane.joint_names.index("slew")])
+    assert report.limit("pump.flow").value == pytest.approx((report.loads.flow.sum(axis=1) + slew_oil).max(), rel=1e-5)
 
 
 def test_slow_lift_passes_fast_lift_fails_on_the_pump(crane):
@@ -67,7 +70,8 @@ def test_slow_lift_passes_fast_lift_fails_on_the_pump(crane):
     assert slow.ok
     fast = check_trajectory(crane, *lift(3.0))
     assert not fast.ok
-    assert [r.name for r in fast.failed] == ["pump.flow"]
+    # the pump, and the slew faster than its 25 deg/s
+    assert [r.name for r in fast.failed] == ["pump.flow", "slew.speed"]
     # the same motion at 1/10 of the time needs 10 times the flow (l' scales with 1/T)
     assert fast.limit("pump.flow").value == pytest.approx(slow.limit("pump.flow").value * 10, rel=1e-9)
     assert "FAIL: pump.flow" in fast.format_table()
@@ -131,7 +135,8 @@ def test_plan_blocks(crane):
                                                                        -F / cyl.pull_capacity)))
     assert blocks["pump"]["capacity_m3s"] == pytest.approx(crane.system.pump_flow)
     flows = np.sum([blocks["cylinders"][c.name]["flow_m3s"] for c in crane.cylinders], axis=0)
-    assert np.allclose(blocks["pump"]["flow_m3s"], flows)
+    slew_oil = 1.14668e-3 * np.abs(v[:, crane.joint_names.index("slew")])   # m^3/rad, see above
+    assert np.allclose(blocks["pump"]["flow_m3s"], flows + slew_oil, rtol=1e-5)
     active = blocks["limits_active"]
     assert len(active) == len(t)
     # at 5.85 s the pump runs at over 98 % of its flow mid-lift and nothing else is near its limit
@@ -150,7 +155,7 @@ def test_check_plan_and_cli(tmp_path, crane_path, capsys):
     bad = write_plan(tmp_path / "fast.json", crane_path, *lift(3.0))
     assert main(["check", str(bad), "--json"]) == 1
     report = json.loads(capsys.readouterr().out)
-    assert report["ok"] is False and report["failed"] == ["pump.flow"]
+    assert report["ok"] is False and report["failed"] == ["pump.flow", "slew.speed"]
     # the payload of the plan is used
     light = write_plan(tmp_path / "light.json", crane_path, *lift(30.0), load_kg=0.0)
     assert check_plan(light).loads.force[-1, 1] < check_plan(ok).loads.force[-1, 1]
@@ -289,13 +294,26 @@ transport = { slew_deg = 60, alpha_deg = 20, phi_deg = 45, tele_middle_mm = 300,
     t, q, v, a = pose_to_pose(np.radians([0, 5, 20, 0, 0]), [math.radians(60), math.radians(20), math.radians(45),
                                                              0.3, 0.3], 10.0, 21)
     check = check_trajectory(crane, t, q, v, a, load_kg=1000.0)
+    # (over the planners' share 0.999 of each capacity, which sizing leaves them as toppra does)
     for k, c in enumerate(report.choices):
         push_capacity = 0.95 * 230e5 * math.pi * c.chosen.bore ** 2 / 4
-        assert c.chosen.push == pytest.approx(max(check.loads.force[:, k].max(), 0) / push_capacity, rel=1e-9)
-    # the pump flow needed: the chosen areas times the extension speeds
+        assert c.chosen.push == pytest.approx(max(check.loads.force[:, k].max(), 0) / 0.999 / push_capacity,
+                                              rel=1e-9)
+    # the pump flow needed: the chosen areas times the extension speeds, and the chosen slew drive's oil
+    # per radian (2 racks, pinion 73 mm) times the slew rate
+    slew_bore = report.slew.chosen.bore
     flows = sum(np.where(check.loads.speed[:, k] > 0, math.pi * c.chosen.bore ** 2 / 4,
                          -math.pi * (c.chosen.bore ** 2 - c.chosen.rod ** 2) / 4) * check.loads.speed[:, k]
-                for k, c in enumerate(report.choices))
+                for k, c in enumerate(report.choices)) + 2 * math.pi * slew_bore ** 2 / 4 * 0.073 * np.abs(v[:, 0])
+    # the slew drive: the smallest ISO 3320 bore whose torque 2 * 0.95 * 230e5 * pi D^2 / 4 * 0.073 carries the
+    # largest slew torque of the lift
+    need = np.abs(check.loads.tau[:, 0]).max() / 0.999
+    torque = lambda bore: 2 * 0.95 * 230e5 * math.pi * bore ** 2 / 4 * 0.073   # noqa: E731
+    assert report.slew.needed == pytest.approx(need, rel=1e-9)
+    assert torque(slew_bore) >= need
+    from liftplan.models.hydraulics import ISO_3320_BORES_MM
+    smaller = [b for b in ISO_3320_BORES_MM if b * 1e-3 < slew_bore - 1e-9]
+    assert not smaller or torque(smaller[-1] * 1e-3) < need
     assert report.pump_flow_needed == pytest.approx(flows.max(), rel=1e-9)
     bad = tmp_path / "bad.toml"
     bad.write_text('[[cases]]\nname = "x"\nload_kg = 1.0\nlift_time_s = 5\npickup = { slew_deg = 0 }\n'
@@ -313,3 +331,31 @@ def test_example_cases_file_reads(crane):
 
     inputs = read_cases(Path(__file__).parent.parent / "examples" / "size_cases.toml", crane)
     assert len(inputs.cases) == 2 and inputs.sea_states[1].hs == 1.5
+
+
+def test_size_fails_a_slew_drive_too_small_naming_it(tmp_path, crane_path, capsys):
+    """A slew drive given only as a torque rating (no bore to choose): sizing fails when the lift needs more
+    of it, and says which drive and what it needs; a rack-and-pinion slew gets its bore chosen instead."""
+    text = crane_path.read_text()
+    start = text.index("slew_bore_mm")
+    end = text.index("slew_racks = 2") + len("slew_racks = 2")
+    weak = tmp_path / "weak_slew.toml"
+    weak.write_text(text[:start] + "slew_torque_Nm = 500.0" + text[end:])
+    cases = tmp_path / "cases.toml"
+    cases.write_text("""
+pressure_bar = 230.0
+samples = 21
+[[cases]]
+name = "slew out"
+load_kg = 1000.0
+lift_time_s = 6.0
+pickup = { slew_deg = 0, alpha_deg = 10, phi_deg = 40, tele_middle_mm = 1800, tele_inner_mm = 1800 }
+transport = { slew_deg = 90, alpha_deg = 10, phi_deg = 40, tele_middle_mm = 1800, tele_inner_mm = 1800 }
+""")
+    assert main(["size", "--crane", str(weak), "--cases", str(cases)]) == 1
+    out = capsys.readouterr().out
+    assert "slew drive: needs" in out and "rated 0.5 kN m" in out
+    assert main(["size", "--crane", str(crane_path), "--cases", str(cases), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["slew"]["passed"] and doc["slew"]["chosen_torque_Nm"] >= doc["slew"]["needed_Nm"]
+    assert "slew_bore_mm" in doc["toml"]
