@@ -270,6 +270,12 @@ COMMANDS = {
     "bench": (cmd_bench, "speed figures (medians of repeats, each beside its baseline)", "liftplan bench --json"),
     "check": (lambda args: _loads().run_check(args), "cylinder, pump and slew loads of a plan.json: exit 0 when every "
               "limit holds, 1 when one is exceeded", "liftplan check plan.json --json"),
+    "operability": (lambda args: _module("operability").run_cli(args), "plan the lift over a grid of sea states, "
+                    "wave directions and loads on Dask: the operational limit Hs (NetCDF)",
+                    "liftplan operability lift.toml --hs 0.5:4:0.5 --tp 4:14:2 --wave-direction 0:330:30 -o op.nc"),
+    "windows": (lambda args: _module("windows").run_cli(args), "weather windows of a hindcast against an "
+                "operability result: operable share per month, windows, waiting times",
+                "liftplan windows op.nc --hindcast examples/data/nora3_north_sea_2022q4.csv --best-heading"),
     "size": (lambda args: _loads().run_size(args), "choose ISO 3320 cylinder bores and rods and the pump flow for "
              "lift cases in sea states", "liftplan size --crane urdf/default_crane.toml --cases examples/size_cases.toml"),
 }
@@ -279,6 +285,12 @@ def _loads():
     from liftplan.planner import loads
 
     return loads
+
+
+def _module(name: str):
+    import importlib
+
+    return importlib.import_module(f"liftplan.planner.{name}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -348,6 +360,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--crane", default=None, help="crane parameter file (.toml); default: the built-in crane")
     p.add_argument("--cases", required=True, help="lift cases and sea states (TOML, see examples/size_cases.toml)")
     p.add_argument("--json", action="store_true", help="machine-readable result (SI units) with the TOML snippet")
+    # operability and windows: the logic and the options are in planner/operability.py, planner/windows.py
+    _module("operability").add_arguments(parsers["operability"])
+    _module("windows").add_arguments(parsers["windows"])
     return parser
 
 

@@ -571,3 +571,68 @@ def sweep(lift_path, grid: Grid, output, *, method: str = "toppra", monte_carlo:
     ds = to_dataset(spec, grid, records)
     write_dataset(ds, output)
     return ds
+
+
+# ---------------------------------------------------------------------------------------------------
+# `liftplan operability`
+
+def add_arguments(p) -> None:
+    p.add_argument("lift", nargs="?", default=None, help="lift description (TOML); default: the built-in lift")
+    p.add_argument("--hs", default="0.5:4:0.25", help="significant wave heights (m): start:stop:step or a,b,c")
+    p.add_argument("--tp", default="4:14:1", help="peak periods (s)")
+    p.add_argument("--wave-direction", default="0:330:30",
+                   help="wave directions mu (deg; 0 following, 90 waves travelling to port, 180 head seas)")
+    p.add_argument("--load-kg", default=None, help="payloads (kg); default: the lift file's")
+    p.add_argument("--method", default="toppra", choices=["toppra", "ocp"], help="planner of every cell")
+    p.add_argument("--monte-carlo", type=int, default=0, metavar="N",
+                   help="also check each plan against N further sea realisations: the exceeded fraction")
+    p.add_argument("--workers", type=int, default=2,
+                   help="worker processes of the local Dask cluster (0: serial in this process)")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="an existing Dask scheduler")
+    p.add_argument("-o", "--output", default="operability.nc", help="NetCDF result (default operability.nc); "
+                   "finished cells are kept beside it in <output>.cells.jsonl")
+    p.add_argument("--plots", default=None, metavar="FOLDER",
+                   help="also draw operability.png and polar.png in this folder")
+    p.add_argument("--json", action="store_true", help="summary: the operational limit Hs per (Tp, direction, load)")
+
+
+def run_cli(args) -> int:
+    from .lift import read_lift
+
+    lift_load = None if args.load_kg is not None else read_lift(args.lift).load
+    grid = Grid(parse_axis(args.hs, "hs_m"), parse_axis(args.tp, "tp_s"),
+                parse_axis(args.wave_direction, "wave_direction_deg"),
+                parse_axis(args.load_kg, "load_kg") if args.load_kg is not None else (float(lift_load),))
+    if not 0 <= args.workers <= 256:
+        raise LiftplanError(f"--workers {args.workers}", key="--workers", valid="0 (serial) .. 256")
+    if args.plots is not None:
+        Path(args.plots).mkdir(parents=True, exist_ok=True)
+    stats = SweepStats()
+    ds = sweep(args.lift, grid, args.output, method=args.method, monte_carlo=args.monte_carlo, workers=args.workers,
+               scheduler=args.scheduler, stats=stats)
+    out = sys.stderr if args.json else sys.stdout
+    if args.plots is not None:
+        from .operability_plots import operability_diagram, polar_limit
+
+        for load in ds.load_kg.values:
+            tag = "" if ds.load_kg.size == 1 else f"_{load:g}kg"
+            a = operability_diagram(ds, Path(args.plots) / f"operability{tag}.png", float(load))
+            b = polar_limit(ds, Path(args.plots) / f"polar{tag}.png", float(load))
+            print(f"wrote {a} and {b}", file=out)
+    s = summary(ds)
+    s.update(output=str(args.output), computed=stats.computed, reused=stats.reused)
+    if args.json:
+        print(json.dumps(s, indent=2))
+    else:
+        print(f"{s['cells']} cells ({stats.computed} computed, {stats.reused} from {store_path(args.output).name}) "
+              f"in {stats.seconds:.1f} s: {s['feasible']} feasible, {s['failed']} failed with an error")
+        lim = operational_limit(ds)
+        for load in lim.load_kg.values:
+            print(f"operational limit Hs (m), load {load:g} kg; rows Tp (s), columns mu (deg):")
+            mus = lim.wave_direction_deg.values
+            print("  Tp \\ mu " + "".join(f"{m:>6g}" for m in mus))
+            for tp in lim.tp_s.values:
+                row = lim.sel(tp_s=tp, load_kg=load).values
+                print(f"  {tp:>7g} " + "".join(f"{x:>6.2f}" for x in row))
+        print(f"wrote {args.output}")
+    return 0
