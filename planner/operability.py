@@ -294,15 +294,19 @@ class CellStore:
 
     def __enter__(self):
         try:
-            self._fh = open(self.path, "a", encoding="utf-8")
+            self._fh = open(self.path, "a+b")
+            if self._fh.tell() > 0:          # end a line cut short by a kill, or the next record joins it
+                self._fh.seek(-1, os.SEEK_END)
+                if self._fh.read(1) != b"\n":
+                    self._fh.write(b"\n")
         except OSError as err:
             raise LiftplanError(f"cannot write the cell store: {err.strerror}", file=str(self.path)) from None
         return self
 
     def append(self, records: Iterable[dict]) -> None:
         for rec in records:
-            self._fh.write(json.dumps(rec, allow_nan=False, sort_keys=True) + "\n")
-        self._fh.flush()
+            self._fh.write((json.dumps(rec, allow_nan=False) + "\n").encode())
+        self._fh.flush()        # key order kept: the limit axis follows the check's order
         os.fsync(self._fh.fileno())
 
     def __exit__(self, *exc):
@@ -364,10 +368,11 @@ def _progress_bar(total: int, initial: int):
 
 def run_cells(spec: SweepSpec, cells: list, store: CellStore | None = None, *, workers: int = 2,
               scheduler: str | None = None, client=None, on_records: Callable | None = None,
-              stats: SweepStats | None = None) -> dict[str, dict]:
+              stats: SweepStats | None = None, timeout_s: float | None = None) -> dict[str, dict]:
     """Every cell's record by key: the store's, then the missing ones computed (serially in this process
     when `workers` is 0 and no scheduler or client is given, else on Dask), each appended to the store
-    as it arrives. `on_records(records)` is called after each arriving batch (tests and progress)."""
+    as it arrives. `on_records(records)` is called after each arriving batch (tests and progress);
+    `timeout_s` bounds the wait for the cluster's results (None: no bound)."""
     stats = stats if stats is not None else SweepStats()
     t0 = time.perf_counter()
     wanted = {spec.key(c): c for c in cells}
@@ -404,7 +409,7 @@ def run_cells(spec: SweepSpec, cells: list, store: CellStore | None = None, *, w
                 chunks = [todo[i:i + size] for i in range(0, len(todo), size)]
                 futures = [client.submit(compute_chunk, spec, chunk, pure=False, retries=2) for chunk in chunks]
                 try:
-                    for _, records in as_completed(futures, with_results=True):
+                    for _, records in as_completed(futures, with_results=True, timeout=timeout_s):
                         arrived(records, bar)
                 finally:
                     client.cancel(futures)
@@ -559,7 +564,7 @@ def summary(ds) -> dict:
 
 def sweep(lift_path, grid: Grid, output, *, method: str = "toppra", monte_carlo: int = 0, workers: int = 2,
           scheduler: str | None = None, client=None, on_records: Callable | None = None,
-          stats: SweepStats | None = None):
+          stats: SweepStats | None = None, timeout_s: float | None = None):
     """The whole sweep: spec, store, cells (resumed), Dataset written atomically to `output`. Returns the
     Dataset."""
     output = Path(output)
@@ -567,7 +572,7 @@ def sweep(lift_path, grid: Grid, output, *, method: str = "toppra", monte_carlo:
         raise LiftplanError("cannot write here: the folder does not exist or is not writable", file=str(output))
     spec = sweep_spec(lift_path, method, monte_carlo)
     records = run_cells(spec, grid.cells(), CellStore(store_path(output)), workers=workers, scheduler=scheduler,
-                        client=client, on_records=on_records, stats=stats)
+                        client=client, on_records=on_records, stats=stats, timeout_s=timeout_s)
     ds = to_dataset(spec, grid, records)
     write_dataset(ds, output)
     return ds

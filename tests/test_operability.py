@@ -1,0 +1,257 @@
+"""Operability sweeps: the grid, one cell as `liftplan plan` plans it, Dask (LocalCluster, 2 worker processes on
+127.0.0.1, always closed) against the serial run bit for bit, a killed worker, an interrupted and resumed sweep,
+monotonicity of the limit, bad input."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from liftplan.models.errors import LiftplanError
+from liftplan.planner import operability as op
+from liftplan.planner.cli import main
+from liftplan.planner.lift import plan_lift_toppra, read_lift
+
+# 24 cells: every test sweep is this grid (or a part of it), a few seconds of toppra
+GRID = op.Grid((1.0, 2.0, 3.0), (6.0, 9.0), (90.0, 180.0), (500.0, 1000.0))
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    """The grid swept serially in this process: (Dataset, its NetCDF file)."""
+    out = tmp_path_factory.mktemp("serial") / "serial.nc"
+    stats = op.SweepStats()
+    ds = op.sweep(None, GRID, out, workers=0, stats=stats)
+    assert stats.computed == GRID.size and stats.reused == 0
+    return ds, out
+
+
+def _cluster():
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address=None, silence_logs=40)
+    return Client(cluster, timeout=60), cluster
+
+
+@pytest.fixture()
+def client():
+    client, cluster = _cluster()
+    try:
+        yield client
+    finally:
+        client.close(timeout=30)
+        cluster.close(timeout=30)
+
+
+# ---------------------------------------------------------------------------------------------------
+# grid
+
+def test_axis_ranges_include_stop_and_lists():
+    assert op.parse_axis("0.5:4:0.25", "hs_m") == tuple(0.5 + 0.25 * k for k in range(15))
+    assert op.parse_axis("4:14:1", "tp_s")[-1] == 14.0
+    assert op.parse_axis("0:330:30", "wave_direction_deg") == tuple(range(0, 331, 30))
+    assert op.parse_axis("500,1000,1500", "load_kg") == (500.0, 1000.0, 1500.0)
+    assert op.parse_axis("0.1:0.3:0.1", "hs_m") == (0.1, 0.2, 0.3)      # no 0.30000000000000004
+    assert op.parse_axis("1:2.5:1", "hs_m") == (1.0, 2.0)                # the stop when a step reaches it
+
+
+@pytest.mark.parametrize("text,dim", [("", "hs_m"), ("4:1:1", "hs_m"), ("1:4:0", "hs_m"), ("1:4:-1", "hs_m"),
+                                      ("1:2", "hs_m"), ("a,b", "tp_s"), ("1,nan", "tp_s"), ("3,2", "tp_s"),
+                                      ("1,1", "tp_s"), ("0", "hs_m"), ("-1", "load_kg"), ("1:100000:0.01", "hs_m"),
+                                      ("1,,2", "hs_m"), ("inf", "tp_s")])
+def test_bad_axes_are_refused(text, dim):
+    with pytest.raises(LiftplanError):
+        op.parse_axis(text, dim)
+
+
+def test_cli_reversed_range_exits_2_with_one_line(tmp_path, capsys):
+    assert main(["operability", "--hs", "4:1:0.5", "-o", str(tmp_path / "x.nc")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--hs" in err[0] and "Traceback" not in err[0]
+
+
+def test_unreachable_scheduler_is_a_clear_error_within_10_s(tmp_path):
+    t0 = time.monotonic()
+    r = subprocess.run([sys.executable, "-m", "liftplan", "operability", "--hs", "1", "--tp", "6",
+                        "--wave-direction", "180", "--scheduler", "tcp://127.0.0.1:9", "-o", str(tmp_path / "x.nc")],
+                       capture_output=True, text=True, timeout=60)
+    assert time.monotonic() - t0 < 10.0 + 5.0     # the 10 s of the issue plus Python's own start-up
+    assert r.returncode == 2
+    assert "cannot reach the Dask scheduler tcp://127.0.0.1:9" in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "x.nc").exists()
+
+
+# ---------------------------------------------------------------------------------------------------
+# one cell is `liftplan plan`
+
+def test_cell_is_the_lift_planned_in_that_sea(serial):
+    """The cell (Hs 2, Tp 9, head seas 180, 1000 kg) against the lift file with that sea, read by read_lift and
+    planned by plan_lift_toppra: the same plan as `liftplan plan` of a hand-written lift file would give."""
+    ds, _ = serial
+    text = op.Path(read_lift().source).read_text()
+    text = text.replace("tp_s = 8.0", "tp_s = 9.0") \
+        .replace("heading_deg = 150.0", "heading_deg = 180.0")
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as d:
+        path = op.Path(d) / "lift.toml"
+        path.write_text(text)
+        planned = plan_lift_toppra(read_lift(path))
+    cell = ds.sel(hs_m=2.0, tp_s=9.0, wave_direction_deg=180.0, load_kg=1000.0)
+    assert bool(cell.feasible) == planned.check.ok
+    assert float(cell.duration_s) == planned.doc["duration_s"]
+    for r in planned.check.limits:
+        assert float(cell.utilisation.sel(limit=r.name)) == r.utilisation_max
+    assert cell.binding_limit.item() == planned.check.worst.name
+
+
+def test_dataset_layout_units_and_attrs(serial):
+    ds, path = serial
+    back = op.read_dataset(path)
+    assert back.feasible.dims == op.DIMS and back.utilisation.dims == op.DIMS + ("limit",)
+    assert back.duration_s.attrs["units"] == "s" and back.energy_J.attrs["units"] == "J"
+    assert back.hs_m.attrs["units"] == "m" and back.load_kg.attrs["units"] == "kg"
+    assert back.attrs["method"] == "toppra" and len(back.attrs["crane_sha256"]) == 64
+    assert back.attrs["liftplan_version"] == op.package_version()
+    assert {"pump.flow", "slew.torque", "boom_cylinder.force"} <= set(back.limit.values)
+    assert back.feasible.dtype == bool
+    xr.testing.assert_identical(back, ds)
+    # energy is the pump's work: positive where planned
+    assert np.all(back.energy_J.values[back.feasible.values] > 0)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Dask
+
+def test_local_cluster_equals_serial_bit_for_bit(serial, client, tmp_path):
+    ds, path = serial
+    out = tmp_path / "dask.nc"
+    stats = op.SweepStats()
+    dask_ds = op.sweep(None, GRID, out, client=client, stats=stats, timeout_s=300)
+    assert stats.computed == GRID.size
+    xr.testing.assert_identical(dask_ds, ds)
+    assert out.read_bytes() == path.read_bytes()
+    # every worker process did cells (the cache is per process, not one process doing all)
+    pids = client.run(os.getpid)
+    assert len(set(pids.values())) == 2
+
+
+def test_killed_worker_sweep_completes_every_cell(serial, client, tmp_path):
+    ds, _ = serial
+    killed = []
+
+    def kill_one(records):
+        if not killed:
+            pid = sorted(client.run(os.getpid).values())[0]
+            os.kill(pid, signal.SIGKILL)
+            killed.append(pid)
+
+    stats = op.SweepStats()
+    out = tmp_path / "killed.nc"
+    got = op.sweep(None, GRID, out, client=client, on_records=kill_one, stats=stats, timeout_s=300)
+    assert killed and stats.computed == GRID.size
+    xr.testing.assert_identical(got, ds)
+
+
+def test_interrupted_sweep_resumes_with_only_missing_cells(serial, tmp_path):
+    ds, path = serial
+    out = tmp_path / "resumed.nc"
+    seen = []
+
+    def interrupt(records):
+        seen.extend(records)
+        if len(seen) >= 7:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        op.sweep(None, GRID, out, workers=0, on_records=interrupt)
+    assert not out.exists()                              # no half result
+    store = op.store_path(out)
+    assert len(op.CellStore(store).load()) == 7
+    with open(store, "a") as fh:                         # a line cut short by a kill
+        fh.write('{"key": "abc", "cell": [1.0, ')
+    stats = op.SweepStats()
+    got = op.sweep(None, GRID, out, workers=0, stats=stats)
+    assert (stats.reused, stats.computed) == (7, GRID.size - 7)
+    assert out.read_bytes() == path.read_bytes()
+    stats = op.SweepStats()
+    op.sweep(None, GRID, out, workers=0, stats=stats)
+    assert (stats.reused, stats.computed) == (GRID.size, 0)
+    xr.testing.assert_identical(got, ds)
+
+
+def test_a_failing_cell_records_its_error_and_the_sweep_goes_on(tmp_path):
+    """The lift file changed after the sweep was started (a remote worker with another copy): every cell
+    records why, the sweep ends, the Dataset says it."""
+    lift = tmp_path / "lift.toml"
+    lift.write_text(op.Path(read_lift().source).read_text())
+    spec = op.sweep_spec(lift)
+    lift.write_text(lift.read_text().replace("load_kg = 1000.0", "load_kg = 900.0"))
+    op._LIFTS.clear()
+    grid = op.Grid((1.0,), (6.0,), (90.0, 180.0), (1000.0,))
+    records = op.run_cells(spec, grid.cells(), workers=0)
+    assert len(records) == 2
+    for r in records.values():
+        assert not r["feasible"] and "differs from the one the sweep was started with" in r["error"]
+    ds = op.to_dataset(spec, grid, records)
+    assert op.summary(ds)["failed"] == 2 and not ds.feasible.any()
+
+
+# ---------------------------------------------------------------------------------------------------
+# the operational limit
+
+def test_operational_limit_is_monotone_in_hs_and_load(serial):
+    """Feasible at Hs implies feasible at every smaller Hs of the same (Tp, mu, load), and a lighter load is
+    never less operable. The toppra envelope grows with Hs and the checked realisation is the same seed
+    scaled by Hs, so no resonance can reverse it here; cells that failed with an error (no plan at all) are
+    not feasible and are left out of the comparison."""
+    ds, _ = serial
+    planned = ds.error.values == ""
+    f = ds.feasible.values
+    for j in range(f.shape[1]):
+        for k in range(f.shape[2]):
+            for m in range(f.shape[3]):
+                col = f[:, j, k, m][planned[:, j, k, m]]
+                assert np.all(np.diff(col.astype(int)) <= 0), (j, k, m, col)
+    light, heavy = f[..., 0], f[..., 1]
+    both = planned[..., 0] & planned[..., 1]
+    assert np.all(light[both] >= heavy[both])
+    lim = op.operational_limit(ds)
+    assert np.all(lim.isel(load_kg=0).values >= lim.isel(load_kg=1).values)
+    # and the limit means something: head seas at Tp 6 hold to 3 m, beam seas at Tp 9 do not
+    assert float(lim.sel(tp_s=6.0, wave_direction_deg=180.0, load_kg=1000.0)) == 3.0
+    assert float(lim.sel(tp_s=9.0, wave_direction_deg=90.0, load_kg=1000.0)) < 3.0
+
+
+def test_operational_limit_of_a_hand_made_result():
+    """The limit is the largest Hs below which every cell holds, not the largest feasible Hs."""
+    import xarray as xr
+
+    f = np.array([True, True, False, True, False])[:, None, None, None]
+    ds = xr.Dataset({"feasible": (op.DIMS, f)}, coords={"hs_m": [1, 2, 3, 4, 5], "tp_s": [8.0],
+                                                       "wave_direction_deg": [0.0], "load_kg": [1.0]})
+    assert float(op.operational_limit(ds).squeeze()) == 2.0
+    assert op.not_monotone(ds) == [{"hs_m": 4.0, "tp_s": 8.0, "wave_direction_deg": 0.0, "load_kg": 1.0}]
+    ds["feasible"][:] = False
+    assert float(op.operational_limit(ds).squeeze()) == 0.0
+
+
+def test_cli_end_to_end_json_and_plots(tmp_path, capsys):
+    out = tmp_path / "op.nc"
+    argv = ["operability", "--hs", "1,2", "--tp", "6", "--wave-direction", "90,180", "--workers", "0",
+            "-o", str(out), "--plots", str(tmp_path), "--json"]
+    assert main(argv) == 0
+    import json
+
+    s = json.loads(capsys.readouterr().out)
+    assert s["cells"] == 4 and s["computed"] == 4 and len(s["operational_limit"]) == 2
+    assert (tmp_path / "operability.png").stat().st_size > 0 and (tmp_path / "polar.png").stat().st_size > 0
+    assert main(argv) == 0
+    assert json.loads(capsys.readouterr().out)["reused"] == 4
