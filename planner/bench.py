@@ -153,6 +153,7 @@ def bench_ocp(repeats: int = 7) -> dict:
     motion known), each solved from the toppra plan of the same lift. Solve times are medians of repeated
     solves with the NLP and its solver built once (`ocp.build_*_s`: the first solve, building included)."""
     import dataclasses
+    import os
     import time as _time
 
     from liftplan.planner.lift import _sea_record, plan_lift_toppra, read_lift
@@ -190,8 +191,67 @@ def bench_sea(repeats: int = 7) -> dict:
     return benchmark.run(repeats=min(repeats, 3))
 
 
+def bench_operability(repeats: int = 7) -> dict:
+    """A toppra sweep of 200 cells of the default lift (Hs 1-3 m, Tp 5-9 s, 8 wave directions) serially in
+    this process, beside the same cells on a LocalCluster of 2 worker processes (started and warmed before
+    the clock runs: `cluster_start_s` apart); the scheduler's cost of one empty task (500 at once:
+    `task_overhead_ms`; one at a time: `task_roundtrip_ms`) beside one cell (`cell_ms`); and one OCP cell.
+    A sweep is one run (it is 200 plans), not a median."""
+    import dataclasses
+    import os
+    import time as _time
+
+    from distributed import Client, LocalCluster
+
+    from liftplan.planner import operability as op
+
+    grid = op.Grid((1.0, 1.5, 2.0, 2.5, 3.0), (5.0, 6.0, 7.0, 8.0, 9.0), tuple(range(0, 360, 45)), (1000.0,))
+    spec = op.sweep_spec(None)
+    cells = grid.cells()
+    op.compute_cell(spec, cells[0])            # the lift read and cached, as in a warm worker
+    t0 = _time.perf_counter()
+    serial = op.run_cells(spec, cells, workers=0)
+    serial_s = _time.perf_counter() - t0
+    # the speed-up needs two free cores: the load beside the figures says whether it had them
+    out = {"operability.load_average_1min": os.getloadavg()[0], "operability.cpu_count": os.cpu_count(),
+           "operability.cells": len(cells), "operability.cells_per_s_serial": len(cells) / serial_s,
+           "operability.cell_ms": 1e3 * serial_s / len(cells)}
+    t0 = _time.perf_counter()
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address=None, silence_logs=40)
+    client = Client(cluster)
+    try:
+        client.run(op.compute_cell, spec, cells[0])      # every worker imports liftplan and caches the lift
+        out["operability.cluster_start_s"] = _time.perf_counter() - t0
+        t0 = _time.perf_counter()
+        local = op.run_cells(spec, cells, client=client)
+        local_s = _time.perf_counter() - t0
+        out["operability.cells_per_s_local"] = len(cells) / local_s
+        out["operability.local_over_serial"] = out["operability.cells_per_s_local"] / out["operability.cells_per_s_serial"]
+        out["operability.local_equals_serial"] = local == serial
+        out["operability.chunk_cells"] = op.chunk_size(len(cells), 2)
+        client.gather(client.map(op.empty_task, range(50), pure=False))
+        t0 = _time.perf_counter()
+        client.gather(client.map(op.empty_task, range(500), pure=False))
+        out["operability.task_overhead_ms"] = 1e3 * (_time.perf_counter() - t0) / 500
+        out["operability.task_roundtrip_ms"] = 1e3 * median_time(
+            lambda: client.submit(op.empty_task, 0, pure=False).result(), max(3, repeats), 5)
+        out["operability.overhead_share_of_task"] = (out["operability.task_overhead_ms"]
+                                                     / (out["operability.chunk_cells"] * out["operability.cell_ms"]))
+    finally:
+        client.close()
+        cluster.close()
+    ocp = dataclasses.replace(spec, method="ocp")
+    t0 = _time.perf_counter()
+    rec = op.compute_cell(ocp, (2.0, 8.0, 180.0, 1000.0))
+    out["operability.ocp_cell_s"] = _time.perf_counter() - t0
+    out["operability.ocp_cell_feasible"] = bool(rec["feasible"])
+    return out
+
+
 AREAS: dict[str, Callable[[int], dict]] = {"dynamics": bench_dynamics, "timing": bench_timing, "online": bench_online,
-                                           "loads": bench_loads, "sea": bench_sea, "ocp": bench_ocp}
+                                           "loads": bench_loads, "sea": bench_sea, "ocp": bench_ocp,
+                                           "operability": bench_operability}
 
 
 def run(areas: list[str] | None = None, repeats: int = 7) -> dict:
