@@ -14,6 +14,7 @@ EXPECT = {  # a line each script must print: it did its job, not merely exit 0
     "size_three_seas.py": "pump_flow_lpm",
     "bem_raos.py": "",   # prints a table, or says Capytaine is missing
     "online_deck_compensation.py": "compensated by alpha and phi",
+    "operability_and_windows.py": "weather windows of at least 6 h",
 }
 
 
@@ -24,7 +25,7 @@ def test_every_example_is_listed():
 @pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
 def test_example_runs(script, tmp_path):
     args = [sys.executable, str(script), "--quick"]
-    if script.name == "plan_synchronous_lift.py":
+    if script.name in ("plan_synchronous_lift.py", "operability_and_windows.py"):
         args += ["--out", str(tmp_path)]
     r = subprocess.run(args, capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-3000:]
