@@ -60,7 +60,10 @@ def parse_axis(text: str, dim: str) -> tuple[float, ...]:
             start, stop, step = parts
             if not all(math.isfinite(x) for x in parts) or not step > 0 or stop < start:
                 raise LiftplanError(f"'{text}' is an empty or reversed range", key=key, valid=valid)
-            count = math.floor((stop - start) / step + 1e-9) + 1
+            ratio = (stop - start) / step
+            if not ratio < MAX_AXIS:            # also inf (a step of 1e-320): no count to convert
+                raise LiftplanError(f"'{text}' has more than {MAX_AXIS} values", key=key, valid=f"at most {MAX_AXIS}")
+            count = math.floor(ratio + 1e-9) + 1
             if count > MAX_AXIS:
                 raise LiftplanError(f"'{text}' has {count} values", key=key, valid=f"at most {MAX_AXIS}")
             # start + k step, rounded so that 0.1-steps give 0.3, not 0.30000000000000004

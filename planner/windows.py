@@ -288,9 +288,14 @@ class WindowReport:
                 "alpha": self.alpha, "duration_h": self.duration_h, "steps": self.steps,
                 "operable_fraction": self.operable_fraction, "operable_fraction_per_month": self.monthly,
                 "windows": [{"start": a, "end": b, "hours": h} for a, b, h in self.windows],
-                "mean_wait_h": self.mean_wait_h, "p90_wait_h": self.p90_wait_h,
+                "mean_wait_h": _json_number(self.mean_wait_h), "p90_wait_h": _json_number(self.p90_wait_h),
                 "starts_without_window": self.censored_starts, "steps_outside_sweep": self.outside_sweep,
                 "warnings": self.warnings}
+
+
+def _json_number(x: float) -> float | None:
+    """None where there is no number (no window at all): JSON has no NaN."""
+    return float(x) if math.isfinite(x) else None
 
 
 def check_options(alpha: float, duration_h: float, heading_deg: float | None) -> None:
@@ -437,8 +442,10 @@ def run_cli(args) -> int:
               f"{100 * r['operable_fraction']:.1f} % of the time")
         for month, share in r["operable_fraction_per_month"].items():
             print(f"  {month}: {100 * share:5.1f} %")
+        waits = (f"mean {r['mean_wait_h']:.1f} h, 90 % {r['p90_wait_h']:.1f} h" if r["mean_wait_h"] is not None
+                 else "none (no window in the record)")
         print(f"  {len(r['windows'])} windows of at least {r['duration_h']:g} h; waiting time for the next from a "
-              f"random start: mean {r['mean_wait_h']:.1f} h, 90 % {r['p90_wait_h']:.1f} h")
+              f"random start: {waits}")
         for w in r["windows"][:10]:
             print(f"    {w['start']} .. {w['end']}  ({w['hours']:g} h)")
         if len(r["windows"]) > 10:

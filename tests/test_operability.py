@@ -12,6 +12,8 @@ import time
 import numpy as np
 import pytest
 import xarray as xr
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from liftplan.models.errors import LiftplanError
 from liftplan.planner import operability as op
@@ -65,10 +67,23 @@ def test_axis_ranges_include_stop_and_lists():
 @pytest.mark.parametrize("text,dim", [("", "hs_m"), ("4:1:1", "hs_m"), ("1:4:0", "hs_m"), ("1:4:-1", "hs_m"),
                                       ("1:2", "hs_m"), ("a,b", "tp_s"), ("1,nan", "tp_s"), ("3,2", "tp_s"),
                                       ("1,1", "tp_s"), ("0", "hs_m"), ("-1", "load_kg"), ("1:100000:0.01", "hs_m"),
-                                      ("1,,2", "hs_m"), ("inf", "tp_s")])
+                                      ("1,,2", "hs_m"), ("inf", "tp_s"),
+                                      ("1:2:1e-320", "hs_m"), ("0:1e308:1e-10", "load_kg")])
 def test_bad_axes_are_refused(text, dim):
     with pytest.raises(LiftplanError):
         op.parse_axis(text, dim)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.text(alphabet="0123456789.:,-e+ naif", max_size=30), st.sampled_from(op.DIMS))
+def test_any_axis_text_is_a_grid_axis_or_a_liftplan_error(text, dim):
+    try:
+        values = op.parse_axis(text, dim)
+    except LiftplanError:
+        return
+    lo, hi, _ = op.AXIS_BOUNDS[dim]
+    assert 1 <= len(values) <= op.MAX_AXIS and all(lo <= x <= hi and np.isfinite(x) for x in values)
+    assert list(values) == sorted(set(values))
 
 
 def test_cli_reversed_range_exits_2_with_one_line(tmp_path, capsys):
@@ -138,9 +153,11 @@ def test_local_cluster_equals_serial_bit_for_bit(serial, client, tmp_path):
     assert stats.computed == GRID.size
     xr.testing.assert_identical(dask_ds, ds)
     assert out.read_bytes() == path.read_bytes()
-    # every worker process did cells (the cache is per process, not one process doing all)
-    pids = client.run(os.getpid)
-    assert len(set(pids.values())) == 2
+    assert len(set(client.run(os.getpid).values())) == 2
+    # the same through --scheduler: a client of our own on the running cluster's address
+    out2 = tmp_path / "scheduler.nc"
+    op.sweep(None, GRID, out2, scheduler=client.scheduler.address, timeout_s=300)
+    assert out2.read_bytes() == path.read_bytes()
 
 
 def test_killed_worker_sweep_completes_every_cell(serial, client, tmp_path):

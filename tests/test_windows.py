@@ -92,6 +92,7 @@ def test_alpha_scales_the_limit(tmp_path):
     assert at_half.operable_fraction == pytest.approx(12 / 24)          # 1.0 <= 0.5 * 2.0: on the limit holds
     below = w.window_report(hc, TP_GRID, MU_GRID, TABLE, heading_deg=0.0, alpha=0.49)[0]
     assert below.operable_fraction == 0.0 and below.windows == [] and below.censored_starts == 24
+    assert json.loads(json.dumps(below.to_dict(), allow_nan=False))["mean_wait_h"] is None
 
 
 def test_limit_interpolation_is_bilinear_periodic_and_never_extrapolates():
@@ -247,3 +248,12 @@ def test_scatter_long_term_operability(tmp_path):
         path.write_text(bad)
         with pytest.raises(LiftplanError):
             w.read_scatter(path)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.binary(max_size=400))
+def test_any_file_as_operability_result_reads_or_is_a_liftplan_error(tmp_path_factory, data):
+    path = tmp_path_factory.mktemp("nc") / "x.nc"
+    path.write_bytes(b"CDF\x02" + data if data[:1] == b"C" else data)
+    with pytest.raises(LiftplanError):
+        op.read_dataset(path)
