@@ -363,10 +363,12 @@ class SweepStats:
 
 
 def _progress_bar(total: int, initial: int):
-    from tqdm import tqdm
+    """The cells done, their rate and the time left (planner.progress: tqdm on stderr)."""
+    from .progress import Progress
 
-    return tqdm(total=total, initial=initial, unit="cell", desc="operability", file=sys.stderr,
-                disable=os.environ.get("LIFTPLAN_PROGRESS", "1") == "0" or None, dynamic_ncols=True)
+    bar = Progress(total, "operability cells")
+    bar.update(initial)
+    return bar
 
 
 def run_cells(spec: SweepSpec, cells: list, store: CellStore | None = None, *, workers: int = 2,
@@ -485,19 +487,12 @@ def to_dataset(spec: SweepSpec, grid: Grid, records: dict[str, dict]):
 
 def write_dataset(ds, path) -> Path:
     """NetCDF-3 (scipy's writer) through a temporary file and a rename."""
-    import tempfile
+    from liftplan.models.files import atomic_path
 
     path = Path(path)
-    data = ds.to_netcdf(None, engine="scipy", format="NETCDF3_64BIT")
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(bytes(data))
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    data = bytes(ds.to_netcdf(None, engine="scipy", format="NETCDF3_64BIT"))
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        fh.write(data)
     return path
 
 
@@ -590,15 +585,15 @@ def add_arguments(p) -> None:
     p.add_argument("--tp", default="4:14:1", help="peak periods (s)")
     p.add_argument("--wave-direction", default="0:330:30",
                    help="wave directions mu (deg; 0 following, 90 waves travelling to port, 180 head seas)")
-    p.add_argument("--load-kg", default=None, help="payloads (kg); default: the lift file's")
+    p.add_argument("--load-kg", default=None, help="payloads (kg); none: the lift file's")
     p.add_argument("--method", default="toppra", choices=["toppra", "ocp"], help="planner of every cell")
     p.add_argument("--monte-carlo", type=int, default=0, metavar="N",
                    help="also check each plan against N further sea realisations: the exceeded fraction")
     p.add_argument("--workers", type=int, default=2,
                    help="worker processes of the local Dask cluster (0: serial in this process)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="an existing Dask scheduler")
-    p.add_argument("-o", "--output", default="operability.nc", help="NetCDF result (default operability.nc); "
-                   "finished cells are kept beside it in <output>.cells.jsonl")
+    p.add_argument("-o", "--output", default="operability.nc", help="NetCDF result; finished cells are kept "
+                   "beside it in <output>.cells.jsonl")
     p.add_argument("--plots", default=None, metavar="FOLDER",
                    help="also draw operability.png and polar.png in this folder")
     p.add_argument("--json", action="store_true", help="summary: the operational limit Hs per (Tp, direction, load)")

@@ -17,19 +17,14 @@ def _figure(*args, **kwargs):
 
 def _save(plt, fig, path) -> Path:
     """Through a temporary file and a rename; no timestamp in the PNG, so the bytes repeat."""
-    import os
-    import tempfile
+    from liftplan.models.files import atomic_path
 
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=110, metadata={"Software": None})
-        os.replace(tmp, path)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format="png", dpi=110, metadata={"Software": None})
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     return path
 
 

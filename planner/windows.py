@@ -388,7 +388,7 @@ def add_arguments(p) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--vessel-heading-deg", type=float, default=None, help="the vessel's heading (nautical deg)")
     g.add_argument("--best-heading", action="store_true", help="the best heading the vessel can take at each step")
-    p.add_argument("--duration-h", type=float, default=6.0, help="the lift's window length D (h, default 6)")
+    p.add_argument("--duration-h", type=float, default=6.0, help="the lift's window length D (h)")
     p.add_argument("--alpha", type=float, default=1.0, help="forecast-uncertainty factor: OP_WF = alpha OP_LIM")
     p.add_argument("--load-kg", type=float, default=None, help="the load (needed when the result has several)")
     p.add_argument("--plot", default=None, metavar="FILE", help="the hindcast with its windows shaded (PNG)")
