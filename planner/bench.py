@@ -227,7 +227,8 @@ def bench_operability(repeats: int = 7) -> dict:
         local = op.run_cells(spec, cells, client=client)
         local_s = _time.perf_counter() - t0
         out["operability.cells_per_s_local"] = len(cells) / local_s
-        out["operability.local_over_serial"] = out["operability.cells_per_s_local"] / out["operability.cells_per_s_serial"]
+        out["operability.local_over_serial"] = (out["operability.cells_per_s_local"]
+                                                / out["operability.cells_per_s_serial"])
         out["operability.local_equals_serial"] = local == serial
         out["operability.chunk_cells"] = op.chunk_size(len(cells), 2)
         client.gather(client.map(op.empty_task, range(50), pure=False))

@@ -50,7 +50,8 @@ def parse_axis(text: str, dim: str) -> tuple[float, ...]:
     Bad input (empty, reversed, non-finite, out of range, too many values) is a `LiftplanError`."""
     key = OPTION.get(dim, dim)
     lo, hi, lo_ok = AXIS_BOUNDS[dim]
-    valid = f"start:stop:step with start <= stop and step > 0, or a comma list, values in {'[' if lo_ok else '('}{lo:g}, {hi:g}]"
+    valid = (f"start:stop:step with start <= stop and step > 0, or a comma list, values in "
+             f"{'[' if lo_ok else '('}{lo:g}, {hi:g}]")
     text = str(text).strip()
     try:
         if ":" in text:

@@ -195,7 +195,8 @@ def test_not_an_operability_result_exits_2(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("args,key", [(["--alpha", "0"], "--alpha"), (["--alpha", "1.5"], "--alpha"),
-                                      (["--duration-h", "-1"], "--duration-h"), (["--duration-h", "nan"], "--duration-h"),
+                                      (["--duration-h", "-1"], "--duration-h"),
+                                      (["--duration-h", "nan"], "--duration-h"),
                                       ([], "--vessel-heading-deg"), (["--load-kg", "5"], "--load-kg")])
 def test_bad_window_options_exit_2(operability_nc, capsys, args, key):
     argv = ["windows", str(operability_nc), "--hindcast", str(NORA3)] + args + (["--best-heading"] if args else [])
