@@ -84,6 +84,9 @@ def parse_axis(text: str, dim: str) -> tuple[float, ...]:
             raise LiftplanError(f"value {x:g} in '{text}'", key=key, valid=valid)
     if len(set(values)) != len(values) or sorted(values) != values:
         raise LiftplanError(f"'{text}' is not strictly increasing", key=key, valid=valid)
+    if dim == "wave_direction_deg" and len({round(x % 360.0, 9) for x in values}) != len(values):
+        raise LiftplanError(f"'{text}' names one direction twice (e.g. 0 and 360)", key=key,
+                            valid="directions different modulo 360, e.g. 0:330:30")
     return tuple(values)
 
 
@@ -610,7 +613,13 @@ def run_cli(args) -> int:
     if not 0 <= args.workers <= 256:
         raise LiftplanError(f"--workers {args.workers}", key="--workers", valid="0 (serial) .. 256")
     if args.plots is not None:
-        Path(args.plots).mkdir(parents=True, exist_ok=True)
+        try:
+            Path(args.plots).mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            raise LiftplanError(f"cannot create the folder: {err.strerror}", file=str(args.plots), key="--plots") \
+                from None
+        if not os.access(args.plots, os.W_OK):
+            raise LiftplanError("the folder is not writable", file=str(args.plots), key="--plots")
     stats = SweepStats()
     ds = sweep(args.lift, grid, args.output, method=args.method, monte_carlo=args.monte_carlo, workers=args.workers,
                scheduler=args.scheduler, stats=stats)

@@ -408,9 +408,12 @@ def run_cli(args) -> int:
                             valid="--vessel-heading-deg H or --best-heading")
     check_options(args.alpha, args.duration_h, args.vessel_heading_deg)
     if args.plot is not None:
+        import os
+
         parent = Path(args.plot).resolve().parent
-        if not parent.is_dir():
-            raise LiftplanError("the folder does not exist", file=str(args.plot))
+        if not parent.is_dir() or not os.access(parent, os.W_OK):
+            raise LiftplanError("cannot write here: the folder does not exist or is not writable",
+                                file=str(args.plot), key="--plot")
     ds = read_dataset(args.operability)
     grid = limit_table(ds, args.load_kg)
     out: dict = {}

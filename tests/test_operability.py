@@ -68,7 +68,8 @@ def test_axis_ranges_include_stop_and_lists():
                                       ("1:2", "hs_m"), ("a,b", "tp_s"), ("1,nan", "tp_s"), ("3,2", "tp_s"),
                                       ("1,1", "tp_s"), ("0", "hs_m"), ("-1", "load_kg"), ("1:100000:0.01", "hs_m"),
                                       ("1,,2", "hs_m"), ("inf", "tp_s"),
-                                      ("1:2:1e-320", "hs_m"), ("0:1e308:1e-10", "load_kg")])
+                                      ("1:2:1e-320", "hs_m"), ("0:1e308:1e-10", "load_kg"),
+                                      ("0:360:30", "wave_direction_deg"), ("-90,270", "wave_direction_deg")])
 def test_bad_axes_are_refused(text, dim):
     with pytest.raises(LiftplanError):
         op.parse_axis(text, dim)
