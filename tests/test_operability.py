@@ -293,3 +293,37 @@ def test_monte_carlo_exceeded_fraction_is_the_share_of_failed_checks():
     ds = op.to_dataset(spec, grid, {rec["key"]: rec})
     assert ds.exceeded_fraction.attrs["units"] == "1" and ds.attrs["monte_carlo"] == 3
     assert spec.key(cell) != op.sweep_spec(None).key(cell)      # another N is another result
+
+
+def test_cli_interrupted_on_a_local_cluster_resumes(tmp_path):
+    """`liftplan operability` on its LocalCluster, Ctrl-C once cells have arrived: exit 130, no NetCDF, the
+    arrived cells kept; the rerun computes only the others."""
+    out = tmp_path / "op.nc"
+    argv = [sys.executable, "-m", "liftplan", "operability", "--hs", "1:3:1", "--tp", "6,9", "--wave-direction",
+            "0:270:90", "--workers", "2", "-o", str(out), "--json"]
+    store = op.store_path(out)
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 180
+        while time.monotonic() < deadline and proc.poll() is None:
+            if store.is_file() and store.stat().st_size > 0:
+                break
+            time.sleep(0.2)
+        assert proc.poll() is None, "the sweep ended before it could be interrupted"
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=30)
+    assert proc.returncode == 130 and "interrupted" in err
+    assert not out.exists()
+    kept = len(op.CellStore(store).load())
+    assert 0 < kept < 24
+    serial = [("0" if a == "2" and argv[i - 1] == "--workers" else a) for i, a in enumerate(argv)]
+    r = subprocess.run(serial, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    import json
+
+    s = json.loads(r.stdout)
+    assert (s["reused"], s["computed"]) == (kept, 24 - kept)
