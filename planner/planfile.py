@@ -122,7 +122,7 @@ def _embedded(raw: dict, src: str) -> tuple[str, str, str]:
     if len(text) > MAX_CRANE_TEXT:
         raise LiftplanError(f"text of {len(text)} characters", file=src, key="crane_file.text",
                             valid=f"at most {MAX_CRANE_TEXT}")
-    if hashlib.sha256(text.encode("utf-8")).hexdigest() != digest:
+    if hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest() != digest:   # JSON may hold lone surrogates
         raise LiftplanError("the crane's text does not match its sha256 (edited by hand?)", file=src,
                             key="crane_file", valid="the text and hash liftplan wrote")
     return kind, digest, text
