@@ -227,7 +227,13 @@ class _RotationTerms:
         return [np.asarray(x).T for x in fmap(q.T, qs.T)]
 
 
-_ROTATION: "weakref.WeakKeyDictionary[Crane, _RotationTerms]" = weakref.WeakKeyDictionary()
+def rotation_terms(crane: Crane, data=None) -> _RotationTerms:
+    """The crane's rotation terms, built once into its work buffer (`CraneData.symbolic`)."""
+    data = data if data is not None else crane.default_data()
+    terms = data.symbolic.get("timing.rotation_terms")
+    if terms is None:
+        terms = data.symbolic["timing.rotation_terms"] = _RotationTerms(crane)
+    return terms
 
 
 def path_speed_bound(crane: Crane, q: np.ndarray, qs: np.ndarray) -> np.ndarray:
@@ -249,10 +255,7 @@ def angular_velocity_reserve(crane: Crane, envelope: BaseEnvelope, q: np.ndarray
     h = np.asarray(envelope.angular_velocity_halfwidth, dtype=float)
     if not np.any(h > 0):
         return np.zeros(F.shape[:2])
-    terms = _ROTATION.get(crane)
-    if terms is None:
-        terms = _ROTATION[crane] = _RotationTerms(crane)
-    out = terms(q, qs)
+    out = rotation_terms(crane)(q, qs)
     weights = [h[0] ** 2, h[1] ** 2, h[2] ** 2, h[0] * h[1], h[0] * h[2], h[1] * h[2]]
     reserve = sum(np.abs(np.einsum("nkm,nm->nk", F, T)) * w for T, w in zip(out[:6], weights))
     sdot = path_speed_bound(crane, q, qs)
