@@ -113,6 +113,20 @@ def _base_functions(base: BaseMotion | None, start_time: float, horizon: float):
     return ca.interpolant("base_motion", "bspline", [grid], values.ravel(order="C"))
 
 
+MAX_BASE_RESOLVES = 12         # solves of one OCP at sea, T0 moved to the last T each time
+BASE_RESAMPLE_TOL = 1e-4       # |T - T0| <= tol T ends them
+
+
+def _path_parameter(qa, qb, q, key: str) -> float:
+    """s with q = qa + s (qb - qa), for an end of a restricted path; it must lie on the path."""
+    d = qb - qa
+    s = float(np.dot(q - qa, d) / np.dot(d, d))
+    if not np.allclose(qa + s * d, q, rtol=0, atol=1e-9):
+        raise LiftplanError(f"the {key} pose is not on the restricted path", key=key,
+                            valid="a pose qa + s (qb - qa), 0 <= s <= 1")
+    return s
+
+
 class LiftOCP:
     """The lift as an optimal control problem (module docstring), built once, solved for an objective."""
 
@@ -158,10 +172,19 @@ class LiftOCP:
         else:
             opti.subject_to(self.S[:, 1:] == self.S[:, :-1] + h * self.SD[:, :-1] + h ** 2 / 2 * self.SDD)
             opti.subject_to(self.SD[:, 1:] == self.SD[:, :-1] + h * self.SDD)
-        opti.subject_to(Q[:, 0] == self.q0)
-        opti.subject_to(Q[:, N] == self.q1)
-        opti.subject_to(V[:, 0] == 0)
-        opti.subject_to(V[:, N] == 0)
+        if path is None:
+            opti.subject_to(Q[:, 0] == self.q0)
+            opti.subject_to(Q[:, N] == self.q1)
+            opti.subject_to(V[:, 0] == 0)
+            opti.subject_to(V[:, N] == 0)
+        else:
+            # the end conditions on s itself: written on q, each joint would give s its own bound, equal only
+            # to the last bit (IPOPT's simple-bound detection then finds lower > upper)
+            s0, s1 = (_path_parameter(qa, qb, x, key) for x, key in ((self.q0, "pickup"), (self.q1, "transport")))
+            opti.subject_to(self.S[0, 0] == s0)
+            opti.subject_to(self.S[0, N] == s1)
+            opti.subject_to(self.SD[0, 0] == 0)
+            opti.subject_to(self.SD[0, N] == 0)
         # the free final time stays inside the sea record the base motion is read from
         self.T_max = float(horizon) if (base is not None and horizon is not None) else 600.0
         opti.subject_to(opti.bounded(1e-2, self.T, self.T_max))
@@ -181,33 +204,54 @@ class LiftOCP:
         # at its middle: the sea's own variation within an interval is then checked too
         node = self._node_function(capacity_factor)
         self.node = node
+        two_sided = self._two_sided_rows()
         base_fn = _base_functions(base, start_time, self.T_max if base is not None else 60.0)
         self.base_fn = base_fn
-        points = {"start": (Q[:, :-1], V[:, :-1], ca.DM(np.arange(N)) * h),
-                  "end": (Q[:, 1:], V[:, 1:], ca.DM(np.arange(1, N + 1)) * h),
-                  "middle": (middle_q, V[:, :-1] + h / 2 * A, ca.DM(np.arange(N) + 0.5) * h)}
+        # each point at t = c T / N, c its place in intervals
+        points = {"start": (Q[:, :-1], V[:, :-1], np.arange(N, dtype=float)),
+                  "end": (Q[:, 1:], V[:, 1:], np.arange(1, N + 1, dtype=float)),
+                  "middle": (middle_q, V[:, :-1] + h / 2 * A, np.arange(N) + 0.5)}
         if not check_interval_ends:
             points = {"start": points["start"]}
         self.force_use, self.power = [], {}
-        for label, (Qe, Ve, te) in points.items():
+        # the base motion outside the NLP: sampled at t0 = c T0 / N with its slope in T,
+        # B(c T / N) ~ B(t0) + (c / N) B'(t0) (T - T0), exact at T = T0; `solve` re-solves with T0 = T until
+        # they agree (a B-spline inside the expanded graph costs most of the Hessian, and its rows would
+        # hide the simple bounds from IPOPT)
+        self.T0 = opti.parameter() if base_fn is not None else None
+        self._base_samples = []
+        for label, (Qe, Ve, c) in points.items():
             if base_fn is None:
                 BV = ca.DM.zeros(6, N)
                 BA = ca.DM.zeros(6, N)
                 BG = ca.repmat(ca.DM([0, 0, -STANDARD_GRAVITY]), 1, N)
             else:
-                B = base_fn(start_time + te.T)     # (15, N)
+                B0, slope = opti.parameter(15, N), opti.parameter(15, N)
+                self._base_samples.append((c, B0, slope))
+                B = B0 + slope * (self.T - self.T0)     # (15, N)
                 BV, BA, BG = B[0:6, :], B[6:12, :], B[12:15, :]
             push_use, pull_use, buck_use, drive_use, rates, power = node.map(N)(Qe, Ve, A, BV, BA, BG)
-            constrain(f"cylinder push ({label} of intervals)", (-ca.inf, push_use, 1))
-            constrain(f"cylinder pull ({label} of intervals)", (-ca.inf, pull_use, 1))
+            for name, pos, neg in (("cylinder force", push_use, pull_use), ("drive torque", drive_use, None)):
+                if not pos.shape[0]:
+                    continue
+                if two_sided[name] is not None:     # one row -1/k <= u+ <= 1 for u+ <= 1 and u- = -k u+ <= 1
+                    lower, positive = two_sided[name]
+                    constrain(f"{name} ({label} of intervals)",
+                              (ca.repmat(ca.DM(lower), 1, N), pos[positive, :], 1))
+                elif neg is None:
+                    constrain(f"{name} ({label} of intervals)", (-ca.inf, pos, 1))
+                else:
+                    constrain(f"cylinder push ({label} of intervals)", (-ca.inf, pos, 1))
+                    constrain(f"cylinder pull ({label} of intervals)", (-ca.inf, neg, 1))
             constrain(f"rod buckling ({label} of intervals)", (-ca.inf, buck_use, 1))
-            if drive_use.shape[0]:
-                constrain(f"drive torque ({label} of intervals)", (-ca.inf, drive_use, 1))
             if label in ("start", "middle"):   # the last node is at rest: no flow
                 self._pump_flow(rates, label)
             self.force_use += [push_use, pull_use, buck_use]
             self.power[label] = power
         self.h = h
+        if base_fn is not None:
+            t = ca.MX.sym("t")
+            self._base_slope = ca.Function("base_slope", [t], [base_fn(t), ca.jacobian(base_fn(t), t)])
         for box in keep_out:
             self._keep_out(box, Q, "nodes")
             self._keep_out(box, middle_q, "middle of intervals")
@@ -231,6 +275,47 @@ class LiftOCP:
         stack = [ca.vertcat(*use[k]) if use[k] else ca.SX(0, 1) for k in ("push", "pull", "buckling", "torque")]
         return ca.Function("node_limits", [q, v, a, bv, ba, bg],
                            stack + [ca.vertcat(*rates) if rates else ca.SX(0, 1), ca.vertcat(*power)])
+
+    def _set_base(self, opti, T0: float) -> None:
+        """The base motion's samples and slopes at the points c T0 / N (see __init__)."""
+        if self.T0 is None:
+            return
+        opti.set_value(self.T0, T0)
+        for c, B0, slope in self._base_samples:
+            t = np.clip(self.start_time + c * T0 / self.N, self.start_time, self.start_time + self.T_max)
+            value, rate = self._base_slope.map(len(c))(t)
+            opti.set_value(B0, np.asarray(value))
+            opti.set_value(slope, np.asarray(rate) * (c / self.N))
+
+    def _two_sided_rows(self) -> dict:
+        """Where the two directions of a limit are one row: for the cylinder force (push and pull rows) and
+        the drive torque (both signs), the lower bounds -1/k and the rows u+ of the positive direction such
+        that the negative direction's use is u- = -k u+ with k constant (gains +-g, constant capacities, as
+        `models.limits.Limits.force_rows` gives them); None where the rows do not allow it. Two one-sided
+        rows, each with its own slack in IPOPT, become one two-sided row: fewer rows, the same feasible set."""
+        limits = self.limits
+        pairs = {"cylinder force": (("push", "pull"), []), "drive torque": (("torque", "torque"), [])}
+        states = [self.q0, self.q1, 0.5 * (self.q0 + self.q1)]
+        rows = [limits.force_rows(q) for q in states]
+        out = {}
+        for name, ((kpos, kneg), _) in pairs.items():
+            pos = [i for i, r in enumerate(limits.rows) if r.kind == kpos and r.sign > 0]
+            neg = [i for i, r in enumerate(limits.rows) if r.kind == kneg and r.sign < 0]
+            ok = len(pos) == len(neg) and bool(pos)
+            lower = []
+            for ip, ineg in zip(pos, neg) if ok else ():
+                rp, rn = limits.rows[ip], limits.rows[ineg]
+                caps = [(float(r[ip][1]), float(r[ineg][1])) for r in rows]
+                gains = [(float(r[ip][0]), float(r[ineg][0])) for r in rows]
+                ok = (rp.name == rn.name and rp.joint == rn.joint and len(set(caps)) == 1
+                      and all(gp == -gn and math.isfinite(gp) for gp, gn in gains))
+                if not ok:
+                    break
+                lower.append(-caps[0][1] / caps[0][0])
+            # the positive rows' places in the node function's output (push rows; torque rows of sign +1)
+            of_kind = [i for i, r in enumerate(limits.rows) if r.kind == kpos]
+            out[name] = (np.array(lower), [of_kind.index(i) for i in pos]) if ok else None
+        return out
 
     def _energy(self, opti):
         """The work the cylinders take from the oil, int sum_i max(0, F_i l'_i) dt in kJ, trapezoid over
@@ -349,8 +434,12 @@ class LiftOCP:
         else:
             raise LiftplanError(f"unknown objective '{objective}'", key="--objective",
                                 valid="time, energy, peak, weighted")
-        opti.solver("ipopt", {"expand": True, "print_time": False},
-                    {"print_level": print_level, "max_iter": max_iter, "tol": 1e-8, "acceptable_tol": 1e-6,
+        # tol 1e-6 (= acceptable_tol): at 1e-8 the dual residual stalls near 1e-7 and half the iterations
+        # end "solved to acceptable level" anyway; single-variable rows (end conditions, joint ranges and
+        # speeds, slacks >= 0, T) become IPOPT's bounds (no rows, no slacks); MUMPS with AMD ordering
+        opti.solver("ipopt", {"expand": True, "print_time": False, "detect_simple_bounds": True},
+                    {"print_level": print_level, "max_iter": max_iter, "tol": 1e-6, "acceptable_tol": 1e-6,
+                     "mumps_pivot_order": 0,
                      "mu_strategy": "adaptive", "hessian_approximation": "exact", "sb": "yes",
                      # the NLP is well scaled already (limits as fractions of capacity): MUMPS' own
                      # scaling only costs time (about 20 % of the solve here)
@@ -399,11 +488,25 @@ class LiftOCP:
 
         opti.callback(each_iteration)
         t0 = time.perf_counter()
+        T0, iterations = (duration if fixed is not None else self._guess_duration), 0
         try:
-            sol = opti.solve()
-            value, success, stats = sol.value, True, sol.stats()
-        except RuntimeError:
-            value, success, stats = opti.debug.value, False, opti.stats()
+            for _ in range(MAX_BASE_RESOLVES):
+                self._set_base(opti, T0)
+                try:
+                    sol = opti.solve()
+                    value, success, stats = sol.value, True, sol.stats()
+                except RuntimeError:
+                    value, success, stats = opti.debug.value, False, opti.stats()
+                iterations += int(stats.get("iter_count", 0))
+                Tv = float(value(self.T))
+                # the base motion was sampled at T0: solved again from this solution until T0 is T
+                if not success or self.T0 is None or abs(Tv - T0) <= BASE_RESAMPLE_TOL * Tv:
+                    break
+                opti.set_initial(sol.value_variables())
+                T0 = Tv
+            else:
+                success, stats = False, {"return_status": f"the lift's duration did not settle within "
+                                                          f"{MAX_BASE_RESOLVES} solves (base motion sampled at T0)"}
         finally:
             opti.callback()          # no callback left on the cached problem
             preparing.finish()
@@ -412,7 +515,6 @@ class LiftOCP:
             raise KeyboardInterrupt
         elapsed = time.perf_counter() - t0
         status = stats.get("return_status", "solver failed")
-        Tv = float(value(self.T))
         Q, V, A = (np.asarray(value(x)).reshape(self.crane.nq, -1) for x in (self.Q, self.V, self.A))
         A = np.concatenate([A, A[:, -1:]], axis=1)
         violations = [] if success else self._violations(value)
@@ -420,7 +522,7 @@ class LiftOCP:
         ends = [np.maximum(np.asarray(value(self.power[k])), 0).sum() for k in ("start", "end") if k in self.power]
         work = float(sum(ends) * Tv / self.N / len(ends))
         return OCPResult(success, status, np.linspace(0, Tv, self.N + 1), Q.T, V.T, A.T, Tv, work,
-                         peak_value, int(stats.get("iter_count", -1)), elapsed, violations)
+                         peak_value, iterations, elapsed, violations)
 
     def _violations(self, value) -> list:
         out = []
