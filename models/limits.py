@@ -39,7 +39,9 @@ SINGULAR_TRANSMISSION = 1e-3   # |dl/dq| below this (m/rad or m/m): no leverage,
 class _Numpy:
     """The numeric namespace: numpy, vectorised over states."""
     sqrt, cos, sin, fmin, fmax, fabs = np.sqrt, np.cos, np.sin, np.minimum, np.maximum, np.abs
+    where = staticmethod(np.where)     # an array function, bound as a method otherwise
     symbolic = False
+    inf = math.inf
 
     @staticmethod
     def column(q, j):
@@ -58,6 +60,7 @@ class _Casadi:
         import casadi as ca
         self.ca = ca
         self.sqrt, self.cos, self.sin, self.fmin, self.fmax, self.fabs = ca.sqrt, ca.cos, ca.sin, ca.fmin, ca.fmax, ca.fabs
+        self.where, self.inf = ca.if_else, ca.inf
 
     @staticmethod
     def column(q, j):
@@ -344,19 +347,22 @@ class Limits:
         return ca.Function("limits", [q, v, tau], [self.utilisation(q, v, tau, SYMBOLIC)], ["q", "v", "tau"],
                            ["utilisation"])
 
-    def torque_bounds(self, q) -> tuple[np.ndarray, np.ndarray]:
+    def torque_bounds(self, q, xp=NUMERIC):
         """Per-state bounds lower <= tau <= upper (N, n) of the joint torques the actuators allow (every force
-        row tau_j <= cap / gain or >= cap / gain, by the gain's sign); unbounded joints +-inf."""
-        Q = np.atleast_2d(np.asarray(q, float))
-        lower, upper = np.full(Q.shape, -np.inf), np.full(Q.shape, np.inf)
-        for row, (gain, cap) in zip(self.rows, self.force_rows(Q)):
-            gain = np.broadcast_to(gain, Q.shape[:1])
-            with np.errstate(divide="ignore", invalid="ignore"):
-                bound = cap / gain
-            j = row.joint
-            up = gain > 0
-            upper[:, j] = np.where(up, np.minimum(upper[:, j], bound), upper[:, j])
-            lower[:, j] = np.where(~up & (gain < 0), np.maximum(lower[:, j], bound), lower[:, j])
+        row tau_j <= cap / gain or >= cap / gain, by the gain's sign); unbounded joints +-inf. Symbolic:
+        two CasADi vectors of one state."""
+        Q = q if xp.symbolic else np.atleast_2d(np.asarray(q, float))
+        n = self.crane.nq
+        lower, upper = [-xp.inf] * n, [xp.inf] * n
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for row, (gain, cap) in zip(self.rows, self.force_rows(Q, xp)):
+                bound = cap / gain        # gain 0 (no leverage, numeric path): neither side bounded
+                j = row.joint
+                upper[j] = xp.fmin(upper[j], xp.where(gain > 0, bound, xp.inf))
+                lower[j] = xp.fmax(lower[j], xp.where(gain < 0, bound, -xp.inf))
+        if xp.symbolic:
+            return xp.stack(lower), xp.stack(upper)
+        lower, upper = (np.broadcast_to(xp.stack(x), Q.shape).copy() for x in (lower, upper))
         return (lower[0], upper[0]) if np.ndim(q) == 1 else (lower, upper)
 
     def check_leverage(self, q, where: str = "") -> None:

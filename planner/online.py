@@ -26,11 +26,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import casadi as ca
 import numpy as np
 import pinocchio as pin
-from ruckig import InputParameter, OutputParameter, Result, Ruckig
+from ruckig import InputParameter, OutputParameter, Result, Ruckig, Synchronization
 
 from liftplan.models.basemotion import BaseMotion, BaseState
+from liftplan.models.compiled import compile_function
+from liftplan.models.dynamics import base_inputs, symbolic_inverse_dynamics
+from liftplan.models.limits import NUMERIC, SYMBOLIC
 from liftplan.models.crane import Crane
 from liftplan.models.errors import LiftplanError
 from liftplan.models.hydraulics import joint_torque_bounds
@@ -89,6 +93,12 @@ class OnlineGenerator:
         self.data = self.work.pin
         self.limits = self.work.limits
         self.pump_flow = self.limits.pump_flow if crane.system is not None and self.limits.actuators else None
+        self._limit_fn = None
+        self._level = base_inputs(None)
+        # what stays the same every cycle, set once
+        self.inp.max_jerk = self.jerk.tolist()
+        self.inp.enabled = [i in self.axes for i in range(n)]
+        self.inp.target_acceleration = [0.0] * n
 
     # --- limits ---------------------------------------------------------------------------------
     def _bias(self, q, v, base: BaseState | None) -> np.ndarray:
@@ -100,45 +110,95 @@ class OnlineGenerator:
         return inverse_dynamics(self.crane, q, v, np.zeros_like(q), base, self.work)
 
     def cycle_limits(self, q, v, target, base: BaseState | None = None) -> CycleLimits:
-        """The velocity and acceleration limits per axis at this configuration (module docstring)."""
+        """The velocity and acceleration limits per axis at this configuration (module docstring), on the
+        numeric path (Pinocchio's RNEA and CRBA); `step` takes the same from `limit_function`."""
         crane = self.crane
         lower, upper = joint_torque_bounds(crane, q, data=self.work)
-        lower, upper = self.capacity_factor * lower, self.capacity_factor * upper
-        bias = self._bias(q, v, base)
         reserve = 0.0
         if not self.envelope.is_calm:   # the sea's share: gravity tilt and base acceleration, worst direction
             reserve = envelope_torque_reserve(crane, q, self.envelope, self.work)
-        margin = np.minimum(upper - bias, bias - lower) - reserve
-        margin = np.where(np.isfinite(margin), margin, np.inf)
-        # sum_j |M_ij| d_j from the upper triangle Pinocchio's CRBA fills
-        U = np.abs(np.triu(pin.crba(crane.model, self.data, q)))
-        d = self.nominal_acceleration
-        demand = U @ d + U.T @ d - np.diag(U) * d
-        scale = np.min(np.where(demand > 0, margin / demand, np.inf))
-        if not scale > 0:
-            worst = int(np.argmin(margin))
-            raise LiftplanError(f"the actuators cannot hold this state: joint {crane.joint_names[worst]} has "
-                                f"{margin[worst]:.0f} N(m) of margin left at q = {np.round(q, 4).tolist()}")
-        acceleration = min(scale, 1.0) * self.nominal_acceleration
-        velocity = self.speed_limit.copy()
-        if self.pump_flow is not None:
-            velocity = np.minimum(velocity, self._flow_limited_speed(q, target))
-        return CycleLimits(velocity, acceleration, margin)
+        M = pin.crba(crane.model, self.data, q)
+        M = np.triu(M) + np.triu(M, 1).T          # Pinocchio fills the upper triangle
+        velocity, acceleration, margin, scale = self._limits_from(q, target, lower, upper, self._bias(q, v, base),
+                                                                  reserve, M, NUMERIC)
+        return self._checked(q, CycleLimits(velocity, acceleration, margin), float(scale))
 
-    def _flow_limited_speed(self, q, target) -> np.ndarray:
+    def _limits_from(self, q, target, lower, upper, bias, reserve, M, xp):
+        """Steps 1 and 2 of the module docstring from the dynamics terms, on either path of `models.limits`
+        (numpy or CasADi): velocity and acceleration limits, torque margins, and the acceleration scale."""
+        cf = self.capacity_factor
+        margin = xp.fmin(cf * upper - bias, bias - cf * lower) - reserve
+        d, velocity = self.nominal_acceleration, self.speed_limit.copy()
+        if xp.symbolic:
+            d, velocity = ca.DM(d), ca.DM(velocity)
+            demand = ca.mtimes(ca.fabs(M), d)        # sum_j |M_ij| d_j
+            scale = ca.mmin(ca.if_else(demand > 0, margin / demand, ca.inf))
+        else:
+            margin = np.where(np.isfinite(margin), margin, np.inf)
+            demand = np.abs(M) @ d
+            with np.errstate(divide="ignore", invalid="ignore"):
+                scale = np.min(np.where(demand > 0, margin / demand, np.inf))
+        acceleration = xp.fmin(scale, 1.0) * d
+        if self.pump_flow is not None:
+            velocity = xp.fmin(velocity, self._flow_limited_speed(q, target, xp))
+        return velocity, acceleration, margin, scale
+
+    def _checked(self, q, lim: CycleLimits, scale: float) -> CycleLimits:
+        if not scale > 0:
+            worst = int(np.argmin(lim.torque_margin))
+            raise LiftplanError(f"the actuators cannot hold this state: joint {self.crane.joint_names[worst]} has "
+                                f"{lim.torque_margin[worst]:.0f} N(m) of margin left at q = {np.round(q, 4).tolist()}")
+        return lim
+
+    def _flow_limited_speed(self, q, target, xp=NUMERIC):
         """The pump's flow shared among the oil consumers (cylinders and the slew drive, `Limits.flows`) in
         proportion to the oil each must still take to reach the target; each axis's speed from its share."""
         lim = self.limits
-        oil = np.array(lim.flows(q, target - q), float)
-        share = oil / oil.sum() if oil.sum() > 0 else np.full(len(oil), 1.0 / len(oil))
-        J = lim.kinematics(q)[1]
-        speed = np.full(self.crane.nq, np.inf)
-        for k, act in enumerate(lim.actuators):
-            gain = abs(float(J[act.cylinder])) if act.cylinder is not None else 1.0
-            # either direction may be needed within the cycle: the larger (piston) area is the safe one
-            area = max(act.area_out, act.area_in) * max(gain, 1e-9)
-            speed[act.joint] = self.pump_flow * (share[k] if share[k] > 0 else 1e-3) / area
-        return speed
+        oil = lim.flows(q, target - q, xp)
+        total = oil[0]
+        for x in oil[1:]:
+            total = total + x
+        J = lim.kinematics(q, xp)[1]
+        speed = [xp.inf] * self.crane.nq
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for k, act in enumerate(lim.actuators):
+                share = xp.where(total > 0, oil[k] / total, 1.0 / len(oil))
+                gain = xp.fabs(xp.column(J, act.cylinder)) if act.cylinder is not None else 1.0
+                # either direction may be needed within the cycle: the larger (piston) area is the safe one
+                area = max(act.area_out, act.area_in) * xp.fmax(gain, 1e-9)
+                speed[act.joint] = self.pump_flow * xp.where(share > 0, share, 1e-3) / area
+        return xp.stack(speed) if xp.symbolic else np.array(speed, float)
+
+    def limit_function(self) -> ca.Function:
+        """(q, v, target, base velocity, acceleration, gravity) -> velocity and acceleration limits, torque
+        margins, acceleration scale: `cycle_limits` on the symbolic path (`models.limits`, the symbolic
+        Newton-Euler of `models.dynamics`, its mass matrix d tau / d a), one CasADi function."""
+        crane, n, sym = self.crane, self.crane.nq, ca.SX.sym
+        q, v, target, bv, ba, bg = sym("q", n), sym("v", n), sym("target", n), sym("bv", 6), sym("ba", 6), sym("bg", 3)
+        a = sym("a", n)
+        tau = symbolic_inverse_dynamics(crane)(q, v, a, bv, ba, bg)
+        M = ca.substitute(ca.jacobian(tau, a), a, ca.DM.zeros(n))
+        bias = ca.substitute(tau, a, ca.DM.zeros(n))
+        lower, upper = self.limits.torque_bounds(q, SYMBOLIC)
+        reserve = 0.0
+        if not self.envelope.is_calm:
+            reserve = envelope_torque_reserve(crane, q, self.envelope, symbolic=True)
+        out = self._limits_from(q, target, lower, upper, bias, reserve, M, SYMBOLIC)
+        return ca.Function("online_limits", [q, v, target, bv, ba, bg], [ca.vertcat(x) for x in out],
+                           ["q", "v", "target", "base_velocity", "base_acceleration", "base_gravity"],
+                           ["max_velocity", "max_acceleration", "torque_margin", "scale"])
+
+    def _compiled_limits(self):
+        """`limit_function` compiled (or, without a compiler, itself: `models.compiled`), made at first use."""
+        if self._limit_fn is None:
+            self._limit_fn = compile_function(self.limit_function())
+        return self._limit_fn
+
+    def step_limits(self, q, v, target, base: BaseState | None = None) -> CycleLimits:
+        """`cycle_limits` through the compiled function: what `step` uses every cycle."""
+        inputs = self._level if base is None else base_inputs(base)
+        velocity, acceleration, margin, scale = self._compiled_limits()(q, v, target, *inputs)
+        return self._checked(q, CycleLimits(velocity.copy(), acceleration.copy(), margin.copy()), float(scale[0]))
 
     # --- one cycle ------------------------------------------------------------------------------
     def step(self, q, v, a, target, target_velocity=None, base: BaseState | None = None):
@@ -147,19 +207,24 @@ class OnlineGenerator:
         Returns (q, v, a) after one cycle, the limits used, and whether the target is reached."""
         q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
         target = np.clip(np.asarray(target, dtype=float), self.crane.lower, self.crane.upper)
-        lim = self.cycle_limits(q, v, target, base)
+        lim = self.step_limits(q, v, target, base)
         inp = self.inp
         inp.current_position, inp.current_velocity, inp.current_acceleration = q.tolist(), v.tolist(), a.tolist()
         inp.target_position = target.tolist()
         tv = np.zeros_like(q) if target_velocity is None else np.clip(target_velocity, -lim.max_velocity,
                                                                       lim.max_velocity)
         inp.target_velocity = tv.tolist()
-        inp.target_acceleration = [0.0] * len(q)
         inp.max_velocity = lim.max_velocity.tolist()
         inp.max_acceleration = lim.max_acceleration.tolist()
-        inp.max_jerk = self.jerk.tolist()
-        inp.enabled = [i in self.axes for i in range(len(q))]
         result = self.otg.update(inp, self.out)
+        if result in (Result.ErrorSynchronizationCalculation, Result.ErrorExecutionTimeCalculation):
+            # near the target, limits that change by 1e-15 from the last cycle can leave ruckig's time
+            # synchronisation without a profile ("error in step 2"): this cycle without synchronisation
+            inp.synchronization = Synchronization.No
+            try:
+                result = self.otg.update(inp, self.out)
+            finally:
+                inp.synchronization = Synchronization.Time
         if result not in (Result.Working, Result.Finished):
             raise LiftplanError(f"ruckig could not compute the next cycle ({result}) from q = "
                                 f"{np.round(q, 4).tolist()}, v = {np.round(v, 4).tolist()}")

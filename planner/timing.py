@@ -117,25 +117,37 @@ class BaseEnvelope:
 CALM = BaseEnvelope()
 
 
-def envelope_torque_reserve(crane: Crane, q, envelope: BaseEnvelope, data=None) -> np.ndarray:
+def envelope_torque_reserve(crane: Crane, q, envelope: BaseEnvelope, data=None, symbolic: bool = False):
     """sum_k |dtau/d(g_eff, alpha)_k| h_k at rest at q (n,) or (N, n): the joint torque the sea's envelope may
     add in its worst direction (Pinocchio RNEA; tau is affine in the base's acceleration). A force row
-    gain * tau_j takes |gain| times this of its capacity, as `ActuatorForceConstraint` does."""
+    gain * tau_j takes |gain| times this of its capacity, as `ActuatorForceConstraint` does. symbolic: q a
+    CasADi vector, the same sum over `models.dynamics.symbolic_inverse_dynamics`."""
     from liftplan.models.basemotion import BaseState
-    from liftplan.models.dynamics import inverse_dynamics
+    from liftplan.models.dynamics import base_inputs, inverse_dynamics, symbolic_inverse_dynamics
 
-    q = np.asarray(q, float)
-    z = np.zeros_like(q)
-    reserve = np.zeros_like(q)
+    if symbolic:
+        f = symbolic_inverse_dynamics(crane)
+        z = ca.DM.zeros(crane.nq)
+
+        def at_rest(state):
+            return f(q, z, z, *base_inputs(state))
+        fabs, reserve = ca.fabs, ca.DM.zeros(crane.nq)
+    else:
+        q = np.asarray(q, float)
+        z = np.zeros_like(q)
+
+        def at_rest(state):
+            return inverse_dynamics(crane, q, z, z, state, data)
+        fabs, reserve = np.abs, np.zeros_like(q)
     halfwidths = np.concatenate([envelope.gravity_halfwidth, envelope.angular_halfwidth])
     level = None
     for k, h in enumerate(halfwidths):
         if h > 0:
-            level = inverse_dynamics(crane, q, z, z, None, data) if level is None else level
+            level = at_rest(None) if level is None else level
             unit = np.zeros(6)
             unit[k] = -1.0 if k < 3 else 1.0   # base_acceleration: g_eff = g - a, so a = -e_k
             state = BaseState(rotation=np.eye(3), acceleration=unit)
-            reserve += np.abs(inverse_dynamics(crane, q, z, z, state, data) - level) * h
+            reserve = reserve + fabs(at_rest(state) - level) * h
     return reserve
 
 

@@ -106,6 +106,41 @@ def test_with_the_vessel_moving_one_sea_for_both_planners(lift, tmp_path):
                                atol=1e-12)
     worst = replay_worst(lift.crane, result, lift.load, base_record=lambda t: sea_motion(lift, t))
     assert max(worst.values()) <= 1.001, worst
+    assert result.duration == pytest.approx(MAIN_DURATIONS[("sea", 100)], rel=1e-5)
+
+
+# Minimum times of the default lift (`plan_lift_ocp`, the planners' capacity share) measured on main at
+# 767aa15, before the solver settings of issue 15 (tol 1e-8, no simple bounds, the base motion a B-spline
+# inside the NLP): the faster OCP must find the same optimum. N = 200 took 237 (calm) and 36 (sea)
+# iterations there for 7.068580467334576 and 7.068529786667463 s (too slow for the suite).
+MAIN_DURATIONS = {("calm", 25): 7.296707575535509, ("calm", 50): 7.147749773113747,
+                  ("calm", 100): 7.085131007672328, ("sea", 25): 7.296707584557606,
+                  ("sea", 50): 7.147751633744421, ("sea", 100): 7.084743429343135}
+
+
+@pytest.mark.parametrize("case, N", [("calm", 25), ("calm", 100), ("sea", 25), ("sea", 50)])
+def test_same_minimum_time_as_before_and_replays_within_limits(lift, calm, case, N):
+    """The optimal duration equals main's within 1e-5 relative (calm and at sea, several N), and the plan,
+    replayed at 10 x its resolution with the exact dynamics (at sea in the realised base motion, not the
+    OCP's linearisation of it in T), holds every limit within 0.1 %."""
+    from liftplan.planner.lift import plan_lift_ocp
+
+    which = calm if case == "calm" else lift
+    result = plan_lift_ocp(which, "time", N=N).result
+    assert result.success, (result.status, result.violations)
+    assert result.duration == pytest.approx(MAIN_DURATIONS[(case, N)], rel=1e-5)
+    record = None if case == "calm" else (lambda t: sea_motion(lift, t))
+    worst = replay_worst(which.crane, result, which.load, base_record=record)
+    assert max(worst.values()) <= 1.001, worst
+
+
+def test_restricted_path_ends_are_on_the_path(calm):
+    """Path mode writes its end conditions on s: an end pose off the path is an error naming it."""
+    from liftplan.models.errors import LiftplanError
+
+    off = calm.transport + 0.01
+    with pytest.raises(LiftplanError, match="transport"):
+        LiftOCP(calm.crane, calm.pickup, off, N=10, path=(calm.pickup, calm.transport))
 
 
 def test_energy_objective_and_pareto_front(calm, calm_ocp):

@@ -69,3 +69,96 @@ def test_bad_cycle():
 
     with pytest.raises(LiftplanError, match="cycle"):
         OnlineGenerator(load_crane(), cycle=0.0)
+
+
+def _random_states(crane, rng, count):
+    q = rng.uniform(crane.lower, crane.upper, (count, crane.nq))
+    v = rng.normal(scale=0.1, size=(count, crane.nq))
+    target = rng.uniform(crane.lower, crane.upper, (count, crane.nq))
+    return q, v, target
+
+
+def _sea_generator(crane):
+    from liftplan.planner.lift import read_lift, sea_envelope
+
+    lift = read_lift()
+    return OnlineGenerator(crane, cycle=0.01, envelope=sea_envelope(lift, exposure=60.0)), lift
+
+
+@pytest.mark.parametrize("sea", [False, True])
+def test_compiled_limits_equal_uncompiled_and_pinocchio(crane, sea):
+    """The per-cycle limits as one compiled C function: at 1000 random states (and random base states at sea,
+    with the sea's envelope reserve) the same as the same CasADi function uncompiled to 1e-12, and the same as
+    the numeric path (Pinocchio's RNEA and CRBA, an independent implementation of the dynamics) to 1e-9."""
+    import pinocchio as pin
+
+    from liftplan.models.basemotion import BaseState
+    from liftplan.models.compiled import UncompiledFunction, compile_function
+    from liftplan.models.dynamics import base_inputs
+
+    gen = _sea_generator(crane)[0] if sea else OnlineGenerator(crane, cycle=0.01)
+    f = gen.limit_function()
+    fast, slow = compile_function(f, force=True), UncompiledFunction(f)
+    assert fast.compiled and not slow.compiled
+    rng = np.random.default_rng(7)
+    Q, V, T = _random_states(crane, rng, 1000)
+    compared = 0
+    for q, v, target in zip(Q, V, T):
+        base = (BaseState(pin.exp3(rng.normal(scale=0.05, size=3)), rng.normal(scale=0.3, size=6),
+                          rng.normal(scale=0.3, size=6)) if sea else None)
+        inputs = (q, v, target, *base_inputs(base))
+        a = [x.copy() for x in fast(*inputs)]
+        b = slow(*inputs)
+        for x, y in zip(a, b):
+            finite = np.isfinite(y)
+            assert np.array_equal(finite, np.isfinite(x))
+            np.testing.assert_allclose(x[finite], y[finite], rtol=1e-12, atol=1e-12 * (1 + np.max(np.abs(y[finite]))))
+        if a[3][0] > 0:          # a state the actuators can hold: the numeric path gives the same limits
+            ref = gen.cycle_limits(q, v, target, base)
+            np.testing.assert_allclose(a[0], ref.max_velocity, rtol=1e-9)
+            np.testing.assert_allclose(a[1], ref.max_acceleration, rtol=1e-9, atol=1e-12)
+            np.testing.assert_allclose(a[2], ref.torque_margin, rtol=1e-9, atol=1e-6)
+            compared += 1
+    assert compared > 200
+
+
+def test_runs_with_compilation_disabled(crane, monkeypatch):
+    """LIFTPLAN_NO_COMPILE=1: the generator runs on the uncompiled function and drives the same motion."""
+    q0 = np.array([0.0, 0.0, D(45), 1.8, 1.8])
+    target = np.array([0.3, D(40), D(80), 0.0, 0.0])
+    compiled = OnlineGenerator(crane, cycle=0.01)
+    fast = compiled.run(q0, target, t_max=2.0)
+    assert compiled._compiled_limits().compiled
+    monkeypatch.setenv("LIFTPLAN_NO_COMPILE", "1")
+    gen = OnlineGenerator(crane, cycle=0.01)
+    slow = gen.run(q0, target, t_max=2.0)
+    assert not gen._compiled_limits().compiled
+    np.testing.assert_allclose(np.array(slow.q), np.array(fast.q), rtol=0, atol=1e-9)
+
+
+def test_ten_thousand_cycles_at_sea(crane):
+    """10 000 cycles in the default lift's realised sea with its envelope, the target switched between the
+    lift's poses: the limits change every cycle, no cycle fails, and ruckig holds each cycle's limits."""
+    from liftplan.planner.lift import sea_motion
+
+    gen, lift = _sea_generator(crane)
+    t = np.arange(10_000) * gen.cycle
+    base = sea_motion(lift, t)
+    q, v, a = lift.pickup.copy(), np.zeros(crane.nq), np.zeros(crane.nq)
+    targets = [lift.transport, lift.pickup]
+    goal, switches, previous = 0, 0, None
+    changed = 0
+    for k in range(len(t)):
+        v_before, a_before = np.abs(v), np.abs(a)
+        q, v, a, lim, done = gen.step(q, v, a, targets[goal], base=base.at(t[k]))
+        # within the cycle's speed limit, or, where the limit fell below the speed the cycle starts with
+        # (the pump's share moves with the target), braking from it: no faster than that speed carried on
+        # by the acceleration the cycle starts with
+        allowed = np.maximum(lim.max_velocity, v_before + a_before * gen.cycle)
+        assert np.all(np.abs(v) <= allowed * (1 + 1e-6) + 1e-9), (k, v, lim.max_velocity)
+        if previous is not None and not np.array_equal(previous, lim.max_acceleration):
+            changed += 1
+        previous = lim.max_acceleration
+        if done:
+            goal, switches = 1 - goal, switches + 1
+    assert changed > 9000 and switches >= 2

@@ -1,0 +1,134 @@
+"""CasADi functions compiled to C once and called through ctypes on preallocated buffers.
+
+Calling a `casadi.Function` from Python costs tens to hundreds of microseconds however small the function
+(argument conversion, the virtual machine); a control cycle cannot afford that. `compiled(f)` generates C for
+f (`Function.generate`), compiles it once with the system C compiler into a shared library cached per user
+under the hash of its source (`~/.cache/liftplan/compiled`, or $LIFTPLAN_CACHE), so every process and Dask
+worker on the machine shares one library per function and version, and returns a `CompiledFunction` whose
+call writes the inputs into fixed numpy buffers and calls the C entry point directly (a few microseconds).
+
+Without a C compiler, or with LIFTPLAN_NO_COMPILE=1, the same casadi.Function is evaluated instead
+(`UncompiledFunction`, the same interface and the same expressions, only slower).
+"""
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+COMPILE_TIMEOUT_S = 300.0
+
+
+def compilation_disabled() -> bool:
+    """LIFTPLAN_NO_COMPILE set to anything but '' or '0', or no C compiler on PATH."""
+    flag = os.environ.get("LIFTPLAN_NO_COMPILE", "")
+    return (flag not in ("", "0")) or _compiler() is None
+
+
+def _compiler() -> str | None:
+    return shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+
+
+def cache_dir() -> Path:
+    root = os.environ.get("LIFTPLAN_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "liftplan")
+    return Path(root) / "compiled"
+
+
+class UncompiledFunction:
+    """The casadi.Function itself behind `CompiledFunction`'s interface: call(*inputs) -> list of 1-D arrays."""
+
+    compiled = False
+
+    def __init__(self, f: ca.Function):
+        self.function = f
+
+    def __call__(self, *inputs) -> list[np.ndarray]:
+        out = self.function(*inputs)
+        out = out if isinstance(out, (tuple, list)) else [out]
+        return [np.asarray(o, float).ravel(order="F") for o in out]
+
+
+class CompiledFunction:
+    """A shared library generated from a casadi.Function, its inputs and outputs dense column-major buffers.
+    One instance per thread (the buffers are its own)."""
+
+    compiled = True
+
+    def __init__(self, f: ca.Function, library: Path):
+        self.function, self.library = f, library
+        self._lib = ctypes.CDLL(str(library))
+        name = f.name()
+        self._entry = getattr(self._lib, name)
+        # casadi_int is long long in CasADi's generated code (the default CASADI_INT_TYPE)
+        cint = ctypes.c_longlong
+        self._entry.restype = ctypes.c_int
+        self._entry.argtypes = [ctypes.POINTER(ctypes.POINTER(ctypes.c_double)),
+                                ctypes.POINTER(ctypes.POINTER(ctypes.c_double)),
+                                ctypes.POINTER(cint), ctypes.POINTER(ctypes.c_double), ctypes.c_int]
+        work = getattr(self._lib, f"{name}_work")
+        work.restype = ctypes.c_int
+        sizes = [cint() for _ in range(4)]
+        work(*[ctypes.byref(s) for s in sizes])
+        n_arg, n_res, n_iw, n_w = (int(s.value) for s in sizes)
+        dptr = ctypes.POINTER(ctypes.c_double)
+        self.inputs = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+        self.outputs = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
+        for i in range(f.n_in()):
+            if not f.sparsity_in(i).is_dense():
+                raise ValueError(f"compiled functions take dense inputs ({f.name_in(i)} is sparse)")
+        self._arg = (dptr * max(n_arg, f.n_in()))(*[b.ctypes.data_as(dptr) for b in self.inputs])
+        self._res = (dptr * max(n_res, f.n_out()))(*[b.ctypes.data_as(dptr) for b in self.outputs])
+        self._iw = (cint * max(n_iw, 1))()
+        self._w_buf = np.zeros(max(n_w, 1))
+        self._w = self._w_buf.ctypes.data_as(dptr)
+
+    def __call__(self, *inputs) -> list[np.ndarray]:
+        """The outputs for these inputs; the arrays returned are this object's buffers (copy to keep them)."""
+        for buf, x in zip(self.inputs, inputs):
+            buf[:] = x if np.ndim(x) <= 1 else np.ravel(x, order="F")
+        if self._entry(self._arg, self._res, self._iw, self._w, 0):
+            raise RuntimeError(f"compiled function {self.function.name()} failed")
+        return self.outputs
+
+
+def compile_function(f: ca.Function, force: bool = False):
+    """`CompiledFunction` of f from the per-user cache (compiling it on first use), or `UncompiledFunction`
+    where compilation is disabled (module docstring). force: compile even when disabled by the environment
+    (tests comparing both)."""
+    if (compilation_disabled() and not force) or _compiler() is None:
+        return UncompiledFunction(f)
+    try:
+        return CompiledFunction(f, library_for(f))
+    except (OSError, subprocess.SubprocessError):      # a broken compiler or cache: the same function, slower
+        return UncompiledFunction(f)
+
+
+def library_for(f: ca.Function) -> Path:
+    """The shared library of f, compiled once per source text (hash) into the cache; concurrent first
+    uses each compile into a private temporary file and rename it into place (atomic, same content)."""
+    source = ca.CodeGenerator(f"{f.name()}.c", {"with_header": False})
+    source.add(f)
+    with tempfile.TemporaryDirectory() as tmp:
+        c_file = Path(source.generate(tmp + os.sep))
+        text = c_file.read_bytes()
+        digest = hashlib.sha256(text + ca.__version__.encode()).hexdigest()[:20]
+        folder = cache_dir()
+        library = folder / f"{f.name()}_{digest}.so"
+        if library.exists():
+            return library
+        folder.mkdir(parents=True, exist_ok=True)
+        partial = folder / f".{library.name}.{os.getpid()}.tmp"
+        try:
+            subprocess.run([_compiler(), "-O2", "-fPIC", "-shared", str(c_file), "-o", str(partial), "-lm"],
+                           check=True, capture_output=True, timeout=COMPILE_TIMEOUT_S)
+            os.replace(partial, library)
+        finally:
+            partial.unlink(missing_ok=True)
+    return library
