@@ -356,8 +356,8 @@ class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
 
     def _get_help_string(self, action):
         text = action.help or ""
-        if action.default not in (None, False, argparse.SUPPRESS) and "%(default)" not in text \
-                and action.option_strings:
+        if action.default is not None and action.default is not False and action.default != argparse.SUPPRESS \
+                and "%(default)" not in text and action.option_strings:
             text += " (default: %(default)s)"
         return text
 
@@ -445,7 +445,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="rod buckling safety factor (1 .. 100); none: the crane file's (3.5 unless it says otherwise)")
     p.add_argument("--monte-carlo", type=int, default=None, metavar="N",
                    help="replay the plan in N windows of other seeds of its sea state (1..10000): the fraction "
-                        "in which a limit is exceeded, against the plan's stated probability")
+                        "in which a limit is exceeded, against the plan's stated probability; none: the plan's own window only")
     p.add_argument("--seed", type=int, default=0, help="--monte-carlo: seed of the windows' seeds and start times")
     # size: the logic is in planner/loads.py
     p = parsers["size"]

@@ -595,11 +595,11 @@ def add_arguments(p) -> None:
                    help="also check each plan against N further sea realisations: the exceeded fraction")
     p.add_argument("--workers", type=int, default=2,
                    help="worker processes of the local Dask cluster (0: serial in this process)")
-    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="an existing Dask scheduler")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="an existing Dask scheduler; none: a local cluster of --workers processes")
     p.add_argument("-o", "--output", default="operability.nc", help="NetCDF result; finished cells are kept "
                    "beside it in <output>.cells.jsonl")
     p.add_argument("--plots", default=None, metavar="FOLDER",
-                   help="also draw operability.png and polar.png in this folder")
+                   help="also draw operability.png and polar.png in this folder; none: no plots")
     p.add_argument("--json", action="store_true", help="summary: the operational limit Hs per (Tp, direction, load)")
 
 
