@@ -49,10 +49,16 @@ class UncompiledFunction:
     def __init__(self, f: ca.Function):
         self.function = f
 
+        self.inputs = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+
     def __call__(self, *inputs) -> list[np.ndarray]:
         out = self.function(*inputs)
         out = out if isinstance(out, (tuple, list)) else [out]
         return [np.asarray(o, float).ravel(order="F") for o in out]
+
+    def evaluate(self) -> list[np.ndarray]:
+        """The outputs for the inputs held in `inputs` (written there by the caller)."""
+        return self(*self.inputs)
 
 
 class CompiledFunction:
@@ -93,6 +99,11 @@ class CompiledFunction:
         """The outputs for these inputs; the arrays returned are this object's buffers (copy to keep them)."""
         for buf, x in zip(self.inputs, inputs):
             buf[:] = x if np.ndim(x) <= 1 else np.ravel(x, order="F")
+        return self.evaluate()
+
+    def evaluate(self) -> list[np.ndarray]:
+        """The outputs for the inputs held in `inputs` (written there by the caller: a control loop writes
+        only what changed)."""
         if self._entry(self._arg, self._res, self._iw, self._w, 0):
             raise RuntimeError(f"compiled function {self.function.name()} failed")
         return self.outputs

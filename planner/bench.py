@@ -138,11 +138,18 @@ def bench_loads(repeats: int = 7) -> dict:
 
 def bench_online(repeats: int = 7) -> dict:
     """One ruckig control cycle on the default crane including the limit update (torque bounds from
-    capacity and buckling, bias and mass matrix, flow shares), beside ruckig's update alone with fixed
-    limits from the same states."""
+    capacity and buckling, bias and mass matrix, flow shares; one compiled function, `models.compiled`),
+    calm and at sea (the sea's envelope reserve, the base moving), beside ruckig's update alone with fixed
+    limits from the same states (`ruckig_update_us`); the same cycle uncompiled (LIFTPLAN_NO_COMPILE) and on
+    the numeric path (Pinocchio, `cycle_limits`); the compilation of the limit function into an empty cache
+    (`compile_s`) beside its load from the cache (`compile_cached_s`)."""
+    import os
+    import tempfile
+
     from ruckig import InputParameter, OutputParameter, Ruckig
 
-    from liftplan.planner.lift import read_lift
+    from liftplan.models.compiled import UncompiledFunction, compile_function
+    from liftplan.planner.lift import read_lift, sea_envelope, sea_motion
     from liftplan.planner.online import OnlineGenerator
 
     lift = read_lift()
@@ -151,9 +158,9 @@ def bench_online(repeats: int = 7) -> dict:
     rec = gen.run(lift.pickup, lift.transport)
     states = list(zip(rec.q[:-1], rec.v[:-1], rec.a[:-1]))[::5]
 
-    def cycles():
-        for q, v, a in states:
-            gen.step(q, v, a, lift.transport)
+    def cycles(g=gen, base=None):
+        for k, (q, v, a) in enumerate(states):
+            g.step(q, v, a, lift.transport, base=None if base is None else base[k])
 
     otg, inp, out = Ruckig(crane.nq, 0.01), InputParameter(crane.nq), OutputParameter(crane.nq)
     inp.target_position = list(lift.transport)
@@ -165,15 +172,51 @@ def bench_online(repeats: int = 7) -> dict:
             inp.current_position, inp.current_velocity, inp.current_acceleration = list(q), list(v), list(a)
             otg.update(inp, out)
 
-    return {"online.ruckig_cycle_us": 1e6 * median_time(cycles, repeats) / len(states),
-            "online.ruckig_update_only_us": 1e6 * median_time(ruckig_only, repeats) / len(states),
-            "online.default_lift_cycles": len(rec.t)}
+    sea = OnlineGenerator(crane, cycle=0.01, envelope=sea_envelope(lift, exposure=60.0))
+    window = sea_motion(lift, np.arange(len(states)) * 0.05)
+    bases = [window.at(t) for t in window.t]
+    slow = OnlineGenerator(crane, cycle=0.01)
+    slow._limit_fn = UncompiledFunction(slow.limit_function())
+    numeric = OnlineGenerator(crane, cycle=0.01)
+    numeric.step_limits = numeric.cycle_limits          # the Pinocchio path in the same cycle
+    per = 1e6 / len(states)
+    res = {"online.ruckig_cycle_us": per * median_time(cycles, repeats),
+           "online.ruckig_cycle_sea_us": per * median_time(lambda: cycles(sea, bases), repeats),
+           "online.ruckig_update_us": per * median_time(ruckig_only, repeats),
+           "online.ruckig_cycle_nocompile_us": per * median_time(lambda: cycles(slow), max(1, repeats // 2)),
+           "online.ruckig_cycle_numeric_us": per * median_time(lambda: cycles(numeric), max(1, repeats // 2)),
+           "online.compiled": bool(gen._compiled_limits().compiled),
+           "online.default_lift_cycles": len(rec.t)}
+    res["online.cycle_over_update"] = res["online.ruckig_cycle_us"] / res["online.ruckig_update_us"]
+    res["online.cycle_sea_over_update"] = res["online.ruckig_cycle_sea_us"] / res["online.ruckig_update_us"]
+    f = gen.limit_function()
+    with tempfile.TemporaryDirectory() as folder:
+        previous = os.environ.get("LIFTPLAN_CACHE")
+        os.environ["LIFTPLAN_CACHE"] = folder
+        try:
+            t0 = time.perf_counter()
+            compile_function(f, force=True)
+            res["online.compile_s"] = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            compile_function(f, force=True)
+            res["online.compile_cached_s"] = time.perf_counter() - t0
+        finally:
+            if previous is None:
+                os.environ.pop("LIFTPLAN_CACHE", None)
+            else:
+                os.environ["LIFTPLAN_CACHE"] = previous
+    return res
 
 
 def bench_ocp(repeats: int = 7) -> dict:
     """The default minimum-time lift as an OCP, N = 100, calm and in the default sea state (the realised
     motion known), each solved from the toppra plan of the same lift. Solve times are medians of repeated
-    solves with the NLP and its solver built once (`ocp.build_*_s`: the first solve, building included)."""
+    solves with the NLP and its solver built once; `build_first_solve_s` is the first plan of a crane
+    (building the NLP and its derivatives, and the first solve), calm. The OCP has no compiled path yet: its
+    solves are the uncompiled ones (`solve_*_nocompile_s`, the same figures). Baseline in the same run: the
+    calm OCP with the solver settings before issue 15 (tol 1e-8, no simple bounds, MUMPS' own ordering,
+    `solve_calm_old_settings_s`). The scaling table: calm solve time (IPOPT and function evaluations, no
+    building) and iterations at N = 25, 50, 100, 200 (`scaling_N<N>_s`, `scaling_N<N>_iterations`)."""
     import dataclasses
     import time as _time
 
@@ -183,23 +226,44 @@ def bench_ocp(repeats: int = 7) -> dict:
 
     lift = read_lift()
     out = {}
-    for label, case in (("calm", dataclasses.replace(lift, sea=None)), ("sea", lift)):
-        warm = plan_lift_toppra(case).result
+    calm = dataclasses.replace(lift, sea=None)
+    warm_of = {}
+
+    def build(case, N, warm):
         horizon = 3.0 * warm.duration
-        ocp = LiftOCP(case.crane, case.pickup, case.transport, N=100, base=_sea_record(case, horizon),
+        ocp = LiftOCP(case.crane, case.pickup, case.transport, N=N, base=_sea_record(case, horizon),
                       horizon=horizon, capacity_factor=PLANNING_SHARE)
         ocp.warm_start(warm.t, warm.q, warm.v, warm.a)
+        return ocp
+
+    for label, case in (("calm", calm), ("sea", lift)):
+        warm = warm_of[label] = plan_lift_toppra(case).result
         t0 = _time.perf_counter()
+        ocp = build(case, 100, warm)
         first = ocp.solve("time")
         out[f"ocp.build_{label}_s"] = _time.perf_counter() - t0
+        if label == "calm":
+            out["ocp.build_first_solve_s"] = out["ocp.build_calm_s"]
         times = sorted(ocp.solve("time").solve_time for _ in range(max(1, min(repeats, 5))))
-        out[f"ocp.solve_{label}_s"] = times[len(times) // 2]
+        out[f"ocp.solve_{label}_s"] = out[f"ocp.solve_{label}_nocompile_s"] = times[len(times) // 2]
         out[f"ocp.iterations_{label}"] = first.iterations
         out[f"ocp.success_{label}"] = bool(first.success)
         if label == "sea":
             out["ocp.duration_s"], out["ocp.toppra_duration_s"] = first.duration, warm.duration
         else:
             out["ocp.duration_calm_s"], out["ocp.toppra_duration_calm_s"] = first.duration, warm.duration
+    old = build(calm, 100, warm_of["calm"])
+    old.solver_options = {"casadi": {"detect_simple_bounds": False}, "ipopt": {"tol": 1e-8, "mumps_pivot_order": 7}}
+    first = old.solve("time")
+    times = sorted(old.solve("time").solve_time for _ in range(max(1, min(repeats, 3))))
+    out["ocp.solve_calm_old_settings_s"] = times[len(times) // 2]
+    out["ocp.iterations_calm_old_settings"] = first.iterations
+    out["ocp.duration_calm_old_settings_s"] = first.duration
+    out["ocp.solve_calm_over_old_settings"] = out["ocp.solve_calm_s"] / out["ocp.solve_calm_old_settings_s"]
+    for N in (25, 50, 100, 200):
+        r = build(calm, N, warm_of["calm"]).solve("time")
+        out[f"ocp.scaling_N{N}_s"], out[f"ocp.scaling_N{N}_iterations"] = r.nlp_time, r.iterations
+        out[f"ocp.scaling_N{N}_duration_s"] = r.duration
     return out
 
 

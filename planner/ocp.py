@@ -82,6 +82,7 @@ class OCPResult:
     violations: list = field(default_factory=list)    # (constraint group, largest violation) when failed
     message: str = ""
     infeasibility: object = None   # planner.infeasibility.Infeasibility when failed
+    nlp_time: float = math.nan     # s in IPOPT and the function evaluations (CasADi's t_wall_total), no building
 
     @property
     def feasible(self) -> bool:
@@ -256,6 +257,9 @@ class LiftOCP:
             self._keep_out(box, Q, "nodes")
             self._keep_out(box, middle_q, "middle of intervals")
         self._problems: dict = {}
+        # overrides of the solver settings {"casadi": {...}, "ipopt": {...}} (the bench's baseline), set
+        # before the first solve
+        self.solver_options: dict = {}
 
     def _node_function(self, capacity_factor: float) -> ca.Function:
         """(q, v, a, base) -> push, pull and buckling use of every cylinder, drive-torque use (both signs),
@@ -437,9 +441,10 @@ class LiftOCP:
         # tol 1e-6 (= acceptable_tol): at 1e-8 the dual residual stalls near 1e-7 and half the iterations
         # end "solved to acceptable level" anyway; single-variable rows (end conditions, joint ranges and
         # speeds, slacks >= 0, T) become IPOPT's bounds (no rows, no slacks); MUMPS with AMD ordering
-        opti.solver("ipopt", {"expand": True, "print_time": False, "detect_simple_bounds": True},
+        opti.solver("ipopt", {"expand": True, "print_time": False, "detect_simple_bounds": True,
+                              **self.solver_options.get("casadi", {})},
                     {"print_level": print_level, "max_iter": max_iter, "tol": 1e-6, "acceptable_tol": 1e-6,
-                     "mumps_pivot_order": 0,
+                     "mumps_pivot_order": 0, **self.solver_options.get("ipopt", {}),
                      "mu_strategy": "adaptive", "hessian_approximation": "exact", "sb": "yes",
                      # the NLP is well scaled already (limits as fractions of capacity): MUMPS' own
                      # scaling only costs time (about 20 % of the solve here)
@@ -488,7 +493,7 @@ class LiftOCP:
 
         opti.callback(each_iteration)
         t0 = time.perf_counter()
-        T0, iterations = (duration if fixed is not None else self._guess_duration), 0
+        T0, iterations, nlp_time = (duration if fixed is not None else self._guess_duration), 0, 0.0
         try:
             for _ in range(MAX_BASE_RESOLVES):
                 self._set_base(opti, T0)
@@ -498,6 +503,7 @@ class LiftOCP:
                 except RuntimeError:
                     value, success, stats = opti.debug.value, False, opti.stats()
                 iterations += int(stats.get("iter_count", 0))
+                nlp_time += float(stats.get("t_wall_total", math.nan))
                 Tv = float(value(self.T))
                 # the base motion was sampled at T0: solved again from this solution until T0 is T
                 if not success or self.T0 is None or abs(Tv - T0) <= BASE_RESAMPLE_TOL * Tv:
@@ -522,7 +528,7 @@ class LiftOCP:
         ends = [np.maximum(np.asarray(value(self.power[k])), 0).sum() for k in ("start", "end") if k in self.power]
         work = float(sum(ends) * Tv / self.N / len(ends))
         return OCPResult(success, status, np.linspace(0, Tv, self.N + 1), Q.T, V.T, A.T, Tv, work,
-                         peak_value, iterations, elapsed, violations)
+                         peak_value, iterations, elapsed, violations, nlp_time=nlp_time)
 
     def _violations(self, value) -> list:
         out = []

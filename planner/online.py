@@ -93,7 +93,7 @@ class OnlineGenerator:
         self.data = self.work.pin
         self.limits = self.work.limits
         self.pump_flow = self.limits.pump_flow if crane.system is not None and self.limits.actuators else None
-        self._limit_fn = None
+        self._limit_fn, self._base_written = None, False
         self._level = base_inputs(None)
         # what stays the same every cycle, set once
         self.inp.max_jerk = self.jerk.tolist()
@@ -196,8 +196,14 @@ class OnlineGenerator:
 
     def step_limits(self, q, v, target, base: BaseState | None = None) -> CycleLimits:
         """`cycle_limits` through the compiled function: what `step` uses every cycle."""
-        inputs = self._level if base is None else base_inputs(base)
-        velocity, acceleration, margin, scale = self._compiled_limits()(q, v, target, *inputs)
+        f = self._compiled_limits()
+        buffers = f.inputs
+        buffers[0][:], buffers[1][:], buffers[2][:] = q, v, target
+        if base is not None or not self._base_written:     # a level base is written once
+            for buf, x in zip(buffers[3:], self._level if base is None else base_inputs(base)):
+                buf[:] = x
+            self._base_written = base is None
+        velocity, acceleration, margin, scale = f.evaluate()
         return self._checked(q, CycleLimits(velocity.copy(), acceleration.copy(), margin.copy()), float(scale[0]))
 
     # --- one cycle ------------------------------------------------------------------------------
