@@ -21,6 +21,12 @@ of (q, v, a): no mass-matrix solve inside the NLP and a sparser Hessian.
 Multiple shooting with an exact integrator is chosen over collocation because
 the state equations are exactly linear; all nonlinearity sits in the limits.
 
+The base motion enters as numbers, not as a function inside the NLP: sampled at each point's time
+c T0 / N with its time derivative, B = B(c T0 / N) + (c / N) B' (T - T0) (exact at T = T0), and the
+problem solved again from its solution with T0 = T until |T - T0| <= 1e-4 T. Rows of one variable
+(end conditions, joint ranges and speeds, slacks >= 0) are IPOPT's bounds; the two directions of a rod
+force or a drive torque are one two-sided row.
+
 Limits, at both ends and the middle of every interval (q and the flows are not linear inside an
 interval; the middle catches what a joint limit, a keep-out box or the pump would lose between nodes),
 every one the symbolic path of `models.limits` (the same expressions as the check):
@@ -441,14 +447,15 @@ class LiftOCP:
         # tol 1e-6 (= acceptable_tol): at 1e-8 the dual residual stalls near 1e-7 and half the iterations
         # end "solved to acceptable level" anyway; single-variable rows (end conditions, joint ranges and
         # speeds, slacks >= 0, T) become IPOPT's bounds (no rows, no slacks); MUMPS with AMD ordering
-        opti.solver("ipopt", {"expand": True, "print_time": False, "detect_simple_bounds": True,
-                              **self.solver_options.get("casadi", {})},
+        opti.solver("ipopt", {"expand": True, "print_time": False, "record_time": True,
+                              "detect_simple_bounds": True, **self.solver_options.get("casadi", {})},
                     {"print_level": print_level, "max_iter": max_iter, "tol": 1e-6, "acceptable_tol": 1e-6,
-                     "mumps_pivot_order": 0, **self.solver_options.get("ipopt", {}),
+                     "mumps_pivot_order": 0,
                      "mu_strategy": "adaptive", "hessian_approximation": "exact", "sb": "yes",
                      # the NLP is well scaled already (limits as fractions of capacity): MUMPS' own
                      # scaling only costs time (about 20 % of the solve here)
-                     "linear_solver": "mumps", "mumps_permuting_scaling": 0, "mumps_scaling": 0})
+                     "linear_solver": "mumps", "mumps_permuting_scaling": 0, "mumps_scaling": 0,
+                     **self.solver_options.get("ipopt", {})})
         self._problems[key] = (opti, peak, fixed, slacks)
         return opti, peak, fixed, slacks
 
