@@ -18,6 +18,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import threading
 from pathlib import Path
 
 import casadi as ca
@@ -135,7 +136,7 @@ def library_for(f: ca.Function) -> Path:
         if library.exists():
             return library
         folder.mkdir(parents=True, exist_ok=True)
-        partial = folder / f".{library.name}.{os.getpid()}.tmp"
+        partial = folder / f".{library.name}.{os.getpid()}.{threading.get_ident()}.tmp"   # one per writer
         try:
             subprocess.run([_compiler(), "-O2", "-fPIC", "-shared", str(c_file), "-o", str(partial), "-lm"],
                            check=True, capture_output=True, timeout=COMPILE_TIMEOUT_S)
