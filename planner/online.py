@@ -99,6 +99,7 @@ class OnlineGenerator:
         self.inp.max_jerk = self.jerk.tolist()
         self.inp.enabled = [i in self.axes for i in range(n)]
         self.inp.target_acceleration = [0.0] * n
+        self._at_rest = [0.0] * n
 
     # --- limits ---------------------------------------------------------------------------------
     def _bias(self, q, v, base: BaseState | None) -> np.ndarray:
@@ -212,14 +213,13 @@ class OnlineGenerator:
 
         Returns (q, v, a) after one cycle, the limits used, and whether the target is reached."""
         q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
-        target = np.clip(np.asarray(target, dtype=float), self.crane.lower, self.crane.upper)
+        target = np.minimum(np.maximum(np.asarray(target, dtype=float), self.crane.lower), self.crane.upper)
         lim = self.step_limits(q, v, target, base)
         inp = self.inp
         inp.current_position, inp.current_velocity, inp.current_acceleration = q.tolist(), v.tolist(), a.tolist()
         inp.target_position = target.tolist()
-        tv = np.zeros_like(q) if target_velocity is None else np.clip(target_velocity, -lim.max_velocity,
-                                                                      lim.max_velocity)
-        inp.target_velocity = tv.tolist()
+        inp.target_velocity = self._at_rest if target_velocity is None else np.clip(
+            target_velocity, -lim.max_velocity, lim.max_velocity).tolist()
         inp.max_velocity = lim.max_velocity.tolist()
         inp.max_acceleration = lim.max_acceleration.tolist()
         result = self.otg.update(inp, self.out)
