@@ -222,7 +222,7 @@ def bench_operability(repeats: int = 7) -> dict:
     import os
     import time as _time
 
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     from liftplan.planner import operability as op
 
@@ -238,8 +238,7 @@ def bench_operability(repeats: int = 7) -> dict:
            "operability.cells": len(cells), "operability.cells_per_s_serial": len(cells) / serial_s,
            "operability.cell_ms": 1e3 * serial_s / len(cells)}
     t0 = _time.perf_counter()
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, silence_logs=40)
+    cluster = op.local_cluster(2)
     client = Client(cluster)
     try:
         client.run(op.compute_cell, spec, cells[0])      # every worker imports liftplan and caches the lift

@@ -333,7 +333,7 @@ CONNECT_TIMEOUT_S = 5.0
 def connect(scheduler: str | None = None, workers: int = 2):
     """A Dask client: on an existing scheduler (tcp://HOST:PORT), or on a new LocalCluster of `workers`
     single-threaded worker processes listening on 127.0.0.1 only. Returns (client, cluster or None)."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler is not None:
         if not re.fullmatch(r"(tcp|tls)://[^\s:/]+:\d{1,5}", scheduler):
@@ -346,9 +346,19 @@ def connect(scheduler: str | None = None, workers: int = 2):
                                 valid="the address printed by `dask scheduler`") from None
     if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
         raise LiftplanError(f"--workers {workers!r}", key="--workers", valid="0 (serial) .. 256")
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, silence_logs=40)
+    cluster = local_cluster(workers)
     return Client(cluster), cluster
+
+
+def local_cluster(workers: int):
+    """A LocalCluster of `workers` single-threaded worker processes, every server on 127.0.0.1: the
+    scheduler, the workers and the scheduler's HTTP endpoint (no dashboard; a free port, not 8787, so two
+    clusters on one machine do not collide)."""
+    from distributed import LocalCluster
+
+    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                        dashboard_address=None, silence_logs=40,
+                        scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
 
 
 def chunk_size(cells: int, workers: int) -> int:

@@ -35,10 +35,9 @@ def serial(tmp_path_factory):
 
 
 def _cluster():
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, silence_logs=40)
+    cluster = op.local_cluster(2)
     return Client(cluster, timeout=60), cluster
 
 
