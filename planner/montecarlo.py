@@ -147,11 +147,11 @@ def monte_carlo(plan, windows: int, seed: int = 0, **options) -> MonteCarloRepor
     if duration > period:
         raise LiftplanError(f"the plan lasts {duration:.0f} s, longer than its sea's record", file=plan.path,
                             key="sea_state.record_period_s")
-    rng = np.random.default_rng(seed)
+    # two streams, so the first windows of a larger run are those of a smaller one
     n_records = math.ceil(windows / WINDOWS_PER_RECORD)
-    record_seeds = rng.integers(0, 2 ** 63 - 1, size=n_records, dtype=np.int64)
+    record_seeds = np.random.default_rng([seed, 0]).integers(0, 2 ** 63 - 1, size=n_records, dtype=np.int64)
     seeds = np.repeat(record_seeds, WINDOWS_PER_RECORD)[:windows]
-    starts = rng.uniform(0.0, period, size=windows)
+    starts = np.random.default_rng([seed, 1]).uniform(0.0, period, size=windows)
     options.setdefault("load_kg", plan.load_kg)
     t = plan.t - plan.t[0]
     ok = np.zeros(windows, dtype=bool)

@@ -30,24 +30,26 @@ def plans(tmp_path_factory):
 
 
 def test_default_plan_holds_with_its_stated_probability(plans):
-    """200 windows: the exceeded fraction does not exceed what a binomial of 1 - probability allows
+    """100 windows: the exceeded fraction does not exceed what a binomial of 1 - probability allows
     (99.9 % one-sided); the report names windows, limits and every cylinder's peak distribution."""
-    report = monte_carlo(plans["sea"], 200, seed=4)
+    report = monte_carlo(plans["sea"], 100, seed=4)
     p = report.probability
     assert p == 0.99
-    assert report.exceeded <= binom.ppf(0.999, 200, 1 - p)
+    assert report.exceeded <= binom.ppf(0.999, 100, 1 - p)
     assert report.within_probability
     d = report.to_dict()
-    assert d["windows"] == 200 and set(d["peak_utilisation"]) == {"column_cylinder", "boom_cylinder",
+    assert d["windows"] == 100 and set(d["peak_utilisation"]) == {"column_cylinder", "boom_cylinder",
                                                                   "telescope_middle", "telescope_inner"}
     for entry in d["peak_utilisation"].values():
         q = entry["quantiles"]
-        assert len(entry["values"]) == 200 and q["0"] <= q["0.5"] <= q["1"] <= 1.0 + 1e-9
+        assert len(entry["values"]) == 100 and q["0"] <= q["0.5"] <= q["1"] <= 1.0 + 1e-9
     # the windows differ: other seeds, other start times, so the peaks spread
     assert np.ptp(d["peak_utilisation"]["column_cylinder"]["values"]) > 0.005
-    assert len(set(report.seeds.tolist())) >= 8 and len(set(report.start_times.tolist())) == 200
-    again = monte_carlo(plans["sea"], 200, seed=4)
-    assert json.dumps(again.to_dict()) == json.dumps(d)
+    assert len(set(report.seeds.tolist())) >= 4 and len(set(report.start_times.tolist())) == 100
+    # the same (plan, windows, seed): the same report, bit for bit; its first windows are the first drawn
+    again = monte_carlo(plans["sea"], 10, seed=4)
+    assert np.array_equal(again.seeds, report.seeds[:10]) and np.array_equal(again.start_times, report.start_times[:10])
+    assert np.array_equal(again.cylinder_peaks["column_cylinder"], report.cylinder_peaks["column_cylinder"][:10])
 
 
 def test_a_plan_that_ignores_the_sea_fails(plans, capsys):

@@ -7,7 +7,7 @@ import pytest
 from liftplan.models.errors import LiftplanError
 from liftplan.models.seakeeping.rao import RAOTable, encounter_frequency, heading_to_mu, phase_to_lead
 from liftplan.models.seakeeping.response import response_statistics
-from liftplan.models.seakeeping.spectra import jonswap
+from liftplan.models.seakeeping.spectra import WaveSpectrum, jonswap
 
 
 def _unit_heave_table(omega=np.linspace(0.05, 6.0, 50)):
@@ -29,8 +29,11 @@ def test_encounter_frequency_book_cases():
 
 
 def test_unit_rao_gives_wave_significant_amplitude():
-    s = jonswap(3.0, 10.0, 3.3)
-    st = response_statistics(s, _unit_heave_table(), 0.0, point=(0.0, 0.0, 0.0))
+    full = jonswap(3.0, 10.0, 3.3)
+    st = response_statistics(full, _unit_heave_table(), 0.0, point=(0.0, 0.0, 0.0))
+    # a response is integrated over the spectrum's axis (the RAO is zero beyond any table): the wave's
+    # own figures without the omega^-5 tail
+    s = WaveSpectrum(full.omega, full.density)
     assert st.significant[2] == pytest.approx(2 * np.sqrt(s.m0), rel=1e-9)
     assert st.significant[2] == pytest.approx(s.significant_amplitude, rel=1e-9)
     assert st.point_displacement[2] == pytest.approx(s.significant_amplitude, rel=1e-9)

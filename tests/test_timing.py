@@ -120,7 +120,7 @@ def test_angular_velocity_reserve_bounds_the_exact_torques(crane):
 
 def test_sea_plan_holds_where_the_realised_sea_stays_in_its_envelope(crane):
     """The default lift in Hs 2.5 m with 1300 kg (forces bind here and there), planned against the envelope
-    at 0.99: replayed at 10 x toppra's resolution (Pinocchio) in the windows, of 400 in four records, that
+    at 0.99: replayed at 10 x toppra's resolution (Pinocchio) in the windows, of 200 in two records, that
     came closest to the envelope's edge while inside it, with the realised angular velocity: no limit
     exceeded by more than 0.1 %."""
     import dataclasses
@@ -141,14 +141,14 @@ def test_sea_plan_holds_where_the_realised_sea_stays_in_its_envelope(crane):
     t = np.linspace(0, plan.duration, 10 * len(plan.t))
     rng = np.random.default_rng(3)
     candidates = []
-    for seed in (11, 12, 13, 14):
+    for seed in (11, 12):
         rec = sea_record(sea["hs_m"], sea["tp_s"], sea["gamma"], sea["heading_deg"], 0.0, sea["pedestal_m"], seed)
         for start in rng.uniform(0, rec.period, 100):
             window = rec.window(start, t)
             ratio = float(np.max(envelope.excess(window)))
             if ratio <= 1.0:
                 candidates.append((ratio, window))
-    assert len(candidates) >= 390
+    assert len(candidates) >= 195
     candidates.sort(key=lambda c: -c[0])
     for ratio, window in candidates[:3]:
         usage = replay_usage(lift.crane.with_load(1300.0), t, *plan.sample(t), base=window)

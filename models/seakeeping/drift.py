@@ -45,5 +45,7 @@ def drift_force_spectrum(spectrum: WaveSpectrum, reflection=None, length: float 
     """Mean drift force in irregular waves by superposition of eq. 6.115 over the components
     (zeta_a^2/2 = S d omega, eq. 6.108): F = rho g L int R(omega)^2 S(omega) d omega, N.
     ``reflection`` a callable R(omega) or None for full reflection (then F = rho g m0 L, eq. 6.109)."""
-    r = np.ones_like(spectrum.omega) if reflection is None else np.asarray(reflection(spectrum.omega), dtype=float)
+    if reflection is None:     # the whole spectrum, its tail included (WaveSpectrum.m0)
+        return float(rho * g * length * spectrum.m0)
+    r = np.asarray(reflection(spectrum.omega), dtype=float)
     return float(rho * g * length * _trapezoid(r ** 2 * spectrum.density, spectrum.omega))
