@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import threading
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field, replace
 from importlib import resources
@@ -141,7 +142,7 @@ def urdf_from_parameters(params: dict, source: str = "<parameters>") -> str:
     the configuration-dependent cylinder limits).
     """
     draft = _crane_from_xml(_urdf_text(params, {}), source, params)
-    efforts = {"slew": params["rotary_support"]["slew_torque"]}
+    efforts = {"slew": draft.slew.torque_capacity}
     for cyl, (_, transmission) in zip(draft.cylinders, _check_strokes(draft, source)):
         efforts[cyl.joint] = cyl.push_capacity * float(np.max(np.abs(transmission)))
     return _urdf_text(params, efforts)
@@ -234,6 +235,59 @@ class Cylinder:
 
 
 @dataclass(frozen=True)
+class SlewDrive:
+    """The hydraulic slew drive on joint `joint_index`: rack-and-pinion cylinders (bore, pinion pitch radius,
+    racks pushing at once), a motor (displacement per revolution, gear ratio), or only a torque rating.
+
+    Its oil per radian D = racks * pi bore^2 / 4 * pinion radius (the racks move r per radian), or
+    V_rev * gear ratio / (2 pi) for a motor, or torque / (eta p); its torque capacity eta p D, and it
+    takes D |q'| of the pump's oil (like a cylinder's A |l'|)."""
+
+    joint_index: int
+    pressure: float
+    efficiency: float
+    bore: float | None = None
+    pinion_radius: float | None = None
+    racks: int = 2
+    motor_displacement: float | None = None   # m^3 per revolution of the motor
+    gear_ratio: float = 1.0
+    rated_torque: float | None = None         # N m, when only the torque is given
+
+    @property
+    def displacement(self) -> float:
+        """Oil per radian of slew D (m^3/rad)."""
+        if self.bore is not None:
+            return self.racks * math.pi * self.bore ** 2 / 4 * self.pinion_radius
+        if self.motor_displacement is not None:
+            return self.motor_displacement * self.gear_ratio / (2 * math.pi)
+        return self.rated_torque / (self.efficiency * self.pressure)
+
+    @property
+    def torque_capacity(self) -> float:
+        """eta p D (N m)."""
+        return self.efficiency * self.pressure * self.displacement
+
+    def at_pressure(self, pressure: float) -> "SlewDrive":
+        """The same drive at another system pressure (a torque-only rating keeps its oil per radian)."""
+        if self.rated_torque is not None:
+            return replace(self, pressure=pressure, rated_torque=self.rated_torque * pressure / self.pressure)
+        return replace(self, pressure=pressure)
+
+    def with_bore(self, bore: float) -> "SlewDrive":
+        """The rack-and-pinion drive with another bore (`liftplan size`)."""
+        return replace(self, bore=bore, motor_displacement=None, rated_torque=None,
+                       pinion_radius=self.pinion_radius if self.pinion_radius is not None else 0.073)
+
+    def describe(self) -> str:
+        if self.bore is not None:
+            return (f"{self.racks} rack cylinder(s) of bore {self.bore * 1e3:.0f} mm on a pinion of "
+                    f"{self.pinion_radius * 1e3:.0f} mm")
+        if self.motor_displacement is not None:
+            return f"a motor of {self.motor_displacement * 1e6:.0f} cm3/rev, gear ratio {self.gear_ratio:g}"
+        return f"a drive rated {self.rated_torque / 1e3:.1f} kN m"
+
+
+@dataclass(frozen=True)
 class SystemLimits:
     pressure: float          # Pa
     pump_flow: float         # m^3/s
@@ -259,6 +313,9 @@ class Crane:
     parameters: dict | None = None
     urdf: str = field(default="", repr=False)
     load_mass: float = 0.0           # mass of the link named "load" (the payload at C), kg
+    slew: SlewDrive | None = None    # the hydraulic slew drive (a parameter file), None for a bare URDF
+    # each thread's own work buffer for calls that pass none (`default_data`); a new crane, a new one
+    _local: threading.local = field(default_factory=threading.local, init=False, repr=False, compare=False)
     source_text: str = field(default="", repr=False)   # the text of the file it was loaded from
     file_type: str = "urdf"          # "toml" (a parameter file) or "urdf"
 
@@ -299,7 +356,16 @@ class Crane:
         return np.clip(np.zeros(self.nq), self.lower, self.upper)
 
     def make_data(self) -> "CraneData":
+        """A new work buffer (like `pinocchio.Model.createData`)."""
         return CraneData(self)
+
+    def default_data(self) -> "CraneData":
+        """This thread's work buffer for this crane, for callers that pass no `data` (thread-safe: one per
+        thread)."""
+        data = getattr(self._local, "data", None)
+        if data is None:
+            data = self._local.data = CraneData(self)
+        return data
 
     def cylinder(self, name: str) -> Cylinder:
         for cyl in self.cylinders:
@@ -317,10 +383,41 @@ class Crane:
 
 
 class CraneData:
-    """Work buffers for one crane (Pinocchio `Data` of its fixed-base model); not shared between threads."""
+    """Work buffers for one crane, like `pinocchio.Data`: not shared between threads; functions take it
+    explicitly (`data=`), or use `crane.default_data()`, the calling thread's own.
+
+    pin: Data of the fixed-base model; floating / floating_data: the model with a free-flyer root for a
+    moving base (`models.dynamics`), built on first use; limits: the crane's own `models.limits.Limits`;
+    symbolic: CasADi functions the planners build once per crane (keyed by what they are)."""
 
     def __init__(self, crane: Crane):
+        self.crane = crane
         self.pin = crane.model.createData()
+        self._floating = None
+        self._limits = None
+        self.symbolic: dict = {}
+
+    @property
+    def floating(self):
+        if self._floating is None:
+            from .dynamics import floating_base_model
+
+            model = floating_base_model(self.crane)
+            self._floating = (model, model.createData())
+        return self._floating[0]
+
+    @property
+    def floating_data(self):
+        self.floating
+        return self._floating[1]
+
+    @property
+    def limits(self):
+        if self._limits is None:
+            from .limits import Limits
+
+            self._limits = Limits.of(self.crane)
+        return self._limits
 
 
 def joint_motion_axis(model: pin.Model, j: int) -> tuple[bool, np.ndarray]:
@@ -340,10 +437,14 @@ def joint_motion_axis(model: pin.Model, j: int) -> tuple[bool, np.ndarray]:
 
 
 def _parse_xml(text: str, source: str) -> ET.Element:
+    if "<!ENTITY" in text or "<!DOCTYPE" in text:   # entity expansion is a memory bomb; URDFs need none
+        raise LiftplanError("the URDF declares a DOCTYPE or entities", file=source, valid="plain XML")
     try:
         root = ET.fromstring(text)
     except ET.ParseError as err:
         raise LiftplanError(f"malformed URDF (XML): {err}", file=source, line=err.position[0]) from None
+    except RecursionError:
+        raise LiftplanError("malformed URDF (XML): nested too deeply", file=source) from None
     if root.tag != "robot":
         raise LiftplanError(f"the root element is <{root.tag}>", file=source, valid="<robot>")
     return root
@@ -367,14 +468,131 @@ def _normalise_joints(root: ET.Element, source: str) -> None:
             limit.set("velocity", limit.get("velocity", "0"))
 
 
+MAX_URDF_MAGNITUDE = 1e9   # the largest |number| in a URDF (m, rad, kg, kg m^2, m/s, N): beyond it is a typo
+
+
+def _urdf_numbers(element: ET.Element, attribute: str, count: int, source: str, where: str,
+                  default: str | None = None) -> np.ndarray:
+    """`count` finite numbers from an attribute, checked before Pinocchio (which reads a bad one as 0)."""
+    text = element.get(attribute, default)
+    if text is None:
+        raise LiftplanError(f"{where}: attribute '{attribute}' is missing", file=source,
+                            valid=f"{count} number{'s' if count > 1 else ''}")
+    try:
+        values = np.array([float(x) for x in text.split()])
+    except ValueError:
+        values = None
+    if values is None or values.size != count or not np.all(np.isfinite(values)) \
+            or np.any(np.abs(values) > MAX_URDF_MAGNITUDE):
+        raise LiftplanError(f"{where}: {attribute}=\"{text[:40]}\"", file=source,
+                            valid=f"{count} finite number{'s' if count > 1 else ''} of magnitude <= "
+                                  f"{MAX_URDF_MAGNITUDE:g}")
+    return values
+
+
+def _check_urdf_values(root: ET.Element, source: str) -> None:
+    """The values Pinocchio and urdfdom coerce silently (a non-number as 0, a negative mass, an indefinite
+    inertia, a zero axis, lower > upper) checked first, each error naming the link or joint."""
+    for link in root.findall("link"):
+        name = link.get("name", "?")
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        where = f"link '{name}'"
+        origin = inertial.find("origin")
+        if origin is not None:
+            _urdf_numbers(origin, "xyz", 3, source, f"{where} inertial origin", "0 0 0")
+            _urdf_numbers(origin, "rpy", 3, source, f"{where} inertial origin", "0 0 0")
+        mass_el = inertial.find("mass")
+        if mass_el is None:
+            raise LiftplanError(f"{where}: <inertial> without <mass>", file=source, valid='<mass value="kg"/>')
+        mass = float(_urdf_numbers(mass_el, "value", 1, source, f"{where} mass")[0])
+        if mass < 0:
+            raise LiftplanError(f"{where}: mass {mass:g} kg is negative", file=source, valid=">= 0 kg")
+        el = inertial.find("inertia")
+        if el is None:
+            continue
+        keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+        i = {k: float(_urdf_numbers(el, k, 1, source, f"{where} inertia", "0")[0]) for k in keys}
+        matrix = np.array([[i["ixx"], i["ixy"], i["ixz"]], [i["ixy"], i["iyy"], i["iyz"]],
+                           [i["ixz"], i["iyz"], i["izz"]]])
+        eig = np.linalg.eigvalsh(matrix)
+        if eig[0] < -1e-9 * max(1.0, abs(eig[-1])):
+            raise LiftplanError(f"{where}: the inertia matrix is not positive semi-definite (smallest principal "
+                                f"moment {eig[0]:.3g} kg m^2)", file=source,
+                                valid="ixx, iyy, izz >= 0 with the products of inertia of a real body")
+    for joint in root.findall("joint"):
+        name, kind = joint.get("name", "?"), joint.get("type")
+        where = f"joint '{name}'"
+        origin = joint.find("origin")
+        if origin is not None:
+            _urdf_numbers(origin, "xyz", 3, source, f"{where} origin", "0 0 0")
+            _urdf_numbers(origin, "rpy", 3, source, f"{where} origin", "0 0 0")
+        if kind not in ACTUATED_JOINT_TYPES:
+            continue
+        axis = joint.find("axis")
+        if axis is not None:
+            xyz = _urdf_numbers(axis, "xyz", 3, source, f"{where} axis", "1 0 0")
+            if np.linalg.norm(xyz) < 1e-9:
+                raise LiftplanError(f"{where}: the axis is zero", file=source, valid="a non-zero vector such as 0 0 1")
+        limit = joint.find("limit")
+        if limit is None:
+            if kind == "continuous":
+                continue
+            raise LiftplanError(f"{where}: a {kind} joint needs a <limit>", file=source,
+                                valid='<limit lower="..." upper="..." velocity="..." effort="..."/>')
+        for attribute in ("velocity", "effort"):
+            x = float(_urdf_numbers(limit, attribute, 1, source, f"{where} limit", "0")[0])
+            if x < 0:
+                raise LiftplanError(f"{where}: limit {attribute} {x:g} is negative", file=source, valid=">= 0")
+        if kind != "continuous":
+            lower = float(_urdf_numbers(limit, "lower", 1, source, f"{where} limit", "0")[0])
+            upper = float(_urdf_numbers(limit, "upper", 1, source, f"{where} limit", "0")[0])
+            if not lower < upper:
+                raise LiftplanError(f"{where}: limit lower {lower:g} is not below upper {upper:g}", file=source,
+                                    valid="lower < upper")
+
+
+def _build_model(xml: str, source: str) -> pin.Model:
+    """pin.buildModelFromXML with urdfdom's console messages (written to the process's stderr, several lines
+    each) captured and summarised into the one-line error."""
+    import os
+    import tempfile
+
+    with tempfile.TemporaryFile(mode="w+b") as capture:
+        try:
+            saved = os.dup(2)
+        except OSError:
+            saved = None
+        if saved is not None:
+            import sys
+
+            sys.stderr.flush()
+            os.dup2(capture.fileno(), 2)
+        try:
+            model = pin.buildModelFromXML(xml)
+            err = None
+        except (RuntimeError, ValueError) as exc:
+            model, err = None, exc
+        finally:
+            if saved is not None:
+                os.dup2(saved, 2)
+                os.close(saved)
+        capture.seek(0)
+        said = capture.read(20000).decode("utf-8", "replace")
+    if err is not None:
+        lines = [x.strip() for x in said.splitlines() if x.strip().startswith("Error:")]
+        detail = "; ".join(x[len("Error:"):].strip() for x in lines[:2]) or " ".join(str(err).split())
+        raise LiftplanError(f"Pinocchio cannot read this URDF: {detail[:300]}", file=source)
+    return model
+
+
 def _crane_from_xml(text: str, source: str, params: dict | None = None) -> Crane:
     root = _parse_xml(text, source)
+    _check_urdf_values(root, source)
     _normalise_joints(root, source)
     xml = ET.tostring(root, encoding="unicode")
-    try:
-        model = pin.buildModelFromXML(xml)
-    except (RuntimeError, ValueError) as err:
-        raise LiftplanError(f"Pinocchio cannot read this URDF: {err}", file=source) from None
+    model = _build_model(xml, source)
     model.gravity = pin.Motion(np.array([0.0, 0.0, -STANDARD_GRAVITY, 0.0, 0.0, 0.0]))
     if model.nq != model.nv:
         raise LiftplanError("only 1-DOF joints are supported", file=source, valid="revolute, continuous, prismatic")
@@ -385,11 +603,15 @@ def _crane_from_xml(text: str, source: str, params: dict | None = None) -> Crane
     lower = np.where(model.lowerPositionLimit <= -UNBOUNDED, -np.inf, model.lowerPositionLimit)
     upper = np.where(model.upperPositionLimit >= UNBOUNDED, np.inf, model.upperPositionLimit)
     crane_name = root.get("name", Path(source).stem)
-    system = None
+    system = slew = None
     if params is not None:
-        s = params["system"]
+        s, rs = params["system"], params["rotary_support"]
+        if "slew" in joint_names:
+            slew = SlewDrive(joint_names.index("slew"), s["pressure"], s["cylinder_efficiency"], rs["slew_bore"],
+                             rs["slew_pinion_radius"], int(rs["slew_racks"]), rs["slew_motor"], rs["slew_gear_ratio"],
+                             rs["slew_torque"])
         system = SystemLimits(s["pressure"], s["pump_flow"], s["cylinder_efficiency"],
-                              params["rotary_support"]["slew_torque"])
+                              slew.torque_capacity if slew is not None else None)
     cylinders = tuple(_find_cylinders(model, frames, joint_names, params, source))
     load_mass = 0.0
     for link in root.findall("link"):
@@ -398,7 +620,7 @@ def _crane_from_xml(text: str, source: str, params: dict | None = None) -> Crane
             load_mass = float(mass.get("value", 0.0))
     return Crane(name=crane_name, source=source, model=model, joint_names=joint_names, lower=lower, upper=upper,
                  velocity_limit=model.velocityLimit.copy(), effort_limit=model.effortLimit.copy(), frames=frames,
-                 cylinders=cylinders, system=system, parameters=params, urdf=text, load_mass=load_mass)
+                 cylinders=cylinders, system=system, parameters=params, urdf=text, load_mass=load_mass, slew=slew)
 
 
 def _support_joints(model: pin.Model, frame_id: int) -> list[int]:
@@ -490,7 +712,7 @@ def crane_from_text(text: str, file_type: str, source: str) -> Crane:
 def crane_summary(crane: Crane) -> dict:
     """What `liftplan info` shows, in SI units: joints and limits, cylinders with their capacity at the
     system pressure and their speed at the full pump flow, reach and height of C, total mass."""
-    joints = [{"name": name, "type": "prismatic" if _is_prismatic(crane, i) else "revolute",
+    joints = [{"name": name, "type": "prismatic" if is_prismatic(crane, i) else "revolute",
                "lower": float(crane.lower[i]), "upper": float(crane.upper[i]),
                "velocity_limit": float(crane.velocity_limit[i]), "effort_limit": float(crane.effort_limit[i])}
               for i, name in enumerate(crane.joint_names)]
@@ -516,8 +738,9 @@ def crane_summary(crane: Crane) -> dict:
     return summary
 
 
-def _is_prismatic(crane: Crane, i: int) -> bool:
-    return crane.model.joints[i + 1].shortname()[len("JointModel"):].startswith("P")
+def is_prismatic(crane: Crane, i: int) -> bool:
+    """Joint i (0-based, in q) slides (`joint_motion_axis`, the one test of a joint's kind)."""
+    return not joint_motion_axis(crane.model, i + 1)[0]
 
 
 def _reach(crane: Crane, budget: int = 3000) -> tuple[float, float]:

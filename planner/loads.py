@@ -19,10 +19,11 @@ from pathlib import Path
 import numpy as np
 
 from liftplan.models.basemotion import BaseMotion, BaseState
-from liftplan.models.crane import Crane, load_crane
+from liftplan.models.crane import Crane, is_prismatic, load_crane
 from liftplan.models.dynamics import inverse_dynamics
 from liftplan.models.errors import LiftplanError
-from liftplan.models.files import read_toml
+from liftplan.models.files import json_text, number_array, read_json, read_toml
+from liftplan.models.limits import SINGULAR_TRANSMISSION, Limits
 from liftplan.models.hydraulics import (Buckling, allowed_push, buckling_options, SizeChoice, CylinderLoads, CylinderSizes, SingularTransmission, SizeRequirement,
                                cylinder_flow, lengths_and_transmissions, loads_from_torques, select_size,
                                standard_sizes)
@@ -103,8 +104,8 @@ class LimitResult:
     """One limit over the trajectory: its largest utilisation, where (sample, time, configuration), what
     was asked of it there (`value`) against what it allows (`limit`), in `unit`."""
 
-    name: str            # "<cylinder>.force", "<cylinder>.buckling", "<cylinder>.stroke", "<cylinder>.valve_flow",
-    #                      "pump.flow", "<joint>.torque"
+    name: str            # "<cylinder>.force", "<cylinder>.buckling", "<cylinder>.stroke", "<cylinder>.valve",
+    #                      "pump.flow", "<joint>.torque", "<joint>.speed", "<joint>.position" (models.limits)
     utilisation_max: float
     index: int
     t: float
@@ -147,8 +148,8 @@ class CheckReport:
 
     @property
     def worst(self) -> LimitResult:
-        """The most utilised limit; stroke ends (the joint limits) only when one is exceeded."""
-        ranked = [r for r in self.limits if not r.name.endswith(".stroke") or not r.passed]
+        """The most utilised limit; stroke ends and joint positions (the joint limits) only when one is exceeded."""
+        ranked = [r for r in self.limits if not r.name.endswith((".stroke", ".position")) or not r.passed]
         return max(ranked or self.limits, key=lambda r: r.utilisation_max)
 
     def limit(self, name: str) -> LimitResult:
@@ -166,18 +167,10 @@ class CheckReport:
         return [names[j] if u >= threshold else None for j, u in zip(k, top)]
 
     def _utilisation_table(self) -> tuple[list[str], np.ndarray]:
-        ld, cols, names = self.loads, [], []
-        for k, name in enumerate(ld.names):
-            for what, col in (("force", ld.utilisation[:, k]), ("buckling", ld.buckling_utilisation[:, k]),
-                              ("valve_flow", ld.valve_utilisation[:, k])):
-                names.append(f"{name}.{what}")
-                cols.append(col)
-        names.append("pump.flow")
-        cols.append(ld.pump_flow / self.pump_capacity)
-        for j in _torque_joints(self.crane):
-            names.append(f"{self.crane.joint_names[j]}.torque")
-            cols.append(ld.joint_torque_utilisation[:, j])
-        return names, np.stack(cols, axis=1)
+        """Every limit of `models.limits` but the stroke ends and joint positions, per sample."""
+        ld = self.loads
+        keep = [k for k, n in enumerate(ld.limit_names) if not n.endswith((".stroke", ".position"))]
+        return [ld.limit_names[k] for k in keep], ld.limit_utilisation[:, keep]
 
     def cylinder_summary(self) -> list[dict]:
         """Per cylinder: max push and pull force, capacities, utilisations, where, flow."""
@@ -214,8 +207,8 @@ class CheckReport:
 
 
 def _torque_joints(crane: Crane) -> list[int]:
-    driven = {c.joint_index for c in crane.cylinders}
-    return [j for j in range(crane.nq) if j not in driven and crane.effort_limit[j] > 0]
+    """The joints driven by a drive with a torque limit (the slew), as `models.limits` finds them."""
+    return list(crane.default_data().limits.drive_capacity)
 
 
 def _limit(name, util, value_limit, unit, t, Q) -> LimitResult:
@@ -247,29 +240,40 @@ def check_trajectory(crane: Crane, t, q, v, a, base=None, *, load_kg: float | No
     mass = crane.load_mass if load_kg is None else load_kg
     loaded = crane.with_load(mass * daf) if (mass * daf != crane.load_mass) else crane
     sizes = sizes or CylinderSizes.from_crane(crane, pressure=pressure)
+    lim = Limits.of(crane, sizes=sizes, buckling=buckling, pressure=pressure, pump_flow=pump_flow,
+                    load_factor=load_factor)
     tau = np.atleast_2d(inverse_dynamics(loaded, Q, V, A, _base_for(base, t)))
-    ld = loads_from_torques(crane, Q, V, tau, sizes=sizes, buckling=buckling, load_factor=load_factor)
+    ld = loads_from_torques(crane, Q, V, tau, limits=lim)
     if ld.singular.any():
         _raise_singular(crane, ld, t, Q, source)
-    pump_cap = pump_flow if pump_flow is not None else (crane.system.pump_flow if crane.system else np.inf)
+    pump_cap = lim.pump_flow
+    col = {n: k for k, n in enumerate(ld.limit_names)}
+    U = ld.limit_utilisation
     limits = []
     for k, name in enumerate(ld.names):
         F, L, pos = ld.force[:, k], ld.length[:, k], ld.stroke_position[:, k]
         bk = buckling[name]
-        limits.append(_limit(f"{name}.force", ld.utilisation[:, k],
+        limits.append(_limit(f"{name}.force", U[:, col[f"{name}.force"]],
                              lambda i: (F[i], ld.capacity[i, k] if F[i] >= 0 else -ld.capacity[i, k]), "N", t, Q))
-        limits.append(_limit(f"{name}.buckling", ld.buckling_utilisation[:, k],
+        limits.append(_limit(f"{name}.buckling", U[:, col[f"{name}.buckling"]],
                              lambda i: (max(F[i], 0.0), allowed_push(sizes.rod[k], L[i], bk)), "N", t, Q))
-        limits.append(_limit(f"{name}.stroke", np.abs(2 * pos - 1),
+        limits.append(_limit(f"{name}.stroke", U[:, col[f"{name}.stroke"]],
                              lambda i: (L[i], sizes.retracted[k] + (sizes.stroke[k] if pos[i] >= 0.5 else 0.0)), "m",
                              t, Q))
-        if sizes.valve_flow is not None and np.isfinite(sizes.valve_flow[k]):
-            limits.append(_limit(f"{name}.valve_flow", ld.valve_utilisation[:, k],
+        if f"{name}.valve" in col:
+            limits.append(_limit(f"{name}.valve", U[:, col[f"{name}.valve"]],
                                  lambda i: (ld.flow[i, k], sizes.valve_flow[k]), "m3/s", t, Q))
-    limits.append(_limit("pump.flow", ld.pump_flow / pump_cap, lambda i: (ld.pump_flow[i], pump_cap), "m3/s", t, Q))
-    for j in _torque_joints(crane):
-        limits.append(_limit(f"{crane.joint_names[j]}.torque", ld.joint_torque_utilisation[:, j],
-                             lambda i: (load_factor * ld.tau[i, j], crane.effort_limit[j]), "N m", t, Q))
+    limits.append(_limit("pump.flow", U[:, col["pump.flow"]], lambda i: (ld.pump_flow[i], pump_cap), "m3/s", t, Q))
+    for j, capacity in lim.drive_capacity.items():
+        joint = crane.joint_names[j]
+        limits.append(_limit(f"{joint}.torque", U[:, col[f"{joint}.torque"]],
+                             lambda i: (load_factor * ld.tau[i, j], capacity), "N m", t, Q))
+    for j, joint in enumerate(crane.joint_names):
+        vmax, lo, hi = lim.speed_limit[j], crane.lower[j], crane.upper[j]
+        limits.append(_limit(f"{joint}.speed", U[:, col[f"{joint}.speed"]],
+                             lambda i: (V[i, j], math.copysign(vmax, V[i, j])), "rad/s or m/s", t, Q))
+        limits.append(_limit(f"{joint}.position", U[:, col[f"{joint}.position"]],
+                             lambda i: (Q[i, j], hi if Q[i, j] >= (lo + hi) / 2 else lo), "rad or m", t, Q))
     options = {"load_kg": float(mass), "daf": daf, "load_factor": load_factor, "pressure_Pa": sizes.pressure,
                "buckling_end_factor": {n: b.end_factor for n, b in buckling.items()},
                "buckling_safety_factor": {n: b.safety_factor for n, b in buckling.items()},
@@ -324,19 +328,15 @@ class Plan:
         return value if isinstance(value, str) else None
 
 
+MAX_PLAN_SAMPLES = 1_000_000     # samples of a plan.json (a lift of hours at 100 Hz)
+
+
 def read_plan(path, crane: Crane | None = None) -> Plan:
     """Read and validate a plan.json: format, joint names against the crane it names (or `crane`), shapes,
     NaN, strictly increasing times, payload, base motion. Every problem is a LiftplanError."""
     path = Path(path)
     src = str(path)
-    try:
-        text = path.read_text()
-    except OSError as err:
-        raise LiftplanError(f"cannot read the plan: {err.strerror}", file=src) from None
-    try:
-        raw = json.loads(text)
-    except json.JSONDecodeError as err:
-        raise LiftplanError(f"not JSON: {err.msg}", file=src, line=err.lineno) from None
+    raw = read_json(path, "plan")
     if not isinstance(raw, dict):
         raise LiftplanError("the plan must be a JSON object", file=src, valid=f'{{"format": "{PLAN_FORMAT}", ...}}')
     if raw.get("format") not in PLAN_FORMATS:
@@ -359,11 +359,9 @@ def read_plan(path, crane: Crane | None = None) -> Plan:
                  (f"; missing: {', '.join(missing)}" if missing else "") + ("" if extra or missing else "; order differs")
         raise LiftplanError(f"joint names {theirs} are not those of crane '{crane.name}'{detail} (a trajectory from "
                             f"another crane?)", file=src, key="joint_names", valid=", ".join(crane.joint_names))
-    try:
-        arrays = [np.asarray(raw[k], dtype=float) for k in ("t", "q", "v", "a")]
-    except (TypeError, ValueError):
-        raise LiftplanError("t, q, v, a must be numbers (lists of lists for q, v, a)", file=src,
-                            key="t/q/v/a") from None
+    arrays = [number_array(raw[k], src, k) for k in ("t", "q", "v", "a")]
+    if arrays[0].size > MAX_PLAN_SAMPLES:
+        raise LiftplanError(f"{arrays[0].size} samples", file=src, key="t", valid=f"at most {MAX_PLAN_SAMPLES}")
     t, q, v, a = _validate_trajectory(crane, *arrays, source=src)
     load = raw.get("load_kg")
     if load is not None and (isinstance(load, bool) or not isinstance(load, (int, float)) or not math.isfinite(load)
@@ -412,7 +410,7 @@ def check_plan(path, *, crane: Crane | None = None, **options) -> CheckReport:
 def _config_text(crane: Crane, q) -> str:
     parts = []
     for j, x in enumerate(q):
-        prismatic = crane.model.joints[j + 1].shortname()[len("JointModel"):].startswith("P")
+        prismatic = is_prismatic(crane, j)
         parts.append(f"{crane.joint_names[j]} {x * 1e3:.0f} mm" if prismatic else
                      f"{crane.joint_names[j]} {math.degrees(x):.1f} deg")
     return ", ".join(parts)
@@ -472,11 +470,22 @@ def pose_to_pose(q0, q1, duration: float, samples: int = 201):
 # CLI
 # ----------------------------------------------------------------------------------------------
 
+# stated ranges of the check's options: beyond them a value is a typo (a factor of 1e300 overflows the physics)
+CHECK_OPTION_RANGES = {"daf": (1.0, 10.0), "load_factor": (1.0, 10.0), "end_factor": (0.1, 10.0),
+                       "safety_factor": (1.0, 100.0)}
+
+
 def run_check(args) -> int:
     """`liftplan check PLAN.json [--crane FILE] [--json] [--daf X] [--load-factor X] [--end-factor X]
     [--safety-factor X] [--monte-carlo N [--seed S]]`: 0 when every limit holds (with --monte-carlo: when the
     exceeded fraction is within the plan's stated probability, `planner.montecarlo`), 1 when not
     (LiftplanError -> 2 in the CLI)."""
+    for option, value, (lo, hi) in (("--daf", args.daf, CHECK_OPTION_RANGES["daf"]),
+                                    ("--load-factor", args.load_factor, CHECK_OPTION_RANGES["load_factor"]),
+                                    ("--end-factor", args.end_factor, CHECK_OPTION_RANGES["end_factor"]),
+                                    ("--safety-factor", args.safety_factor, CHECK_OPTION_RANGES["safety_factor"])):
+        if value is not None and not (math.isfinite(value) and lo <= value <= hi):
+            raise LiftplanError(f"{option} {value:g}", key=option, valid=f"{lo:g} .. {hi:g}")
     import sys
 
     plan = read_plan(args.plan, load_crane(args.crane) if getattr(args, "crane", None) else None)
@@ -494,7 +503,7 @@ def run_check(args) -> int:
         return run_monte_carlo(args, plan, daf=args.daf, load_factor=args.load_factor, buckling=buckling)
     report = check_plan(plan, daf=args.daf, load_factor=args.load_factor, buckling=buckling)
     if args.json:
-        print(json.dumps(report.to_dict(), indent=2))
+        print(json_text(report.to_dict()))
     else:
         print(report.format_table())
     return 0 if report.ok else 1
@@ -505,6 +514,10 @@ def run_check(args) -> int:
 # ----------------------------------------------------------------------------------------------
 
 _CASE_KEYS = {"name", "load_kg", "lift_time_s", "pickup", "transport", "plan"}
+MAX_SIZING_SAMPLES = 10_000          # samples per lift case
+MAX_SIZING_TABLES = 1000             # [[cases]] and [[sea_states]] each
+LIFT_TIME_RANGE_S = (0.1, 3600.0)    # a lift case's duration
+MAX_SIZING_EVALUATIONS = 2_000_000   # cases x sea states x samples: about a minute of inverse dynamics
 _SEA_KEYS = {"name", "hs_m", "tp_s", "gamma", "heading_deg", "speed_m_s", "seed", "pedestal_m"}
 _TOP_KEYS = {"pressure_bar", "daf", "load_factor", "samples", "dead_length_mm", "dead_length_per_bore",
              "buckling_safety_factor", "buckling_end_factor", "cases", "sea_states"}
@@ -522,8 +535,10 @@ def _pose(crane: Crane, table, file: str, key: str) -> np.ndarray:
         if stem not in crane.joint_names or unit not in ("deg", "mm", "m", None) or unit is None:
             raise LiftplanError(f"unknown joint key '{k}'", file=file, key=f"{key}.{k}",
                                 valid=", ".join(f"{n}_deg or {n}_mm" for n in crane.joint_names))
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise LiftplanError(f"must be a finite number, got {value!r}", file=file, key=f"{key}.{k}")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+                or abs(value) > 1e6:
+            raise LiftplanError(f"must be a finite number, got {value!r}", file=file, key=f"{key}.{k}",
+                                valid="|value| <= 1e6 in the key's unit")
         q[crane.joint_names.index(stem)] = value * UNITS[unit]
     missing = [n for n, x in zip(crane.joint_names, q) if np.isnan(x)]
     if missing:
@@ -588,33 +603,56 @@ def read_cases(path, crane: Crane) -> SizingInput:
         if k not in _TOP_KEYS:
             raise LiftplanError("unknown key", file=src, key=k, valid=", ".join(sorted(_TOP_KEYS)))
 
-    def number(table, key, default, where, check=lambda x: x > 0, valid="> 0"):
+    def number(table, key, default, where, check=lambda x: x > 0, valid="> 0", hi=1e9):
         x = table.get(key, default)
-        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or not check(x):
-            raise LiftplanError(f"{key} = {x!r}", file=src, key=f"{where}{key}", valid=valid)
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or not check(x) \
+                or not abs(x) <= hi:
+            raise LiftplanError(f"{key} = {x!r}", file=src, key=f"{where}{key}",
+                                valid=valid + (f", <= {hi:g}" if hi < 1e9 else ""))
         return float(x)
 
-    pressure = number(raw, "pressure_bar", crane.system.pressure / 1e5 if crane.system else 0.0, "") * 1e5
-    daf = number(raw, "daf", 1.0, "", lambda x: x >= 1, ">= 1")
-    lf = number(raw, "load_factor", 1.0, "", lambda x: x >= 1, ">= 1")
-    samples = int(number(raw, "samples", 101, "", lambda x: x >= 3 and x == int(x), "an integer >= 3"))
-    dead = number(raw, "dead_length_mm", 150.0, "", lambda x: x >= 0, ">= 0") * 1e-3
-    dead_b = number(raw, "dead_length_per_bore", 1.5, "", lambda x: x >= 0, ">= 0")
-    sf = number(raw, "buckling_safety_factor", 3.5, "", lambda x: x >= 1, ">= 1")
-    ef = number(raw, "buckling_end_factor", 1.0, "") if "buckling_end_factor" in raw else None
+    def tables(key):
+        value = raw.get(key)
+        if value is None:
+            return None
+        if not isinstance(value, list) or not all(isinstance(x, dict) for x in value):
+            raise LiftplanError("must be a list of tables", file=src, key=key, valid=f"[[{key}]] tables")
+        if len(value) > MAX_SIZING_TABLES:
+            raise LiftplanError(f"{len(value)} tables", file=src, key=key, valid=f"at most {MAX_SIZING_TABLES}")
+        return value
+
+    def name_of(table, default, where):
+        name = table.get("name", default)
+        if not isinstance(name, str) or not name:
+            raise LiftplanError(f"must be a non-empty string, got {name!r}", file=src, key=where + "name")
+        return name
+
+    pressure = number(raw, "pressure_bar", crane.system.pressure / 1e5 if crane.system else 0.0, "", hi=2000) * 1e5
+    daf = number(raw, "daf", 1.0, "", lambda x: x >= 1, ">= 1", hi=10)
+    lf = number(raw, "load_factor", 1.0, "", lambda x: x >= 1, ">= 1", hi=10)
+    samples = int(number(raw, "samples", 101, "", lambda x: x >= 3 and x == int(x), "an integer >= 3",
+                         hi=MAX_SIZING_SAMPLES))
+    dead = number(raw, "dead_length_mm", 150.0, "", lambda x: x >= 0, ">= 0", hi=1e5) * 1e-3
+    dead_b = number(raw, "dead_length_per_bore", 1.5, "", lambda x: x >= 0, ">= 0", hi=100)
+    sf = number(raw, "buckling_safety_factor", 3.5, "", lambda x: x >= 1, ">= 1", hi=100)
+    ef = number(raw, "buckling_end_factor", 1.0, "", hi=10) if "buckling_end_factor" in raw else None
     cases = []
-    if not raw.get("cases"):
+    case_tables = tables("cases")
+    if not case_tables:
         raise LiftplanError("no lift cases", file=src, key="cases", valid="one or more [[cases]] tables")
-    for i, c in enumerate(raw["cases"]):
+    for i, c in enumerate(case_tables):
         where = f"cases[{i}]."
         for k in c:
             if k not in _CASE_KEYS:
                 raise LiftplanError("unknown key", file=src, key=where + k, valid=", ".join(sorted(_CASE_KEYS)))
-        name = str(c.get("name", f"case {i + 1}"))
+        name = name_of(c, f"case {i + 1}", where)
         if "plan" in c:
+            if not isinstance(c["plan"], str) or not c["plan"] or "\x00" in c["plan"]:
+                raise LiftplanError(f"must be a file name, got {c['plan']!r}", file=src, key=where + "plan",
+                                    valid="a plan.json relative to the cases file")
             plan = read_plan(path.parent / c["plan"], crane)
             load = number(c, "load_kg", plan.load_kg if plan.load_kg is not None else crane.load_mass, where,
-                          lambda x: x >= 0, ">= 0")
+                          lambda x: x >= 0, ">= 0", hi=1e6)
             cases.append(SizingCase(name, load, plan.t, plan.q, plan.v, plan.a))
             continue
         for k in ("pickup", "transport", "lift_time_s", "load_kg"):
@@ -622,24 +660,45 @@ def read_cases(path, crane: Crane) -> SizingInput:
                 raise LiftplanError("missing key", file=src, key=where + k,
                                     valid="pickup, transport, lift_time_s, load_kg (or plan)")
         q0, q1 = _pose(crane, c["pickup"], src, where + "pickup"), _pose(crane, c["transport"], src, where + "transport")
-        load = number(c, "load_kg", None, where, lambda x: x >= 0, ">= 0")
-        t, q, v, a = pose_to_pose(q0, q1, number(c, "lift_time_s", None, where), samples)
+        load = number(c, "load_kg", None, where, lambda x: x >= 0, ">= 0", hi=1e6)
+        lo, hi = LIFT_TIME_RANGE_S
+        lift_time = number(c, "lift_time_s", None, where, lambda x: x >= lo, f">= {lo:g} s", hi=hi)
+        t, q, v, a = pose_to_pose(q0, q1, lift_time, samples)
         cases.append(SizingCase(name, load, t, q, v, a))
     seas = []
-    for i, s in enumerate(raw.get("sea_states") or [{"name": "calm"}]):
+    for i, s in enumerate(tables("sea_states") or [{"name": "calm"}]):
         where = f"sea_states[{i}]."
         for k in s:
             if k not in _SEA_KEYS:
                 raise LiftplanError("unknown key", file=src, key=where + k, valid=", ".join(sorted(_SEA_KEYS)))
         if "hs_m" in s:
-            seas.append(SeaState(str(s.get("name", f"Hs {s['hs_m']} m")), number(s, "hs_m", None, where),
-                                 number(s, "tp_s", None, where), number(s, "gamma", 3.3, where),
-                                 number(s, "heading_deg", 180.0, where, lambda x: True, "a number"),
-                                 number(s, "speed_m_s", 0.0, where, lambda x: x >= 0, ">= 0"),
-                                 int(number(s, "seed", 0, where, lambda x: x >= 0 and x == int(x), "an integer >= 0")),
-                                 tuple(s.get("pedestal_m", (0.0, 0.0, 0.0)))))
+            from .lift import SEA_RANGES
+
+            def sea_number(key, default, unit=""):
+                lo, hi = SEA_RANGES[key]
+                return number(s, key, default, where, lambda x: x >= lo, f">= {lo:g}{unit}", hi=hi)
+
+            pedestal = s.get("pedestal_m", [0.0, 0.0, 0.0])
+            if not isinstance(pedestal, list) or len(pedestal) != 3:
+                raise LiftplanError("must be a list of three numbers", file=src, key=where + "pedestal_m",
+                                    valid="[x, y, z] (m from G)")
+            pedestal = tuple(number({"pedestal_m": x}, "pedestal_m", None, where, lambda x: True, "a number",
+                                    hi=1000.0) for x in pedestal)
+            hs = number(s, "hs_m", None, where, hi=SEA_RANGES["hs_m"][1])
+            seas.append(SeaState(name_of(s, f"Hs {hs:g} m", where), hs, sea_number("tp_s", None, " s"),
+                                 number(s, "gamma", 3.3, where, lambda x: x >= 1, ">= 1", hi=SEA_RANGES["gamma"][1]),
+                                 number(s, "heading_deg", 180.0, where, lambda x: True, "a number", hi=360),
+                                 number(s, "speed_m_s", 0.0, where, lambda x: x >= 0, ">= 0", hi=30),
+                                 int(number(s, "seed", 0, where, lambda x: x >= 0 and x == int(x), "an integer >= 0",
+                                            hi=2 ** 53)),
+                                 pedestal))
         else:
-            seas.append(SeaState(str(s.get("name", "calm"))))
+            seas.append(SeaState(name_of(s, "calm", where)))
+    evaluations = sum(c.t.size for c in cases) * len(seas)
+    if evaluations > MAX_SIZING_EVALUATIONS:
+        raise LiftplanError(f"{len(cases)} lift cases x {len(seas)} sea states x their samples = {evaluations} "
+                            f"dynamics evaluations", file=src, key="samples",
+                            valid=f"at most {MAX_SIZING_EVALUATIONS} (fewer samples, cases or sea states)")
     return SizingInput(src, pressure, daf, lf, dead, dead_b, sf, ef, tuple(cases), tuple(seas))
 
 
@@ -651,10 +710,11 @@ class SizingReport:
     requirements: tuple                # models.hydraulics.SizeRequirement per cylinder
     pump_flow_needed: float            # m^3/s, the largest over cases and sea states with the chosen sizes
     pump_flow_by_case: dict            # "case / sea state" -> m^3/s
+    slew: SlewChoice | None = None     # the slew drive (None: the crane has none)
 
     @property
     def ok(self) -> bool:
-        return all(c.chosen is not None for c in self.choices)
+        return all(c.chosen is not None for c in self.choices) and (self.slew is None or self.slew.passed)
 
     def toml_snippet(self) -> str:
         lines = ["# chosen by `liftplan size` (ISO 3320 bores and rods)"]
@@ -663,6 +723,12 @@ class SizingReport:
                 lines.append(f"# [cylinders.{c.name}]: no standard size passes")
                 continue
             lines += [f"[cylinders.{c.name}]", f"bore_mm = {c.chosen.bore * 1e3:.1f}", f"rod_mm = {c.chosen.rod * 1e3:.1f}"]
+        if self.slew is not None:
+            if self.slew.chosen is None:
+                lines.append(f"# [rotary_support]: {self.slew.text()}")
+            elif self.slew.chosen.bore is not None:
+                lines += ["[rotary_support]", f"slew_bore_mm = {self.slew.chosen.bore * 1e3:.1f}   "
+                          f"# {self.slew.chosen.torque_capacity / 1e3:.1f} kN m"]
         lines += ["[system]", f"pressure_bar = {self.inputs.pressure / 1e5:.1f}",
                   f"pump_flow_lpm = {math.ceil(self.pump_flow_needed * 6e4):.1f}   # the lift times need this"]
         return "\n".join(lines)
@@ -672,7 +738,13 @@ class SizingReport:
             return None if s is None else {"bore_m": s.bore, "rod_m": s.rod, "push": s.push, "pull": s.pull,
                                            "buckling": s.buckling, "stroke": s.stroke, "margin": s.margin,
                                            "passed": s.passed, "reasons": list(s.reasons)}
+        slew = None if self.slew is None else {
+            "needed_Nm": self.slew.needed, "passed": self.slew.passed, "reasons": list(self.slew.reasons),
+            "chosen_bore_m": None if self.slew.chosen is None else self.slew.chosen.bore,
+            "chosen_torque_Nm": None if self.slew.chosen is None else self.slew.chosen.torque_capacity,
+            "current_torque_Nm": self.slew.current.torque_capacity}
         return {"ok": self.ok, "pressure_Pa": self.inputs.pressure, "pump_flow_needed_m3s": self.pump_flow_needed,
+                "slew": slew,
                 "pump_flow_by_case_m3s": self.pump_flow_by_case,
                 "cylinders": {c.name: {"chosen": size(c.chosen), "next_smaller": size(c.next_smaller)}
                               for c in self.choices}}
@@ -693,6 +765,8 @@ class SizingReport:
             lines.append(f"  {c.name:<18} {now:>8} {s.bore * 1e3:.0f}/{s.rod * 1e3:.0f}".ljust(39) +
                          f"{100 * s.push:5.0f}% {100 * s.pull:5.0f}% {100 * s.buckling:5.0f}% {100 * s.stroke:5.0f}% "
                          f"{100 * s.margin:6.0f}%  {nxt}")
+        if self.slew is not None:
+            lines.append(f"  {self.slew.text()}")
         have = self.crane.system.pump_flow if self.crane.system else float("nan")
         lines.append(f"  pump flow needed for the lift times: {self.pump_flow_needed * 6e4:.1f} l/min "
                      f"(the crane has {have * 6e4:.1f} l/min)")
@@ -701,30 +775,106 @@ class SizingReport:
         return "\n".join(lines)
 
 
+@dataclass(frozen=True)
+class SlewChoice:
+    """The slew drive against the largest torque the cases ask of it (N m, the sea's envelope included):
+    for rack-and-pinion cylinders the smallest ISO 3320 bore that gives it (`chosen`), else whether the
+    drive described (a motor, a torque rating) suffices."""
+
+    needed: float
+    current: object            # models.crane.SlewDrive
+    chosen: object | None      # SlewDrive that passes (None: none)
+    reasons: tuple = ()
+
+    @property
+    def passed(self) -> bool:
+        return self.chosen is not None
+
+    def text(self) -> str:
+        need = f"needs {self.needed / 1e3:.1f} kN m"
+        if self.chosen is None:
+            return f"slew drive: {need}; " + "; ".join(self.reasons)
+        return (f"slew drive: {need}; {self.chosen.describe()} gives {self.chosen.torque_capacity / 1e3:.1f} kN m "
+                f"(now {self.current.describe()}, {self.current.torque_capacity / 1e3:.1f} kN m)")
+
+
+def select_slew(slew, needed: float, pressure: float) -> SlewChoice:
+    """The slew drive for a torque `needed` at `pressure` (`SlewChoice`)."""
+    from liftplan.models.hydraulics import ISO_3320_BORES_MM
+
+    current = slew.at_pressure(pressure)
+    if current.bore is not None:
+        for bore_mm in ISO_3320_BORES_MM:
+            drive = current.with_bore(bore_mm * 1e-3)
+            if drive.torque_capacity >= needed:
+                return SlewChoice(needed, current, drive)
+        return SlewChoice(needed, current, None, (f"no ISO 3320 bore up to {ISO_3320_BORES_MM[-1]} mm on a pinion of "
+                                                  f"{current.pinion_radius * 1e3:.0f} mm gives it",))
+    if current.torque_capacity >= needed:
+        return SlewChoice(needed, current, current)
+    D = needed / (current.efficiency * pressure)
+    if current.motor_displacement is not None:
+        why = (f"{current.describe()} gives {current.torque_capacity / 1e3:.1f} kN m: it needs "
+               f"{D * 2 * math.pi / current.gear_ratio * 1e6:.0f} cm3/rev (slew_motor_cm3)")
+    else:
+        why = f"it is rated {current.torque_capacity / 1e3:.1f} kN m (slew_torque_Nm)"
+    return SlewChoice(needed, current, None, (why,))
+
+
+def _sea_envelope(sea: "SeaState"):
+    """The toppra envelope of a sizing sea state (most probable maxima over 3 hours), CALM in calm water."""
+    from .timing import CALM, BaseEnvelope
+
+    if sea.hs is None:
+        return CALM
+    from liftplan.models.seakeeping.report import design_envelope
+
+    return BaseEnvelope.from_design(design_envelope(sea.hs, sea.tp, sea.gamma, sea.heading_deg, sea.speed,
+                                                    sea.pedestal))
+
+
 def size_cylinders(crane: Crane, inputs: SizingInput, candidates=None) -> SizingReport:
     """For every cylinder, the smallest ISO 3320 bore with a matching rod that carries the rod forces of every
     lift case in every sea state both ways, does not buckle at the lengths where it pushes, and has the stroke
-    the joint range needs (models.hydraulics.select_size); then the pump flow the lift times need with them.
-    Rod forces come from the crane's own model (the cylinders' masses as in its file)."""
+    the joint range needs (models.hydraulics.select_size); the slew drive for its torque (`select_slew`);
+    then the pump flow the lift times need with them (every cylinder's and the slew's oil, `models.limits`).
+
+    The forces are those of the realised sea and, as the planners see it, the level-base forces with the
+    sea's envelope reserve on either side (`timing.envelope_torque_reserve`), over the planners' share of
+    each capacity: a crane this passes can be planned by toppra in the same sea state."""
+    from .timing import PLANNING_SHARE, envelope_torque_reserve
+
     names = [c.name for c in crane.cylinders]
     idx = [c.joint_index for c in crane.cylinders]
-    forces, lengths, speeds, labels = [], [], [], []
+    lim = crane.default_data().limits
+    slew = crane.slew
+    forces, lengths, speeds, velocities, labels, slew_torque = [], [], [], [], [], []
     from .progress import progress
 
     for case in progress(inputs.cases, "sizing: lift cases"):
         loaded = crane.with_load(case.load_kg * inputs.daf)
+        L, J = lim.kinematics(case.q)
+        singular = np.abs(J) < SINGULAR_TRANSMISSION
+        if singular.any():
+            i, k = (int(x) for x in np.argwhere(singular)[0])
+            raise SingularTransmission(names[k], crane.cylinders[k].joint, float(J[i, k]), case.q[i], i,
+                                       float(case.t[i]), crane.joint_names, file=inputs.path)
+        level = np.atleast_2d(inverse_dynamics(loaded, case.q, case.v, case.a)) * inputs.load_factor
         for sea in inputs.sea_states:
             tau = np.atleast_2d(inverse_dynamics(loaded, case.q, case.v, case.a, sea.base_motion(case.t)))
-            L, J = lengths_and_transmissions(crane, case.q)
-            singular = np.abs(J) < 1e-3
-            if singular.any():
-                i, k = (int(x) for x in np.argwhere(singular)[0])
-                raise SingularTransmission(names[k], crane.cylinders[k].joint, float(J[i, k]), case.q[i], i,
-                                           float(case.t[i]), crane.joint_names, file=inputs.path)
-            forces.append(inputs.load_factor * tau[:, idx] / J)
-            lengths.append(L)
+            tau = tau * inputs.load_factor
+            reserve = envelope_torque_reserve(loaded, case.q, _sea_envelope(sea)) * inputs.load_factor
+            # rod force F = tau_j / J_l (models.limits force rows); the envelope both ways, as toppra takes it
+            F = tau[:, idx] / J
+            R = reserve[:, idx] / np.abs(J)
+            forces += [F, (level[:, idx] / J + R) / PLANNING_SHARE, (level[:, idx] / J - R) / PLANNING_SHARE]
+            lengths += [L, L, L]
             speeds.append(J * case.v[:, idx])
+            velocities.append(case.v)
             labels.append(f"{case.name} / {sea.name}")
+            if slew is not None:
+                j = slew.joint_index
+                slew_torque += [np.abs(tau[:, j]), (np.abs(level[:, j]) + reserve[:, j]) / PLANNING_SHARE]
     F, L = np.concatenate(forces), np.concatenate(lengths)
     own = buckling_options(crane)
     reqs, choices = [], []
@@ -738,14 +888,17 @@ def size_cylinders(crane: Crane, inputs: SizingInput, candidates=None) -> Sizing
                               inputs.dead_length, inputs.dead_length_per_bore)
         reqs.append(req)
         choices.append(select_size(req, candidates))
+    slew_choice = None
+    if slew is not None:
+        slew_choice = select_slew(slew, float(np.max(np.concatenate(slew_torque), initial=0.0)), inputs.pressure)
+    # the pump flow with the chosen sizes: every cylinder's and the slew drive's oil (models.limits)
+    sized = {c.name: ((c.chosen or c.next_smaller).bore, (c.chosen or c.next_smaller).rod) for c in choices}
+    chosen_limits = Limits.of(crane, sizes=CylinderSizes.from_crane(crane, inputs.pressure, sized),
+                              slew=(slew_choice.chosen or slew_choice.current) if slew_choice else None)
     by_case = {}
-    for label, sp in zip(labels, speeds):
-        flow = np.zeros(sp.shape[0])
-        for k, c in enumerate(choices):
-            size = c.chosen or c.next_smaller
-            flow += cylinder_flow(sp[:, k], size.bore, size.rod)
-        by_case[label] = float(flow.max())
-    return SizingReport(crane, inputs, tuple(choices), tuple(reqs), max(by_case.values()), by_case)
+    for label, case_v, case in zip(labels, velocities, [c for c in inputs.cases for _ in inputs.sea_states]):
+        by_case[label] = float(np.max(np.sum(chosen_limits.flows(case.q, case_v), axis=0)))
+    return SizingReport(crane, inputs, tuple(choices), tuple(reqs), max(by_case.values()), by_case, slew_choice)
 
 
 def run_size(args) -> int:
@@ -756,7 +909,7 @@ def run_size(args) -> int:
                             valid="a .toml crane parameter file")
     report = size_cylinders(crane, read_cases(args.cases, crane))
     if args.json:
-        print(json.dumps({**report.to_dict(), "toml": report.toml_snippet()}, indent=2))
+        print(json_text({**report.to_dict(), "toml": report.toml_snippet()}))
     else:
         print(report.format_table())
         print()

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from liftplan.models.basemotion import BaseMotion
-from liftplan.models.crane import (Crane, crane_from_text, default_crane_path, joint_motion_axis, load_crane,
+from liftplan.models.crane import (Crane, crane_from_text, default_crane_path, is_prismatic, load_crane,
                                    write_atomic)
 from liftplan.models.errors import LiftplanError
 
@@ -76,7 +76,7 @@ def plan_document(crane: Crane, method: str, t, q, v, a, *, load_kg: float, sea_
     blocks = plan_blocks_from_report(report)
     if limits_active is not None:
         blocks["limits_active"] = list(limits_active)
-    joint_units = ["rad" if joint_motion_axis(crane.model, j + 1)[0] else "m" for j in range(crane.nq)]
+    joint_units = ["m" if is_prismatic(crane, j) else "rad" for j in range(crane.nq)]
     doc = {"format": PLAN_FORMAT, "method": method, "liftplan_version": _version(),
            **crane_reference(crane), "joint_names": list(crane.joint_names), "joint_units": joint_units,
            "interpolation": INTERPOLATION,
@@ -122,7 +122,7 @@ def _embedded(raw: dict, src: str) -> tuple[str, str, str]:
     if len(text) > MAX_CRANE_TEXT:
         raise LiftplanError(f"text of {len(text)} characters", file=src, key="crane_file.text",
                             valid=f"at most {MAX_CRANE_TEXT}")
-    if hashlib.sha256(text.encode("utf-8")).hexdigest() != digest:
+    if hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest() != digest:   # JSON may hold lone surrogates
         raise LiftplanError("the crane's text does not match its sha256 (edited by hand?)", file=src,
                             key="crane_file", valid="the text and hash liftplan wrote")
     return kind, digest, text
