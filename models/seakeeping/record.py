@@ -124,7 +124,13 @@ class SeaRecord:
     def channels(self, t0: float, times) -> np.ndarray:
         """(M, 19) elevation at G, motions, velocities, accelerations at t0 + times (periodic in the record)."""
         t = np.mod(float(t0) + np.asarray(times, dtype=float), self.period)
-        return np.stack([np.interp(t, self.grid, self.samples[:, j]) for j in range(self.samples.shape[1])], axis=1)
+        dt = self.grid[1]
+        # linear interpolation on the uniform grid, element by element (the same value for a time
+        # whatever else is asked with it)
+        i = np.clip(np.floor(t / dt).astype(np.int64), 0, self.grid.size - 2)
+        w = ((t - self.grid[i]) / dt)[:, None]
+        lo, hi = self.samples[i], self.samples[i + 1]
+        return lo + w * (hi - lo)
 
     def window(self, t0: float, times) -> BaseMotion:
         """The crane base frame at t0 + times (`response.base_motion` of the interpolated motions), its time
