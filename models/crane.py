@@ -187,23 +187,27 @@ class Cylinder:
 
     @property
     def piston_area(self) -> float:
-        """A1 = pi D^2 / 4."""
-        return math.pi * self.bore ** 2 / 4
+        """A1 = pi D^2 / 4 (`models.hydraulics.piston_area`)."""
+        from .hydraulics import piston_area
+        return float(piston_area(self.bore))
 
     @property
     def annulus_area(self) -> float:
         """A2 = pi (D^2 - d^2) / 4."""
-        return math.pi * (self.bore ** 2 - self.rod ** 2) / 4
+        from .hydraulics import annulus_area
+        return float(annulus_area(self.bore, self.rod))
 
     @property
     def push_capacity(self) -> float:
         """Largest rod force extending: efficiency * p * A1 (N)."""
-        return self.efficiency * self.pressure * self.piston_area
+        from .hydraulics import push_capacity
+        return float(push_capacity(self.bore, self.pressure, self.efficiency))
 
     @property
     def pull_capacity(self) -> float:
         """Largest rod force retracting: efficiency * p * A2 (N)."""
-        return self.efficiency * self.pressure * self.annulus_area
+        from .hydraulics import pull_capacity
+        return float(pull_capacity(self.bore, self.rod, self.pressure, self.efficiency))
 
     def length(self, crane: "Crane", data: "CraneData", q: np.ndarray) -> float:
         """Distance between the attachment frames at configuration q."""

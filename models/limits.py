@@ -148,7 +148,7 @@ class Limits:
     is `crane.make_data().limits`. Numeric methods take q, v, tau of shape (N, n) or (n,)."""
 
     def __init__(self, crane, sizes, buckling: dict, pump_flow: float, slew=None, load_factor: float = 1.0):
-        from .hydraulics import _geometry
+        from .hydraulics import _geometry, annulus_area, piston_area, pull_capacity, push_capacity
 
         self.crane = crane
         self.sizes = sizes
@@ -160,10 +160,9 @@ class Limits:
         self.pump_flow = float(pump_flow)
         self.buckling = tuple(buckling[n] for n in names) if sizes is not None else ()
         if sizes is not None:
-            a1 = math.pi * sizes.bore ** 2 / 4
-            a2 = math.pi * (sizes.bore ** 2 - sizes.rod ** 2) / 4
-            self.push = sizes.efficiency * sizes.pressure * a1
-            self.pull = sizes.efficiency * sizes.pressure * a2
+            a1, a2 = piston_area(sizes.bore), annulus_area(sizes.bore, sizes.rod)
+            self.push = push_capacity(sizes.bore, sizes.pressure, sizes.efficiency)
+            self.pull = pull_capacity(sizes.bore, sizes.rod, sizes.pressure, sizes.efficiency)
             self.area_out, self.area_in = a1, a2
         rows, actuators = [], []
         for i, name in enumerate(self.cylinder_names):

@@ -212,6 +212,13 @@ def _check_consistency(p: dict, file: str) -> None:
     if rack and (rs["slew_bore"] is None or rs["slew_pinion_radius"] is None):
         raise LiftplanError("a rack-and-pinion slew needs both", file=file, key="rotary_support.slew_pinion_radius_mm",
                             valid="slew_bore_mm and slew_pinion_radius_mm")
+    for key, top, unit in (("slew_bore", 1.0, "mm"), ("slew_pinion_radius", 2.0, "mm"), ("slew_motor", 1e-2, "cm3"),
+                           ("slew_gear_ratio", 1e3, None), ("slew_torque", 1e8, "Nm")):
+        if rs[key] is not None and rs[key] > top:
+            shown = {"mm": (1e3, "mm"), "cm3": (1e6, "cm3"), "Nm": (1.0, "Nm"), None: (1.0, "")}[unit]
+            raise LiftplanError(f"{rs[key] * shown[0]:g} {shown[1]} is beyond any crane's slew drive", file=file,
+                                key=f"rotary_support.{key}" + (f"_{unit}" if unit else ""),
+                                valid=f"<= {top * shown[0]:g} {shown[1]}".rstrip())
     if rs["slew_racks"] != int(rs["slew_racks"]) or rs["slew_racks"] > 8:
         raise LiftplanError(f"slew_racks = {rs['slew_racks']:g}", file=file, key="rotary_support.slew_racks",
                             valid="a whole number of rack cylinders pushing at once, 1 .. 8")

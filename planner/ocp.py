@@ -27,9 +27,9 @@ every one the symbolic path of `models.limits` (the same expressions as the chec
 
 * cylinder rod force F_i = tau_j / J_l,i(q) within [-pull, min(push, buckling(l_i(q)))];
 * drive torques (the slew) within their capacity;
-* the pump: sum_a (A_out e_a + A_in r_a) <= Q_pump over every actuator a (cylinders: A1, A2 and
-  r_a = l'_a = J_l v; the slew drive: its oil per radian D both ways and r_a = q'_slew), r_a = e_a - r_a,
-  e, r >= 0: |l'| and the choice of piston or annulus area, both non-smooth,
+* the pump: sum_a (A_out e_a + A_in x_a) <= Q_pump over every actuator a (cylinders: A1, A2 and
+  r_a = l'_a = J_l v; the slew drive: its oil per radian D both ways and r_a = q'_slew), r_a = e_a - x_a,
+  e, x >= 0: |r| and the choice of piston or annulus area, both non-smooth,
   become linear in two slack variables per cylinder and node (exact at the
   solution, see `_pump_flow`), better for IPOPT than a smoothed |x|, whose
   curvature near rest (1/eps) spoils the Hessian; each cylinder's valve flow in the same form;

@@ -147,6 +147,15 @@ BAD = {
                          "must run from"),
     "not TOML": ("name = \n", None, "not valid TOML"),
     "string for a number": (_replace("mass_kg = 380.0", 'mass_kg = "heavy"'), "column.mass_kg", "number"),
+    "slew drive described twice": (_replace("slew_racks = 2", "slew_racks = 2\nslew_torque_Nm = 25000.0"),
+                                   "rotary_support.slew_bore_mm", "described 2 ways"),
+    "slew drive not described": (_replace("slew_bore_mm = 100.0\nslew_pinion_radius_mm = 73.0\n", ""),
+                                 "rotary_support.slew_bore_mm", "described 0 ways"),
+    "slew rack without pinion": (_replace("slew_pinion_radius_mm = 73.0\n", ""),
+                                 "rotary_support.slew_pinion_radius_mm", "needs both"),
+    "slew bore beyond bounds": (_replace("slew_bore_mm = 100.0", "slew_bore_mm = 1e9"), "rotary_support.slew_bore_mm",
+                                "beyond"),
+    "fractional racks": (_replace("slew_racks = 2", "slew_racks = 1.5"), "rotary_support.slew_racks", "whole number"),
 }
 
 
@@ -206,6 +215,23 @@ def test_cli_urdf_writes_atomically(tmp_path):
     assert not [p for p in tmp_path.iterdir() if p.suffix == ".tmp"]
     result = run_cli("urdf", str(REPO / "urdf" / "default_crane.toml"), "-o", str(tmp_path / "no" / "x.urdf"))
     assert result.returncode == 2 and "output folder" in result.stderr
+
+
+def test_slew_drive_oil_and_torque_by_hand(crane, tmp_path):
+    """Two racks of bore 100 mm on a 73 mm pinion: D = 2 pi 0.1^2 / 4 * 0.073 = 1.146681e-3 m^3/rad, torque
+    0.95 * 230 bar * D = 25.055 kN m (the URDF's slew effort). A motor of 500 cm3/rev through a 3.2:1 gear:
+    D = 500e-6 * 3.2 / (2 pi) = 2.546479e-4 m^3/rad, 5.564 kN m; a torque rating of 20 kN m: D = 20e3 / (0.95 *
+    230e5) = 9.153318e-4 m^3/rad."""
+    assert crane.slew.displacement == pytest.approx(1.146681e-3, rel=1e-6)
+    assert crane.slew.torque_capacity == pytest.approx(25.055e3, rel=1e-4)
+    assert crane.effort_limit[0] == pytest.approx(25.055e3, rel=1e-4)
+    rack = "slew_bore_mm = 100.0\nslew_pinion_radius_mm = 73.0\nslew_racks = 2"
+    motor = load_crane(_write(tmp_path, _replace(rack, "slew_motor_cm3 = 500.0\nslew_gear_ratio = 3.2")))
+    assert motor.slew.displacement == pytest.approx(2.546479e-4, rel=1e-6)
+    assert motor.slew.torque_capacity == pytest.approx(5.564e3, rel=1e-3)
+    rated = load_crane(_write(tmp_path, _replace(rack, "slew_torque_Nm = 20000.0")))
+    assert rated.slew.displacement == pytest.approx(9.153318e-4, rel=1e-6)
+    assert rated.slew.torque_capacity == pytest.approx(20e3, rel=1e-12)
 
 
 def test_with_load_equals_a_regenerated_crane(crane, tmp_path):
