@@ -16,7 +16,10 @@ from liftplan.models.errors import LiftplanError
 
 
 def _print_json(obj) -> None:
-    print(json.dumps(obj, indent=2, sort_keys=False))
+    """Strict JSON on stdout: non-finite numbers are null (models.files.json_text)."""
+    from liftplan.models.files import json_text
+
+    print(json_text(obj))
 
 
 def _format_info(s: dict) -> str:
@@ -79,12 +82,20 @@ def cmd_urdf(args) -> int:
     return 0
 
 
+MAX_BENCH_REPEATS = 1000
+MAX_DURATION_S = 3600.0      # --duration of an OCP lift (its sea record is three times as long)
+
+
 def cmd_bench(args) -> int:
     from liftplan.planner.bench import run
 
+    if not 1 <= args.repeats <= MAX_BENCH_REPEATS:
+        raise LiftplanError(f"--repeats {args.repeats}", key="--repeats", valid=f"1 .. {MAX_BENCH_REPEATS}")
     figures = run(args.area, repeats=args.repeats)
     if args.json:
-        print(json.dumps(figures))
+        from liftplan.models.files import json_text
+
+        print(json_text(figures, indent=None))
     else:
         width = max(map(len, figures))
         for key, value in figures.items():
@@ -147,6 +158,7 @@ def _plan_and_write(lift, method: str, out_plan, out_report=None, objective: str
         planned = plan_lift_ocp(lift, objective, duration)
     else:
         raise LiftplanError(f"unknown planning method '{method}'", key="--method", valid="toppra, ocp")
+    _raise_if_interrupted()
     if not planned.feasible:
         return 1, planned
     write_plan(out_plan, planned.doc)
@@ -166,9 +178,12 @@ def cmd_plan(args) -> int:
     if args.start_time is not None:
         if lift.sea is None:
             raise LiftplanError("--start-time needs a sea state in the lift file", key="--start-time")
-        if not args.start_time >= 0:
-            raise LiftplanError(f"--start-time {args.start_time}", key="--start-time", valid=">= 0 s")
-        lift = dataclasses.replace(lift, sea=dataclasses.replace(lift.sea, start_time=args.start_time))
+        from liftplan.planner.lift import check_start_time
+
+        start = check_start_time(args.start_time, key="--start-time")
+        lift = dataclasses.replace(lift, sea=dataclasses.replace(lift.sea, start_time=start))
+    if args.duration is not None and not (math.isfinite(args.duration) and 0 < args.duration <= MAX_DURATION_S):
+        raise LiftplanError(f"--duration {args.duration:g}", key="--duration", valid=f"0 < s <= {MAX_DURATION_S:g}")
     status, planned = _plan_and_write(lift, args.method, args.output, args.report, args.objective, args.duration)
     if not planned.feasible:
         # every exceeded limit (planner.infeasibility): JSON on stdout with --json, else text on stderr
@@ -194,6 +209,7 @@ def cmd_compare(args) -> int:
     from liftplan.planner.lift import compare_methods, read_lift
 
     result = compare_methods(read_lift(args.lift))
+    _raise_if_interrupted()
     if args.json:
         _print_json(result)
     else:
@@ -214,8 +230,17 @@ def cmd_sea(args) -> int:
     from liftplan.models.seakeeping.report import format_sea_report, sea_report
 
     _sea_defaults(args)
+    from liftplan.planner.lift import SEA_RANGES
+
     if not (args.hs > 0 and args.tp > 0):
         raise LiftplanError(f"Hs = {args.hs} m, Tp = {args.tp} s", key="--hs/--tp", valid="both > 0")
+    for option, value, key in (("--hs", args.hs, "hs_m"), ("--tp", args.tp, "tp_s"), ("--gamma", args.gamma, "gamma"),
+                               ("--heading", args.heading, "heading_deg"), ("--speed", args.speed, "speed_m_s")):
+        lo, hi = SEA_RANGES[key]
+        if not (math.isfinite(value) and lo <= value <= hi):
+            raise LiftplanError(f"{option} {value:g}", key=option, valid=f"{lo:g} .. {hi:g}")
+    if not all(math.isfinite(x) and abs(x) <= 1000.0 for x in args.pedestal):
+        raise LiftplanError(f"--pedestal {args.pedestal}", key="--pedestal", valid="|x|, |y|, |z| <= 1000 m")
     if args.plot:
         _writable_file(args.plot)
     report = sea_report(args.hs, args.tp, args.gamma, args.heading, args.speed, tuple(args.pedestal),
@@ -302,6 +327,12 @@ COMMANDS = {
     "bench": (cmd_bench, "speed figures (medians of repeats, each beside its baseline)", "liftplan bench --json"),
     "check": (lambda args: _loads().run_check(args), "cylinder, pump and slew loads of a plan.json: exit 0 when every "
               "limit holds, 1 when one is exceeded", "liftplan check plan.json --json"),
+    "operability": (lambda args: _module("operability").run_cli(args), "plan the lift over a grid of sea states, "
+                    "wave directions and loads on Dask: the operational limit Hs (NetCDF)",
+                    "liftplan operability lift.toml --hs 0.5:4:0.5 --tp 4:14:2 --wave-direction 0:330:30 -o op.nc"),
+    "windows": (lambda args: _module("windows").run_cli(args), "weather windows of a hindcast against an "
+                "operability result: operable share per month, windows, waiting times",
+                "liftplan windows op.nc --hindcast examples/data/nora3_north_sea_2022q4.csv --best-heading"),
     "size": (lambda args: _loads().run_size(args), "choose ISO 3320 cylinder bores and rods and the pump flow for "
              "lift cases in sea states", "liftplan size --crane urdf/default_crane.toml --cases examples/size_cases.toml"),
 }
@@ -313,14 +344,20 @@ def _loads():
     return loads
 
 
+def _module(name: str):
+    import importlib
+
+    return importlib.import_module(f"liftplan.planner.{name}")
+
+
 class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
     """Examples in the epilog kept as written; every option's default stated in its help (options without
     a default say in their help what happens when they are not given)."""
 
     def _get_help_string(self, action):
         text = action.help or ""
-        if action.default not in (None, False, argparse.SUPPRESS) and "%(default)" not in text \
-                and action.option_strings:
+        if action.default is not None and action.default is not False and action.default != argparse.SUPPRESS \
+                and "%(default)" not in text and action.option_strings:
             text += " (default: %(default)s)"
         return text
 
@@ -328,17 +365,22 @@ class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
 def build_parser() -> argparse.ArgumentParser:
     from liftplan import __version__
 
-    parser = argparse.ArgumentParser(
-        prog="liftplan", description="Lift planning for a hydraulic crane on a vessel.",
-        epilog="exit status: 0 success, 1 infeasible lift or failed check, 2 bad input, 3 internal error, "
-               "130 / 143 interrupted")
+    parser = argparse.ArgumentParser(prog="liftplan", description="Lift planning for a hydraulic crane on a vessel.",
+                                     epilog=EXIT_STATUS_TEXT)
     parser.add_argument("--version", action="version", version=f"liftplan {__version__}")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines on stderr")
+    parser.add_argument("-v", "--verbose", action="store_true",
+                        help="on an internal error print the traceback; print warnings (one line each)")
+    # the same flag after the sub-command; SUPPRESS keeps it from resetting a -v given before it
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
+                        help="on an internal error print the traceback; print warnings (one line each)")
     sub = parser.add_subparsers(dest="command", required=True)
     parsers = {}
     for name, (fn, help_text, example) in COMMANDS.items():
-        p = sub.add_parser(name, help=help_text, description=help_text,
-                           epilog=textwrap.dedent(f"example:\n  {example}"),
+        p = sub.add_parser(name, help=help_text, description=help_text, parents=[common],
+                           epilog=textwrap.dedent(f"example:\n  {example}\n\n") + "\n".join(
+                               textwrap.wrap(EXIT_STATUS_TEXT, 100)),
                            formatter_class=_HelpFormatter)
         p.set_defaults(func=fn)
         parsers[name] = p
@@ -348,7 +390,7 @@ def build_parser() -> argparse.ArgumentParser:
     parsers["urdf"].add_argument("crane", help="crane parameter file (.toml)")
     parsers["urdf"].add_argument("-o", "--output", default=None, help="URDF to write; none: beside the .toml")
     parsers["bench"].add_argument("--json", action="store_true", help="one JSON object of flat keys area.figure")
-    parsers["bench"].add_argument("--area", action="append", help="only this area (repeatable)")
+    parsers["bench"].add_argument("--area", action="append", help="only this area (repeatable); none: every area")
     parsers["bench"].add_argument("--repeats", type=int, default=7, help="repeats per figure (their median is reported)")
     parsers["demo"].add_argument("--out", default="liftplan-demo", help="output folder")
     p = parsers["plan"]
@@ -363,13 +405,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--start-time", type=float, default=None,
                    help="where in the sea realisation the lift starts (s); none: the lift file's")
     p.add_argument("-o", "--output", default="plan.json", help="plan file to write")
-    p.add_argument("--report", default=None, help="also write a markdown report here")
+    p.add_argument("--report", default=None, help="also write a markdown report here; none: no report")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
     p = parsers["view"]
     p.add_argument("plan", help="plan.json (format: docs/formats.md)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--html", default=None, metavar="FILE",
-                   help="write a self-contained HTML file (opens with no server) instead of serving")
+                   help="write a self-contained HTML file (opens with no server); none: serve the scene live")
     g.add_argument("--open", action="store_true", help="open the live meshcat server in the default browser")
     p = parsers["compare"]
     p.add_argument("lift", nargs="?", default=None, help="lift description (TOML); none: the built-in lift")
@@ -386,33 +428,82 @@ def build_parser() -> argparse.ArgumentParser:
                    help="crane pedestal relative to the vessel's centre of gravity G (m; x fwd, y port, z up)"
                         + own)
     p.add_argument("--vessel", default=None, help="vessel: default (analytic barge), default-bem, or an RAO table; none: the built-in lift's")
-    p.add_argument("--plot", default=None, metavar="FILE", help="also draw the wave and response spectra (PNG)")
+    p.add_argument("--plot", default=None, metavar="FILE", help="also draw the wave and response spectra (PNG); none: no plot")
     p.add_argument("--json", action="store_true", help="machine-readable output (SI units)")
     # check: the logic is in planner/loads.py
     p = parsers["check"]
     p.add_argument("plan", help="plan.json (format: docs/formats.md)")
     p.add_argument("--crane", default=None, metavar="FILE",
-                   help="check against this crane file instead of the crane embedded in the plan")
+                   help="check against this crane file; none: the crane embedded in the plan")
     p.add_argument("--json", action="store_true", help="machine-readable report (SI units)")
-    p.add_argument("--daf", type=float, default=1.0, help="dynamic amplification factor on the payload (>= 1)")
-    p.add_argument("--load-factor", type=float, default=1.0, help="factor on every actuator load (>= 1)")
+    p.add_argument("--daf", type=float, default=1.0, help="dynamic amplification factor on the payload (1 .. 10)")
+    p.add_argument("--load-factor", type=float, default=1.0, help="factor on every actuator load (1 .. 10)")
     p.add_argument("--end-factor", type=float, default=None,
-                   help="rod buckling length / pin-to-pin length for every cylinder; none: the crane file's")
-    p.add_argument("--safety-factor", type=float, default=None, help="rod buckling safety factor; none: the crane file's (3.5 unless it says otherwise)")
+                   help="rod buckling length / pin-to-pin length for every cylinder (0.1 .. 10); none: the crane "
+                        "file's")
+    p.add_argument("--safety-factor", type=float, default=None,
+                   help="rod buckling safety factor (1 .. 100); none: the crane file's (3.5 unless it says otherwise)")
+    p.add_argument("--monte-carlo", type=int, default=None, metavar="N",
+                   help="replay the plan in N windows of other seeds of its sea state (1..10000): the fraction "
+                        "in which a limit is exceeded, against the plan's stated probability; none: the plan's own window only")
+    p.add_argument("--seed", type=int, default=0, help="--monte-carlo: seed of the windows' seeds and start times")
     # size: the logic is in planner/loads.py
     p = parsers["size"]
     p.add_argument("--crane", default=None, help="crane parameter file (.toml); none: the built-in crane")
     p.add_argument("--cases", required=True, help="lift cases and sea states (TOML, see examples/size_cases.toml)")
     p.add_argument("--json", action="store_true", help="machine-readable result (SI units) with the TOML snippet")
+    # operability and windows: the logic and the options are in planner/operability.py, planner/windows.py
+    _module("operability").add_arguments(parsers["operability"])
+    _module("windows").add_arguments(parsers["windows"])
     return parser
+
+
+EXIT_STATUS_TEXT = ("exit status: 0 success, 1 infeasible lift or failed check, 2 bad input (one line on stderr "
+                    "naming file, key and what is valid), 3 internal error (a bug: one line, the traceback in a "
+                    "log file or with -v), 130 / 143 interrupted (Ctrl-C / SIGTERM), 141 stdout closed early. --json output is strict JSON: a non-finite number (NaN, an unbounded "
+                    "capacity) is written null")
+
+
+def _internal_error(err: BaseException, verbose: bool) -> None:
+    """Status 3: one line saying so; the traceback on stderr with --verbose, else in a log file named there."""
+    import tempfile
+    import traceback
+
+    text = "".join(traceback.format_exception(err))
+    summary = (str(err).splitlines() or [""])[0][:200]
+    head = f"liftplan: internal error (a bug, not your input): {type(err).__name__}: {summary}"
+    if verbose:
+        print(text, end="", file=sys.stderr)
+        print(head, file=sys.stderr)
+        return
+    try:
+        fd, log = tempfile.mkstemp(prefix="liftplan-error-", suffix=".log")
+        with open(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        print(f"{head}; traceback in {log} (or rerun with --verbose)", file=sys.stderr)
+    except OSError:
+        print(f"{head}; rerun with --verbose for the traceback", file=sys.stderr)
 
 
 class _Terminated(KeyboardInterrupt):
     """SIGTERM, raised where Python runs next, so that the same clean-up as for Ctrl-C happens."""
 
 
-def _on_sigterm(signum, frame):
-    raise _Terminated()
+_received: list[int] = []      # signals received; a library that swallows the exception (IPOPT does) can't hide them
+
+
+def _on_signal(signum, frame):
+    _received.append(signum)
+    import signal
+
+    raise _Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+def _raise_if_interrupted() -> None:
+    """Raise the interrupt again when a signal arrived while a library held the exception (CasADi turns
+    Ctrl-C inside IPOPT into a failed solve): never report an interrupted run as an infeasible lift."""
+    if _received:
+        _on_signal(_received[-1], None)
 
 
 def _close_stdout_quietly() -> None:
@@ -427,30 +518,45 @@ def _close_stdout_quietly() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Exit statuses: 0 success, 1 infeasible lift or failed check, 2 bad input, 130 / 143 interrupted
-    (Ctrl-C / SIGTERM), 141 stdout closed early."""
+    """Run one sub-command; the exit status is EXIT_STATUS_TEXT's: 0 success, 1 infeasible lift or failed check,
+    2 bad input, 3 internal error, 130 / 143 interrupted (Ctrl-C / SIGTERM), 141 stdout closed early.
+    Warnings (numpy's among them) never reach the terminal unless --verbose, where each is one line."""
     import os
     import signal
+    import warnings
 
     args = build_parser().parse_args(argv)
-    signal.signal(signal.SIGINT, signal.default_int_handler)   # also where a shell started us ignoring it
+    verbose = bool(getattr(args, "verbose", False))
     if args.quiet:
         os.environ["LIFTPLAN_PROGRESS"] = "0"
-    previous = signal.signal(signal.SIGTERM, _on_sigterm) if hasattr(signal, "SIGTERM") else None
-    try:
-        return args.func(args)
-    except LiftplanError as err:
-        print(f"liftplan: error: {err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt as err:
-        print("liftplan: interrupted", file=sys.stderr)
-        return 143 if isinstance(err, _Terminated) else 130
-    except BrokenPipeError:
-        _close_stdout_quietly()
-        return 141
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+    _received.clear()
+    previous = {sig: signal.signal(sig, _on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            status = args.func(args)
+            _raise_if_interrupted()
+        except LiftplanError as err:
+            message = " ".join(str(err).split()).encode("utf-8", "backslashreplace").decode("utf-8")
+            print(f"liftplan: error: {message}", file=sys.stderr)   # one line, printable whatever a file held
+            status = 2
+        except KeyboardInterrupt as err:
+            print("liftplan: interrupted", file=sys.stderr)
+            status = 143 if isinstance(err, _Terminated) else 130
+        except BrokenPipeError:
+            _close_stdout_quietly()
+            status = 141
+        except Exception as err:  # noqa: BLE001: every other exception is our bug: status 3, never 1
+            _internal_error(err, verbose)
+            status = 3
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+    if verbose:
+        for w in caught:
+            print(f"liftplan: warning: {w.category.__name__}: {' '.join(str(w.message).split())} "
+                  f"({w.filename}:{w.lineno})", file=sys.stderr)
+    return status
 
 
 if __name__ == "__main__":

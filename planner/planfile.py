@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from liftplan.models.basemotion import BaseMotion
-from liftplan.models.crane import (Crane, crane_from_text, default_crane_path, joint_motion_axis, load_crane,
+from liftplan.models.crane import (Crane, crane_from_text, default_crane_path, is_prismatic, load_crane,
                                    write_atomic)
 from liftplan.models.errors import LiftplanError
 
@@ -76,7 +76,7 @@ def plan_document(crane: Crane, method: str, t, q, v, a, *, load_kg: float, sea_
     blocks = plan_blocks_from_report(report)
     if limits_active is not None:
         blocks["limits_active"] = list(limits_active)
-    joint_units = ["rad" if joint_motion_axis(crane.model, j + 1)[0] else "m" for j in range(crane.nq)]
+    joint_units = ["m" if is_prismatic(crane, j) else "rad" for j in range(crane.nq)]
     doc = {"format": PLAN_FORMAT, "method": method, "liftplan_version": _version(),
            **crane_reference(crane), "joint_names": list(crane.joint_names), "joint_units": joint_units,
            "interpolation": INTERPOLATION,
@@ -122,7 +122,7 @@ def _embedded(raw: dict, src: str) -> tuple[str, str, str]:
     if len(text) > MAX_CRANE_TEXT:
         raise LiftplanError(f"text of {len(text)} characters", file=src, key="crane_file.text",
                             valid=f"at most {MAX_CRANE_TEXT}")
-    if hashlib.sha256(text.encode("utf-8")).hexdigest() != digest:
+    if hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest() != digest:   # JSON may hold lone surrogates
         raise LiftplanError("the crane's text does not match its sha256 (edited by hand?)", file=src,
                             key="crane_file", valid="the text and hash liftplan wrote")
     return kind, digest, text
@@ -194,6 +194,16 @@ def report_markdown(doc: dict, report, title: str = "Lift plan") -> str:
         lines.append(f"- sea: Hs {sea['hs_m']:g} m, Tp {sea['tp_s']:g} s, gamma {sea['gamma']:g}, "
                      f"wave direction {sea['heading_deg']:g} deg, pedestal {sea['pedestal_m']} m from G, "
                      f"realisation seed {sea['seed']} from t = {sea['start_time_s']:g} s")
+        env = sea.get("envelope")
+        if env:
+            fmt = lambda v: ", ".join(f"{x:.4g}" for x in v)   # noqa: E731
+            lines.append(f"- planned against the sea's envelope: it holds over an exposure of "
+                         f"{sea['exposure_s']:.1f} s ({sea.get('exposure_from', 'lift file')}) with probability "
+                         f"{sea['probability']:g}; specific force +- [{fmt(env['specific_force_m_s2'])}] m/s^2, "
+                         f"angular acceleration +- [{fmt(env['angular_acceleration_rad_s2'])}] rad/s^2, "
+                         f"angular velocity +- [{fmt(env['angular_velocity_rad_s'])}] rad/s (base axes x, y, z)")
+        elif "planned_against" in sea:
+            lines.append(f"- planned against {sea['planned_against']}")
     else:
         lines.append("- sea: calm (fixed level base)")
     shares = limit_shares(doc["limits_active"])

@@ -3,7 +3,7 @@
 Scene (`build_scene`), in the earth frame O of `models.seakeeping` (origin in the still water plane at
 the mean position of G, x forward, y to port, z up), all of it played as one meshcat `Animation`:
 
-* the sea: the wave elevation of the plan's seeded realisation (`sea_state`: the same JONSWAP
+* the sea: the wave elevation of the plan's seeded record (`sea_state`: the same JONSWAP
   components as `planner.lift.sea_motion`, hence as the plan's `base_motion`) on a grid around the
   hull, zeta(x, y, t) = sum a cos(omega_e t - k (x cos mu + y sin mu) + eps) (Journee & Massie
   eq. 6.9 in the frame moving with the ship). Meshcat cannot stream vertices, so the surface is one
@@ -36,11 +36,15 @@ import html as html_lib
 import json
 import math
 import os
+import re
+import tempfile
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from liftplan.models.crane import is_prismatic
 from liftplan.models.errors import LiftplanError
 
 DEFAULT_FPS = 30
@@ -151,10 +155,9 @@ def vessel_poses(plan, times) -> np.ndarray:
 
 
 def _components(plan):
-    """The wave components of the plan's seeded realisation (the same call as `planner.lift.sea_motion`
-    makes through `base_motion_for_sea_state`), or None for a calm plan."""
-    from liftplan.models.seakeeping.response import wave_components
-    from liftplan.models.seakeeping.spectra import jonswap
+    """The wave components of the plan's seeded record (`models.seakeeping.record.wave_field`, the same
+    field whose window is the plan's `base_motion`), or None for a calm plan."""
+    from liftplan.models.seakeeping.record import record_period, wave_field
 
     sea = _sea_state(plan)
     if not sea:
@@ -164,12 +167,15 @@ def _components(plan):
         gamma, heading = float(sea.get("gamma", 3.3)), float(sea.get("heading_deg", 180.0))
         speed, seed = float(sea.get("speed_m_s", 0.0)), int(sea.get("seed", 0))
         start = float(sea.get("start_time_s", 0.0))
+        period = float(sea["record_period_s"]) if sea.get("record_period_s") is not None else record_period()
     except (KeyError, TypeError, ValueError) as err:
         raise LiftplanError(f"cannot read the sea state ({err})", file=plan.path, key="sea_state",
-                            valid="hs_m, tp_s, gamma, heading_deg, speed_m_s, seed, start_time_s") from None
-    duration = start + float(plan.t[-1]) + 10.0   # as planner.lift.sea_motion
-    comps = wave_components(jonswap(hs, tp, gamma), heading, duration, 0.05, seed, 300, speed)
-    return comps, start
+                            valid="hs_m, tp_s, gamma, heading_deg, speed_m_s, seed, start_time_s, record_period_s") \
+            from None
+    if not (math.isfinite(period) and 0 < period <= 6 * 3600.0 + 1.0):
+        raise LiftplanError(f"record_period_s = {period}", file=plan.path, key="sea_state.record_period_s",
+                            valid="0 < record_period_s <= 21600")
+    return wave_field(hs, tp, gamma, heading, speed, seed, record_period(period)).components, start
 
 
 def sea_surface(plan, key_times, grid=SEA_GRID, extent=None):
@@ -223,10 +229,7 @@ def cylinder_utilisation(plan, times) -> dict[str, np.ndarray]:
     """Utilisation (F,) of each cylinder at `times`: force / push capacity when pushing, -force / pull
     capacity when pulling, from plan.json's `cylinders` blocks (cylinders without one are absent)."""
     out = {}
-    blocks = plan.raw.get("cylinders") or {}
-    if not isinstance(blocks, dict):
-        raise LiftplanError("must be an object of cylinder blocks", file=plan.path, key="cylinders")
-    for name, c in blocks.items():
+    for name, c in _cylinder_blocks(plan).items():
         try:
             force = np.asarray(c["force_N"], dtype=float)
             push, pull = float(c["capacity_push_N"]), float(c["capacity_pull_N"])
@@ -240,6 +243,41 @@ def cylinder_utilisation(plan, times) -> dict[str, np.ndarray]:
         with np.errstate(divide="ignore", invalid="ignore"):
             out[name] = np.where(f >= 0, f / push, -f / pull)
     return out
+
+
+def buckling_allowance(plan) -> dict[str, np.ndarray]:
+    """Per cylinder, the push force (N) its rod may carry against buckling at its actual length along the
+    plan: `models.hydraulics.allowed_push` (F_K / safety factor) with the crane's own buckling options,
+    the allowance behind the `<cylinder>.buckling` limit of the plan's load check."""
+    from liftplan.models.hydraulics import CylinderSizes, allowed_push, buckling_options, lengths_and_transmissions
+
+    crane = plan.crane
+    lengths, _ = lengths_and_transmissions(crane, plan.q)
+    sizes, options = CylinderSizes.from_crane(crane), buckling_options(crane)
+    return {name: np.asarray(allowed_push(sizes.rod[k], lengths[:, k], options[name]), dtype=float)
+            for k, name in enumerate(sizes.names)}
+
+
+def cylinder_buckling_utilisation(plan, times) -> dict[str, np.ndarray]:
+    """Buckling utilisation (F,) of each cylinder at `times`: push force (plan.json `force_N`, pulling
+    counts 0) over `buckling_allowance`, the `<cylinder>.buckling` limit of `planner.loads`."""
+    blocks = _cylinder_blocks(plan)
+    if not blocks:
+        return {}
+    allowance = buckling_allowance(plan)
+    out = {}
+    for name, c in blocks.items():
+        force = np.asarray(c.get("force_N"), dtype=float)
+        if name in allowance and force.shape == plan.t.shape:
+            out[name] = np.interp(times, plan.t, np.maximum(force, 0.0) / allowance[name])
+    return out
+
+
+def _cylinder_blocks(plan) -> dict:
+    blocks = plan.raw.get("cylinders") or {}
+    if not isinstance(blocks, dict):
+        raise LiftplanError("must be an object of cylinder blocks", file=plan.path, key="cylinders")
+    return blocks
 
 
 # ----------------------------------------------------------------------------------------------
@@ -469,10 +507,49 @@ class SceneRecording:
         import umsgpack
 
         js = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text()
-        blobs = ",\n".join(f'"{base64.b64encode(umsgpack.packb(d)).decode("ascii")}"' for d in self.commands())
+        blobs = ",\n".join(f'"{base64.b64encode(umsgpack.packb(d)).decode("ascii")}"'
+                            for d in content_ids(self.commands()))
         meta = json.dumps(self.metadata).replace("</", "<\\/")
         title = html_lib.escape(str(self.metadata.get("title", "liftplan scene")))
         return _HTML.format(title=title, mainminjs=js, commands=blobs, metadata=meta)
+
+
+_UUID = re.compile(r"[0-9a-fA-F]{8}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{12}")
+
+
+def content_ids(commands: list[dict]) -> list[dict]:
+    """The commands with every uuid (meshcat makes time-based uuid1s for its objects, geometries and
+    materials) replaced by a uuid5 of the command's content with its uuids blanked and the id's rank in it:
+    the same scene gives the same bytes, and references between commands stay consistent."""
+    import hashlib
+
+    import umsgpack
+
+    mapping: dict[str, str] = {}
+
+    def walk(x, seen, replace):
+        if isinstance(x, str):
+            if _UUID.fullmatch(x):
+                if replace:
+                    return mapping[x]
+                if x not in seen:
+                    seen.append(x)
+                return "uuid"
+            return x
+        if isinstance(x, dict):
+            return {walk(k, seen, replace): walk(v, seen, replace) for k, v in x.items()}
+        if isinstance(x, (list, tuple)):
+            return [walk(v, seen, replace) for v in x]
+        return x
+
+    out = []
+    for data in commands:
+        seen: list[str] = []
+        digest = hashlib.sha256(umsgpack.packb(walk(data, seen, False))).hexdigest()
+        for rank, old in enumerate(seen):
+            mapping.setdefault(old, str(uuid.uuid5(uuid.NAMESPACE_URL, f"liftplan:{digest}:{rank}")))
+        out.append(walk(data, [], True))
+    return out
 
 
 _HTML = """<!DOCTYPE html>
@@ -499,9 +576,67 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 }})();
 </script>
 <script type="application/json" id="liftplan-scene">{metadata}</script>
+<div id="liftplan-overlay"><div id="liftplan-time"></div><table id="liftplan-utilisation"></table></div>
+<script>
+// the plan time and each cylinder's utilisation at the animation's current time (planner.visual.overlay_data)
+(function () {{
+  var o = JSON.parse(document.getElementById("liftplan-scene").textContent).overlay;
+  var box = document.getElementById("liftplan-overlay");
+  if (!o || !o.t_s.length) {{ box.style.display = "none"; return; }}
+  var names = Object.keys(o.cylinders), table = document.getElementById("liftplan-utilisation"), cells = {{}};
+  table.innerHTML = "<tr><th></th><th>force</th><th>buckling</th></tr>";
+  names.forEach(function (name) {{
+    var row = table.insertRow(), c = [row.insertCell(), row.insertCell(), row.insertCell()];
+    c[0].textContent = name;
+    cells[name] = c;
+  }});
+  function at(a, x) {{   // linear between frames, as the animation blends them
+    if (!a) return null;
+    var k = Math.min(Math.floor(x), a.length - 1), k1 = Math.min(k + 1, a.length - 1), s = x - k;
+    return a[k] === null || a[k1] === null ? null : a[k] + s * (a[k1] - a[k]);
+  }}
+  function colour(u) {{
+    var st = o.stops, v = Math.max(0, u), i = 1;
+    while (i < st.length - 1 && v > st[i][0]) i++;
+    var s = Math.min(1, (v - st[i - 1][0]) / (st[i][0] - st[i - 1][0]));
+    var rgb = st[i - 1][1].map(function (c0, j) {{ return Math.round(255 * (c0 + s * (st[i][1][j] - c0))); }});
+    return "rgb(" + rgb.join(",") + ")";
+  }}
+  function show(cell, u) {{
+    cell.textContent = u === null ? "-" : Math.round(100 * u) + " %";
+    cell.style.background = u === null ? "" : colour(u);
+  }}
+  function clipTime() {{
+    var actions = window.viewer && viewer.animator ? viewer.animator.actions : [], t = 0;
+    for (var i = 0; i < actions.length; i++) t = Math.max(t, actions[i].time);
+    return t;
+  }}
+  function update(clip) {{
+    var x = Math.max(0, Math.min(o.t_s.length - 1, (clip === undefined ? clipTime() : clip) * o.fps));
+    var t = at(o.t_s, x), segment = "", out = {{t_s: t, cylinders: {{}}}};
+    o.segments.forEach(function (s) {{ if (t >= s[1] - 1e-9 && t <= s[2] + 1e-9 && !segment) segment = s[0]; }});
+    document.getElementById("liftplan-time").textContent =
+      "t = " + t.toFixed(2) + " s of " + o.duration_s.toFixed(2) + " s" + (segment ? "  \\u00b7  " + segment : "");
+    names.forEach(function (name) {{
+      var f = at(o.cylinders[name].force, x), b = at(o.cylinders[name].buckling, x);
+      show(cells[name][1], f);
+      show(cells[name][2], b);
+      out.cylinders[name] = {{force: f, buckling: b}};
+    }});
+    out.segment = segment;
+    return out;
+  }}
+  window.liftplanOverlay = {{update: update}};
+  (function loop() {{ update(); requestAnimationFrame(loop); }})();
+}})();
+</script>
 <style>
 body {{ margin: 0; }}
 #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
+#liftplan-overlay {{ position: absolute; top: 10px; left: 10px; padding: 6px 9px; background: rgba(255,255,255,0.85);
+  font: 13px/1.35 monospace; color: #111; border-radius: 4px; pointer-events: none; }}
+#liftplan-overlay td, #liftplan-overlay th {{ padding: 1px 6px; text-align: right; }}
+#liftplan-overlay td:first-child {{ text-align: left; }}
 </style>
 </body>
 </html>
@@ -571,6 +706,9 @@ def build_scene(plan, vis=None, *, fps: int = DEFAULT_FPS, sea_grid=SEA_GRID,
     lengths = {c.name: np.linalg.norm(motion.cylinder_ends[:, i, 1] - motion.cylinder_ends[:, i, 0], axis=1)
                for i, c in enumerate(crane.cylinders)}
     util = cylinder_utilisation(plan, times)
+    buckling = cylinder_buckling_utilisation(plan, times)
+    # a barrel shows its cylinder's governing utilisation: force against capacity or push against buckling
+    governing = {name: np.fmax(u, buckling[name]) if name in buckling else u for name, u in util.items()}
 
     root = vis["liftplan"]
     # the orbit camera turns about the world origin: put the crane's mean position there
@@ -648,7 +786,7 @@ def build_scene(plan, vis=None, *, fps: int = DEFAULT_FPS, sea_grid=SEA_GRID,
                 fc["cylinders"][shape.name]["rod"].set_transform(_segment_pose(p1 - shape.rod_length * u, p1))
                 if shape.name in util:
                     fc["cylinders"][shape.name]["barrel"]["<object>"].set_property(
-                        "material.color", "color", list(utilisation_colour(util[shape.name][k])))
+                        "material.color", "color", list(utilisation_colour(governing[shape.name][k])))
             if motion.hook is not None:
                 fc["hook"].set_transform(motion.hook[k])
     if not calm:
@@ -678,8 +816,25 @@ def build_scene(plan, vis=None, *, fps: int = DEFAULT_FPS, sea_grid=SEA_GRID,
             "sea": None if calm else {k: _sea_state(plan).get(k) for k in ("hs_m", "tp_s", "heading_deg", "seed")},
             "hull": {"length_m": hull.length, "beam_m": hull.beam, "draft_m": hull.draft},
             "pedestal_m": pedestal.tolist(), "links": [p.name for p in parts],
-            "cylinders": {s.name: float(np.nanmax(util[s.name])) if s.name in util else None for s in shapes}}
+            "cylinders": {s.name: float(np.nanmax(util[s.name])) if s.name in util else None for s in shapes},
+            "overlay": overlay_data(plan, times, fps, util, buckling)}
     return vis
+
+
+def _rounded(x, digits: int = 4) -> list:
+    return [None if not math.isfinite(v) else round(float(v), digits) for v in np.asarray(x, dtype=float)]
+
+
+def overlay_data(plan, times, fps: int, util: dict, buckling: dict) -> dict:
+    """What plan.html's overlay shows as the animation runs (the page's script reads it, frame k at clip
+    time k / fps): the plan time of each frame (s), the segments, and per cylinder the force utilisation
+    (force over capacity in its direction) and the buckling utilisation at each frame, with the colour
+    stops of the barrels."""
+    return {"fps": fps, "t_s": _rounded(times), "duration_s": float(plan.t[-1] - plan.t[0]),
+            "segments": [[name, t0, t1] for name, t0, t1 in plan_segments(plan)],
+            "stops": [[u, list(c)] for u, c in UTILISATION_STOPS],
+            "cylinders": {name: {"force": _rounded(u), "buckling": _rounded(buckling[name]) if name in buckling
+                                 else None} for name, u in util.items()}}
 
 
 def export_html(plan, html_path, **options) -> Path:
@@ -703,18 +858,21 @@ def serve(plan_path, open_browser: bool = False, *, block: bool = True, **option
 
     import meshcat
 
+    from . import meshcat_server
+
     recorded = build_scene(plan_path, **options)
-    live = meshcat.Visualizer()
+    server, zmq_url, web_url = meshcat_server.start()       # on 127.0.0.1 only
+    live = meshcat.Visualizer(zmq_url=zmq_url)
     recorded.window.replay(live.window)
     if open_browser:
         live.open()
     if block:
-        print(f"meshcat: {live.url()}  (Ctrl-C to stop)", flush=True)
+        print(f"meshcat: {web_url}  (Ctrl-C to stop)", flush=True)
         try:
             while True:
                 time.sleep(1.0)
-        except KeyboardInterrupt:
-            pass
+        finally:                # Ctrl-C or SIGTERM: the server goes with us
+            meshcat_server.stop(server)
     return live
 
 
@@ -748,86 +906,199 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def _is_prismatic(crane, i: int) -> bool:
-    from liftplan.models.crane import is_prismatic
+KN = 1e-3      # N -> kN
+LPM = 6e4      # m^3/s -> l/min
+# one style per line of a panel: colour, dash pattern and marker all differ, and the markers of
+# neighbouring lines sit at different samples, so lines that coincide (the two telescopes retracting
+# together) stay distinguishable
+LINE_STYLES = (("-", "o"), ("--", "s"), ("-.", "^"), (":", "D"), ((0, (6, 2, 1, 2, 1, 2)), "v"), ((0, (2, 1)), "P"))
+LEGEND_OUTSIDE = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0, "fontsize": 8}
+LEGEND_CORNERS = ("upper right", "upper left", "lower right", "lower left")
 
-    return is_prismatic(crane, i)
+
+def _figure(rows: int, cols: int, height: float, width: float = 10.0, **subplots):
+    """A matplotlib Figure (not registered with pyplot, so none is left open) and its axes (rows, cols)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), layout="constrained")
+    return fig, fig.subplots(rows, cols, squeeze=False, **subplots)
 
 
-def _segments(ax, plan) -> None:
+def legend_overlaps_data(ax, legend=None) -> bool:
+    """Whether the legend's box, as laid out, meets any line drawn in the axes (display coordinates; a
+    segment between two samples counts, not only the samples)."""
+    legend = legend if legend is not None else ax.get_legend()
+    box = legend.get_window_extent()
+    return any(line.get_transform().transform_path(line.get_path()).intersects_bbox(box, filled=False)
+               for line in ax.get_lines())
+
+
+def _place_legend(ax):
+    """The legend in the first corner of the axes that no line crosses, else outside the axes on the right."""
+    for loc in LEGEND_CORNERS:
+        legend = ax.legend(loc=loc, fontsize=8)
+        ax.figure.draw_without_rendering()
+        if not legend_overlaps_data(ax, legend):
+            return legend
+    return _legend_outside(ax)
+
+
+def _legend_outside(ax):
+    legend = ax.legend(**LEGEND_OUTSIDE)
+    legend.set_gid("outside")
+    return legend
+
+
+def _settle_legends(fig):
+    """After the layout has settled (legends moved outside shrink the axes), move any legend inside the
+    axes that now meets a line outside; returns the figure."""
+    for _ in range(3):
+        fig.draw_without_rendering()
+        moved = False
+        for ax in fig.axes:
+            legend = ax.get_legend()
+            if legend is not None and legend.get_gid() != "outside" and legend_overlaps_data(ax, legend):
+                _legend_outside(ax)
+                moved = True
+        if not moved:
+            break
+    return fig
+
+
+def _line_style(i: int, n_samples: int, n_lines: int) -> dict:
+    ls, marker = LINE_STYLES[i % len(LINE_STYLES)]
+    step = max(2, n_samples // 10)
+    return {"color": f"C{i % 10}", "ls": ls, "lw": 1.5, "marker": marker, "ms": 5,
+            "markevery": (int(i * step / max(n_lines, 1)) % step, step)}
+
+
+def plan_segments(plan) -> list[tuple[str, float, float]]:
+    """(name, start, end) (s) of the plan's `segments` that carry a name and finite times, in time order."""
+    out = []
     for seg in plan.raw.get("segments") or []:
         try:
-            ax.axvline(float(seg["t_start_s"]), color="0.6", lw=0.8, ls=":")
-        except (KeyError, TypeError, ValueError):
+            name, t0 = str(seg["name"]), float(seg["t_start_s"])
+            t1 = float(seg.get("t_end_s", plan.t[-1]))
+        except (KeyError, TypeError, ValueError, AttributeError):
             continue
+        if math.isfinite(t0) and math.isfinite(t1):
+            out.append((name, t0, t1))
+    return sorted(out, key=lambda s: s[1])
 
 
-def plot_joints(plan, path) -> Path:
-    """Joint positions and speeds over time (deg, deg/s for turning joints; mm, mm/s for telescopes)."""
-    plt = _pyplot()
+def _segments(ax, plan, names: bool = False) -> None:
+    """Segment boundaries as dotted lines; with `names`, each segment's name on its starting boundary
+    (a tick of a secondary x axis along the top, so no name covers the data)."""
+    segs = plan_segments(plan)
+    for b in sorted({s[1] for s in segs} | {s[2] for s in segs}):
+        ax.axvline(b, color="0.45", lw=0.8, ls=":", gid="segment-boundary")
+    if names and segs:
+        top = ax.secondary_xaxis("top")
+        top.set_xticks([s[1] for s in segs], labels=[s[0] for s in segs])
+        top.tick_params(axis="x", labelsize=8, direction="in", length=6)
+        for label in top.get_xticklabels():
+            label.set_horizontalalignment("left")
+        top.set_gid("segment-names")
+
+
+def _x_label(ax, label: str) -> None:
+    """The x label on the bottom row only (the axes above share its x axis and hide their tick labels)."""
+    spec = ax.get_subplotspec()
+    if spec is None or spec.is_last_row():
+        ax.set_xlabel(label)
+    ax.grid(alpha=0.3)
+
+
+def _time_axis(ax) -> None:
+    _x_label(ax, "time (s)")
+
+
+def joints_figure(plan):
+    """Joint angles (deg) and telescope extensions (mm) in separate rows, positions left, speeds right."""
     crane = plan.crane
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
-    for i, name in enumerate(crane.joint_names):
-        scale, unit = (1e3, "mm") if _is_prismatic(crane, i) else (180 / math.pi, "deg")
-        a1.plot(plan.t, plan.q[:, i] * scale, label=f"{name} ({unit})")
-        a2.plot(plan.t, plan.v[:, i] * scale, label=f"{name} ({unit}/s)")
-    a1.set_ylabel("position (deg or mm)")
-    a2.set_ylabel("speed (deg/s or mm/s)")
-    a2.set_xlabel("time (s)")
-    for ax in (a1, a2):
-        _segments(ax, plan)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, ncol=2)
-    a1.set_title(f"joint motions: {plan.raw.get('method', 'plan')}, {plan.t[-1] - plan.t[0]:.2f} s")
-    fig.tight_layout()
-    return _save(fig, Path(path))
+    groups = [([i for i in range(crane.nq) if not is_prismatic(crane, i)], 180.0 / math.pi,
+               "joint angle (deg)", "angular speed (deg/s)"),
+              ([i for i in range(crane.nq) if is_prismatic(crane, i)], 1e3,
+               "extension (mm)", "extension speed (mm/s)")]
+    groups = [g for g in groups if g[0]]
+    fig, axes = _figure(len(groups), 2, 2.9 * len(groups) + 1.0, width=12.0, sharex=True)
+    for row, (idx, scale, q_label, v_label) in zip(axes, groups):
+        aq, av = row
+        for n, i in enumerate(idx):
+            style = _line_style(n, plan.t.size, len(idx))
+            aq.plot(plan.t, plan.q[:, i] * scale, label=crane.joint_names[i], **style)
+            av.plot(plan.t, plan.v[:, i] * scale, label=crane.joint_names[i], **style)
+        aq.set_ylabel(q_label)
+        av.set_ylabel(v_label)
+        _legend_outside(av)
+    for k, ax in enumerate(axes.ravel()):
+        _time_axis(ax)
+        _segments(ax, plan, names=k < 2)
+    fig.suptitle(f"joint motions: {plan.raw.get('method', 'plan')}, {plan.t[-1] - plan.t[0]:.2f} s")
+    return fig
 
 
-def plot_cylinder_forces(plan, path) -> Path:
-    """Each cylinder's rod force against its push (+) and pull (-) capacity (kN)."""
-    plt = _pyplot()
-    blocks = plan.raw.get("cylinders") or {}
+def cylinder_forces_figure(plan):
+    """Each cylinder's rod force (kN, + push, - pull) against its push and pull capacity and against the
+    buckling allowance at the rod's actual length (`buckling_allowance`)."""
+    blocks = _cylinder_blocks(plan)
+    allowance = buckling_allowance(plan)
     n = max(1, len(blocks))
-    fig, axes = plt.subplots(n, 1, figsize=(9, 2.2 * n + 0.8), sharex=True, squeeze=False)
-    for ax, (name, c) in zip(axes[:, 0], blocks.items()):
-        force = np.asarray(c["force_N"], dtype=float) / 1e3
-        ax.plot(plan.t, force, color="C0", label="rod force")
-        ax.axhline(c["capacity_push_N"] / 1e3, color="C3", ls="--", lw=1, label="push capacity")
-        ax.axhline(-c["capacity_pull_N"] / 1e3, color="C1", ls="--", lw=1, label="pull capacity")
-        ax.set_ylabel("kN")
-        ax.set_title(f"{name}: max utilisation {100 * float(c.get('utilisation_max', math.nan)):.0f} %", fontsize=9)
-        ax.grid(alpha=0.3)
-        _segments(ax, plan)
-    axes[0, 0].legend(fontsize=8, loc="upper right")
-    axes[-1, 0].set_xlabel("time (s)")
-    fig.tight_layout()
-    return _save(fig, Path(path))
+    fig, axes = _figure(n, 1, 2.3 * n + 1.0, sharex=True)
+    for k, (ax, (name, c)) in enumerate(zip(axes[:, 0], blocks.items())):
+        force = np.asarray(c["force_N"], dtype=float) * KN
+        push, pull = float(c["capacity_push_N"]) * KN, float(c["capacity_pull_N"]) * KN
+        ax.axhline(0.0, color="0.3", lw=0.6)
+        ax.plot(plan.t, force, color="C0", lw=1.8, label="rod force", gid="force")
+        ax.axhline(push, color="C3", ls="--", lw=1.2, label="push capacity (+)", gid="push")
+        ax.axhline(-pull, color="C1", ls="--", lw=1.2, label="pull capacity (-)", gid="pull")
+        if name in allowance:
+            ax.plot(plan.t, allowance[name] * KN, color="C4", ls="-.", lw=1.4,
+                    label="buckling limit at the rod's length (+)", gid="buckling")
+        # the buckling allowance of a short rod far exceeds the push capacity: keep the force readable
+        span = max(push, pull, float(np.nanmax(np.abs(force))) if force.size else 0.0)
+        ax.set_ylim(-1.15 * max(pull, float(np.nanmax(-force, initial=0.0))),
+                    1.15 * max(min(span, max(push, float(np.nanmax(force, initial=0.0)))), 0.05 * span))
+        ax.set_ylabel(f"{name}\nforce (kN), + push")
+        buckling = c.get("buckling_utilisation_max")
+        ax.set_title(f"{name}: max {100 * float(c.get('utilisation_max', math.nan)):.0f} % of capacity"
+                     + (f", {100 * float(buckling):.0f} % of buckling limit" if buckling is not None else ""),
+                     loc="left", fontsize=9)
+        _time_axis(ax)
+        _segments(ax, plan, names=k == 0)
+        _legend_outside(ax)
+    fig.suptitle("rod forces: + push (extends the rod), - pull")
+    return fig
 
 
-def plot_flows(plan, path) -> Path:
-    """Each cylinder's flow and their sum (the pump's) against the pump capacity (l/min)."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(9, 4.5))
-    for name, c in (plan.raw.get("cylinders") or {}).items():
+def flows_figure(plan):
+    """Each cylinder's flow and their sum (the pump's) against the pump capacity (l/min); the legend
+    outside the axes, so it never covers a plateau where the pump limit binds."""
+    fig, axes = _figure(1, 1, 4.8)
+    ax = axes[0, 0]
+    for i, (name, c) in enumerate(_cylinder_blocks(plan).items()):
         if "flow_m3s" in c:
-            ax.plot(plan.t, np.asarray(c["flow_m3s"], dtype=float) * 6e4, lw=1, label=name)
+            style = _line_style(i, plan.t.size, len(_cylinder_blocks(plan)))
+            style["lw"] = 1.0
+            ax.plot(plan.t, np.asarray(c["flow_m3s"], dtype=float) * LPM, label=name, **style)
     pump = plan.raw.get("pump") or {}
     if "flow_m3s" in pump:
-        ax.plot(plan.t, np.asarray(pump["flow_m3s"], dtype=float) * 6e4, color="k", lw=2, label="pump flow")
+        ax.plot(plan.t, np.asarray(pump["flow_m3s"], dtype=float) * LPM, color="k", lw=2.2, label="pump flow (sum)",
+                gid="pump-flow")
     if "capacity_m3s" in pump:
-        ax.axhline(pump["capacity_m3s"] * 6e4, color="C3", ls="--", label="pump capacity")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("flow (l/min)")
-    ax.set_title("hydraulic flows")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    _segments(ax, plan)
-    fig.tight_layout()
-    return _save(fig, Path(path))
+        ax.axhline(float(pump["capacity_m3s"]) * LPM, color="C3", ls="--", lw=1.2, label="pump capacity",
+                   gid="pump-capacity")
+    ax.set_ylabel("flow into the cylinder (l/min)")
+    ax.set_title("hydraulic flows (+ into the cylinder)")
+    _time_axis(ax)
+    _segments(ax, plan, names=True)
+    _place_legend(ax)
+    return _settle_legends(fig)
 
 
 def base_heave_roll_pitch(base, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Heave (m, the base origin's height), roll and pitch (rad, Z-Y-X Euler angles of the base axes)."""
+    """Height (m, the base origin's z in the earth frame O), roll and pitch (rad, Z-Y-X Euler angles of
+    the base axes)."""
     from scipy.spatial.transform import Rotation
 
     s = base.sample(np.clip(times, base.t[0], base.t[-1])) if len(base.t) > 1 else base.sample(times)
@@ -835,27 +1106,49 @@ def base_heave_roll_pitch(base, times) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return s.position[:, 2], zyx[:, 2], zyx[:, 1]
 
 
-def plot_base_motion(plan, path) -> Path:
-    """Heave, roll and pitch of the crane base over the plan's time."""
-    plt = _pyplot()
-    heave, roll, pitch = base_heave_roll_pitch(plan.base, plan.t)
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
-    a1.plot(plan.t, heave, color="C0")
-    a1.set_ylabel("heave of the base (m)")
-    a2.plot(plan.t, np.degrees(roll), label="roll")
-    a2.plot(plan.t, np.degrees(pitch), label="pitch")
-    a2.set_ylabel("deg")
-    a2.set_xlabel("time (s)")
-    a2.legend(fontsize=8)
+def base_motion_figure(plan):
+    """The vessel's heave (G's vertical motion) and the crane base's vertical motion, each about its mean
+    over the plan (m), and roll and pitch (deg)."""
+    height, roll, pitch = base_heave_roll_pitch(plan.base, plan.t)
+    heave_g = vessel_poses(plan, plan.t)[:, 2, 3]
+    fig, axes = _figure(2, 1, 5.8, sharex=True)
+    a1, a2 = axes[:, 0]
+    a1.plot(plan.t, heave_g - heave_g.mean(), color="C0", lw=1.6, label="heave of G")
+    a1.plot(plan.t, height - height.mean(), color="C2", ls="--", lw=1.4, label="crane base (pedestal)")
+    a1.set_ylabel("vertical motion about\nthe mean (m)")
+    a2.plot(plan.t, np.degrees(roll), color="C1", lw=1.4, label="roll")
+    a2.plot(plan.t, np.degrees(pitch), color="C4", ls="--", lw=1.4, label="pitch")
+    a2.set_ylabel("angle (deg)")
     sea = _sea_state(plan)
-    title = "crane base motion" + (f": Hs {sea['hs_m']:g} m, Tp {sea['tp_s']:g} s, mu {sea['heading_deg']:g} deg, "
-                                   f"seed {sea['seed']}" if sea else "")
-    a1.set_title(title)
-    for ax in (a1, a2):
-        ax.grid(alpha=0.3)
-        _segments(ax, plan)
-    fig.tight_layout()
-    return _save(fig, Path(path))
+    title = "vessel and crane base motion" + (
+        f": Hs {sea['hs_m']:g} m, Tp {sea['tp_s']:g} s, wave direction {sea['heading_deg']:g} deg, "
+        f"seed {sea['seed']}" if sea else "")
+    fig.suptitle(title)
+    for k, ax in enumerate((a1, a2)):
+        _time_axis(ax)
+        _segments(ax, plan, names=k == 0)
+        _place_legend(ax)
+    return _settle_legends(fig)
+
+
+def plot_joints(plan, path) -> Path:
+    """joints.png: `joints_figure`."""
+    return _save(joints_figure(plan), Path(path))
+
+
+def plot_cylinder_forces(plan, path) -> Path:
+    """cylinder_forces.png: `cylinder_forces_figure`."""
+    return _save(cylinder_forces_figure(plan), Path(path))
+
+
+def plot_flows(plan, path) -> Path:
+    """flows.png: `flows_figure`."""
+    return _save(flows_figure(plan), Path(path))
+
+
+def plot_base_motion(plan, path) -> Path:
+    """base_motion.png: `base_motion_figure`."""
+    return _save(base_motion_figure(plan), Path(path))
 
 
 PLOT_FILES = {"joints": "joints.png", "forces": "cylinder_forces.png", "flows": "flows.png",
@@ -878,50 +1171,57 @@ def write_plots(plan, out_dir) -> list[Path]:
     return written
 
 
-def write_sea_plot(path, hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 180.0,
-                   speed: float = 0.0, pedestal=(0.0, 0.0, 0.0), vessel=None) -> Path:
-    """`liftplan sea --plot FILE`: the wave spectrum, the RAOs and the response spectra
-    S_r = |H|^2 S_zeta (Journee & Massie eq. 6.80) of heave, roll, pitch and the pedestal's vertical
-    motion, over the wave frequency."""
+def sea_figure(hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 180.0, speed: float = 0.0,
+               pedestal=(0.0, 0.0, 0.0), vessel=None):
+    """The wave spectrum, the RAO amplitudes (translations in m/m and rotations in deg/m on separate axes)
+    and the response spectra S_r = |H|^2 S_zeta (Journee & Massie eq. 6.80) of heave, roll, pitch and the
+    pedestal's vertical motion, over the wave frequency."""
     from liftplan.models.seakeeping.report import resolve_vessel
     from liftplan.models.seakeeping.response import point_translation_rao
     from liftplan.models.seakeeping.spectra import jonswap
 
-    path = Path(path)
-    folder = path.resolve().parent
-    if not folder.is_dir() or not os.access(folder, os.W_OK):
-        raise LiftplanError("cannot write here: the folder does not exist or is not writable", file=str(path))
     spectrum = jonswap(hs, tp, gamma)
     v = resolve_vessel(vessel, speed, heading_deg, spectrum.omega[-1])
     omega = spectrum.omega
     H = v.rao.interpolate(omega, [heading_deg])[:, 0, :]
     zp = point_translation_rao(H, np.asarray(pedestal, dtype=float))[:, 2]
     S = spectrum.density
-    plt = _pyplot()
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
-    (a, b), (c, d) = axes
-    a.plot(omega, S, color="k")
-    a.set_ylabel("S_zeta (m^2 s/rad)")
-    a.set_title(f"JONSWAP Hs {hs:g} m, Tp {tp:g} s, gamma {gamma:g}")
-    b.plot(omega, np.abs(H[:, 2]), label="heave (m/m)")
-    b.plot(omega, np.abs(zp), label="pedestal z (m/m)")
-    b.plot(omega, np.degrees(np.abs(H[:, 3])), label="roll (deg/m)")
-    b.plot(omega, np.degrees(np.abs(H[:, 4])), label="pitch (deg/m)")
-    b.set_title(f"RAOs: {v.name}, mu {heading_deg:g} deg")
-    b.legend(fontsize=8)
-    c.plot(omega, np.abs(H[:, 2]) ** 2 * S, label="heave")
-    c.plot(omega, np.abs(zp) ** 2 * S, label=f"pedestal z at {list(map(float, pedestal))} m")
-    c.set_ylabel("S_r (m^2 s/rad)")
-    c.legend(fontsize=8)
-    d.plot(omega, np.degrees(np.abs(H[:, 3])) ** 2 * S, label="roll")
-    d.plot(omega, np.degrees(np.abs(H[:, 4])) ** 2 * S, label="pitch")
-    d.set_ylabel("S_r (deg^2 s/rad)")
-    d.legend(fontsize=8)
-    for ax in axes.ravel():
-        ax.grid(alpha=0.3)
-    for ax in (c, d):
-        ax.set_xlabel("wave frequency omega (rad/s)")
-    a.set_xlim(0.0, min(float(omega[-1]), 4.0 * 2.0 * math.pi / tp))   # the band that holds the energy
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11, 9), layout="constrained")
+    ax = fig.subplot_mosaic([["wave", "wave"], ["rao_m", "rao_deg"], ["sr_m", "sr_deg"]], sharex=True)
+    where = f"pedestal z at {list(map(float, pedestal))} m"
+    ax["wave"].plot(omega, S, color="k")
+    ax["wave"].set_ylabel("S_zeta (m^2 s/rad)")
+    ax["wave"].set_title(f"wave spectrum: JONSWAP Hs {hs:g} m, Tp {tp:g} s, gamma {gamma:g}", fontsize=10)
+    ax["rao_m"].plot(omega, np.abs(H[:, 2]), color="C0", label="heave")
+    ax["rao_m"].plot(omega, np.abs(zp), color="C2", ls="--", label=where)
+    ax["rao_m"].set_ylabel("|RAO| of translations (m/m)")
+    ax["rao_deg"].plot(omega, np.degrees(np.abs(H[:, 3])), color="C1", label="roll")
+    ax["rao_deg"].plot(omega, np.degrees(np.abs(H[:, 4])), color="C4", ls="--", label="pitch")
+    ax["rao_deg"].set_ylabel("|RAO| of rotations (deg/m)")
+    for key in ("rao_m", "rao_deg"):
+        ax[key].set_title(f"RAOs: {v.name}, wave direction {heading_deg:g} deg", fontsize=10)
+    ax["sr_m"].plot(omega, np.abs(H[:, 2]) ** 2 * S, color="C0", label="heave")
+    ax["sr_m"].plot(omega, np.abs(zp) ** 2 * S, color="C2", ls="--", label=where)
+    ax["sr_m"].set_ylabel("S_r of translations (m^2 s/rad)")
+    ax["sr_deg"].plot(omega, np.degrees(np.abs(H[:, 3])) ** 2 * S, color="C1", label="roll")
+    ax["sr_deg"].plot(omega, np.degrees(np.abs(H[:, 4])) ** 2 * S, color="C4", ls="--", label="pitch")
+    ax["sr_deg"].set_ylabel("S_r of rotations (deg^2 s/rad)")
+    ax["wave"].set_xlim(0.0, min(float(omega[-1]), 4.0 * 2.0 * math.pi / tp))   # the band that holds the energy
     fig.suptitle("response spectra S_r = |H|^2 S_zeta (Journee & Massie eq. 6.80)")
-    fig.tight_layout()
-    return _save(fig, path)
+    for key, a in ax.items():
+        _x_label(a, "wave frequency omega (rad/s)")
+        if key != "wave":
+            _place_legend(a)
+    return _settle_legends(fig)
+
+
+def write_sea_plot(path, hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 180.0,
+                   speed: float = 0.0, pedestal=(0.0, 0.0, 0.0), vessel=None) -> Path:
+    """`liftplan sea --plot FILE`: `sea_figure` as a PNG."""
+    path = Path(path)
+    folder = path.resolve().parent
+    if not folder.is_dir() or not os.access(folder, os.W_OK):
+        raise LiftplanError("cannot write here: the folder does not exist or is not writable", file=str(path))
+    return _save(sea_figure(hs, tp, gamma, heading_deg, speed, pedestal, vessel), path)
