@@ -863,7 +863,7 @@ def size_cylinders(crane: Crane, inputs: SizingInput, candidates=None) -> Sizing
         for sea in inputs.sea_states:
             tau = np.atleast_2d(inverse_dynamics(loaded, case.q, case.v, case.a, sea.base_motion(case.t)))
             tau = tau * inputs.load_factor
-            reserve = envelope_torque_reserve(loaded, case.q, _sea_envelope(sea)) * inputs.load_factor
+            reserve = envelope_torque_reserve(loaded, case.q, _sea_envelope(sea), v=case.v) * inputs.load_factor
             # rod force F = tau_j / J_l (models.limits force rows); the envelope both ways, as toppra takes it
             F = tau[:, idx] / J
             R = reserve[:, idx] / np.abs(J)

@@ -117,10 +117,12 @@ class BaseEnvelope:
 CALM = BaseEnvelope()
 
 
-def envelope_torque_reserve(crane: Crane, q, envelope: BaseEnvelope, data=None) -> np.ndarray:
-    """sum_k |dtau/d(g_eff, alpha)_k| h_k at rest at q (n,) or (N, n): the joint torque the sea's envelope may
-    add in its worst direction (Pinocchio RNEA; tau is affine in the base's acceleration). A force row
-    gain * tau_j takes |gain| times this of its capacity, as `ActuatorForceConstraint` does."""
+def envelope_torque_reserve(crane: Crane, q, envelope: BaseEnvelope, data=None, v=None) -> np.ndarray:
+    """sum_k |dtau/d(g_eff, alpha)_k| h_k at q (n,) or (N, n): the joint torque the sea's envelope may add in
+    its worst direction (Pinocchio RNEA; tau is affine in the base's acceleration); with joint velocities v
+    (N, n), also the base's angular velocity's share, sum_i |Q_ii| h_i^2 + sum_i<j |P_ij| h_i h_j +
+    sum_i |C_i(q, v)| h_i (`_RotationTerms`, as `angular_velocity_reserve` takes it along a path with s' = 1).
+    A force row gain * tau_j takes |gain| times this of its capacity, as `ActuatorForceConstraint` does."""
     from liftplan.models.basemotion import BaseState
     from liftplan.models.dynamics import inverse_dynamics
 
@@ -136,6 +138,13 @@ def envelope_torque_reserve(crane: Crane, q, envelope: BaseEnvelope, data=None) 
             unit[k] = -1.0 if k < 3 else 1.0   # base_acceleration: g_eff = g - a, so a = -e_k
             state = BaseState(rotation=np.eye(3), acceleration=unit)
             reserve += np.abs(inverse_dynamics(crane, q, z, z, state, data) - level) * h
+    w = np.asarray(envelope.angular_velocity_halfwidth, dtype=float)
+    if v is not None and np.any(w > 0):
+        Q, V = np.atleast_2d(q), np.atleast_2d(np.asarray(v, float))
+        out = rotation_terms(crane, data)(Q, V)
+        weights = [w[0] ** 2, w[1] ** 2, w[2] ** 2, w[0] * w[1], w[0] * w[2], w[1] * w[2], w[0], w[1], w[2]]
+        extra = sum(np.abs(T) * h for T, h in zip(out, weights))
+        reserve = reserve + (extra[0] if np.ndim(q) == 1 else extra)
     return reserve
 
 
