@@ -367,9 +367,10 @@ def loads_from_torques(crane: Crane, q, v, tau, *, sizes: CylinderSizes | None =
         raise LiftplanError(f"cylinders {', '.join(c.name for c in crane.cylinders)} have no hydraulic data "
                             f"(a bare URDF)", file=crane.source, valid="a crane parameter file (.toml)")
     sizes, load_factor = limits.sizes, limits.load_factor
-    U = limits.evaluate(Q, V, T)
+    parts: dict = {}
+    U = limits.evaluate(Q, V, T, parts)
     col = {name: k for k, name in enumerate(limits.names())}
-    L, J = limits.kinematics(Q)
+    L, J = parts["lengths"], parts["transmissions"]
     idx = limits.joints
     singular = np.abs(J) < SINGULAR_TRANSMISSION
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -382,7 +383,7 @@ def loads_from_torques(crane: Crane, q, v, tau, *, sizes: CylinderSizes | None =
     # the loaded chamber's pressure: F / (eta A1) = (F / push capacity) p, likewise pulling
     pressure = util * sizes.pressure
     speed = J * V[:, idx]
-    flows = limits.flows(Q, V, transmissions=J)
+    flows = parts["flows"]
     m = len(sizes.names)
     flow = np.stack(flows[:m], axis=1) if m else np.zeros((Q.shape[0], 0))
     stroke_pos = (L - sizes.retracted) / sizes.stroke

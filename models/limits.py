@@ -155,7 +155,9 @@ class Limits:
         self.load_factor = float(load_factor)
         names = [c.name for c in crane.cylinders] if sizes is None else list(sizes.names)
         self.cylinder_names = tuple(names)
-        self.geometry = _geometry(crane) if crane.cylinders else ()
+        own = getattr(crane._local, "data", None)      # reuse the geometry of this thread's own limits, if built
+        own = own._limits if own is not None else None
+        self.geometry = own.geometry if own is not None else (_geometry(crane) if crane.cylinders else ())
         self.joints = np.array([c.joint_index for c in crane.cylinders], int)
         self.pump_flow = float(pump_flow)
         self.buckling = tuple(buckling[n] for n in names) if sizes is not None else ()
@@ -278,7 +280,7 @@ class Limits:
         out += [f"{name}.position" for name in self.crane.joint_names]
         return out
 
-    def utilisation(self, q, v, tau, xp=NUMERIC):
+    def utilisation(self, q, v, tau, xp=NUMERIC, parts: dict | None = None):
         """Every limit's utilisation (<= 1 holds) in the order of `names()`: (N, k) numeric, or a CasADi
         vector. Force and torque: the larger of the two directions; stroke and position: |2 x - 1| over the
         range, x the position in it (0..1)."""
@@ -315,18 +317,22 @@ class Limits:
                 cols.append(0 * xp.column(q, j))
         if xp.symbolic:
             return xp.stack(cols)
-        Q = np.asarray(q, float)
-        out = np.stack([np.broadcast_to(np.asarray(c, float), Q.shape[:-1]) for c in cols], axis=-1)
+        out = np.empty(np.shape(q)[:-1] + (len(cols),))
+        for k, c in enumerate(cols):      # one array filled in place: no stack of 24 columns
+            out[..., k] = c
+        if parts is not None:
+            parts.update(lengths=L, transmissions=J, flows=flows)
         return out
 
-    def evaluate(self, q, v, tau) -> np.ndarray:
-        """Numeric utilisation of every limit (N, k) (or (k,)), inf where a cylinder has no leverage."""
+    def evaluate(self, q, v, tau, parts: dict | None = None) -> np.ndarray:
+        """Numeric utilisation of every limit (N, k) (or (k,)), inf where a cylinder has no leverage. parts: a
+        dict to receive the lengths, transmissions and actuator flows computed on the way."""
         Q, V, T = (np.asarray(x, float) for x in (q, v, tau))
+        parts = {} if parts is None else parts
         with np.errstate(invalid="ignore"):
-            U = self.utilisation(Q, V, T)
+            U = self.utilisation(Q, V, T, parts=parts)
         if self.sizes is not None and self.geometry:
-            J = self.kinematics(Q)[1]
-            singular = np.abs(J) < SINGULAR_TRANSMISSION
+            singular = np.abs(parts["transmissions"]) < SINGULAR_TRANSMISSION
             if singular.any():
                 names = self.names()
                 for i, name in enumerate(self.cylinder_names):

@@ -231,6 +231,7 @@ def check_trajectory(crane: Crane, t, q, v, a, base=None, *, load_kg: float | No
     cylinder has no leverage raises `SingularTransmission` naming it.
     """
     t, Q, V, A = _validate_trajectory(crane, t, q, v, a, source)
+    own_limits = sizes is None and buckling is None and pressure is None and pump_flow is None and load_factor == 1.0
     buckling = buckling_options(crane, buckling)
     for key, x in (("daf", daf), ("load_factor", load_factor)):
         if not (math.isfinite(x) and x >= 1.0):
@@ -239,9 +240,13 @@ def check_trajectory(crane: Crane, t, q, v, a, base=None, *, load_kg: float | No
         raise LiftplanError(f"pump flow {pump_flow}", key="pump_flow_lpm", valid="> 0")
     mass = crane.load_mass if load_kg is None else load_kg
     loaded = crane.with_load(mass * daf) if (mass * daf != crane.load_mass) else crane
-    sizes = sizes or CylinderSizes.from_crane(crane, pressure=pressure)
-    lim = Limits.of(crane, sizes=sizes, buckling=buckling, pressure=pressure, pump_flow=pump_flow,
-                    load_factor=load_factor)
+    if own_limits and crane.system is not None:    # the crane's own limits, built once into its work buffer
+        lim = crane.default_data().limits
+        sizes = lim.sizes
+    else:
+        sizes = sizes or CylinderSizes.from_crane(crane, pressure=pressure)
+        lim = Limits.of(crane, sizes=sizes, buckling=buckling, pressure=pressure, pump_flow=pump_flow,
+                        load_factor=load_factor)
     tau = np.atleast_2d(inverse_dynamics(loaded, Q, V, A, _base_for(base, t)))
     ld = loads_from_torques(crane, Q, V, tau, limits=lim)
     if ld.singular.any():
