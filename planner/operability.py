@@ -592,14 +592,16 @@ def add_arguments(p) -> None:
     p.add_argument("--load-kg", default=None, help="payloads (kg); none: the lift file's")
     p.add_argument("--method", default="toppra", choices=["toppra", "ocp"], help="planner of every cell")
     p.add_argument("--monte-carlo", type=int, default=0, metavar="N",
-                   help="also check each plan against N further sea realisations: the exceeded fraction")
+                   help="also check each plan against N further sea realisations: the exceeded fraction "
+                        "(default: %(default)s)")
     p.add_argument("--workers", type=int, default=2,
                    help="worker processes of the local Dask cluster (0: serial in this process)")
-    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="an existing Dask scheduler")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                   help="an existing Dask scheduler; none: a LocalCluster of --workers processes on 127.0.0.1")
     p.add_argument("-o", "--output", default="operability.nc", help="NetCDF result; finished cells are kept "
                    "beside it in <output>.cells.jsonl")
     p.add_argument("--plots", default=None, metavar="FOLDER",
-                   help="also draw operability.png and polar.png in this folder")
+                   help="also draw operability.png and polar.png in this folder; none: no pictures")
     p.add_argument("--json", action="store_true", help="summary: the operational limit Hs per (Tp, direction, load)")
 
 

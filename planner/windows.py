@@ -383,15 +383,16 @@ def scatter_operability(hs, tp, occ, tp_grid, mu_grid, table, *, best_heading: b
 def add_arguments(p) -> None:
     p.add_argument("operability", help="an operability result (NetCDF of `liftplan operability`)")
     p.add_argument("--hindcast", default=None, help="time series CSV: time, hs_m, tp_s, dir_deg (coming from, "
-                   "nautical)")
-    p.add_argument("--scatter", default=None, help="scatter diagram CSV (Hs x Tp occurrences): long-term operability")
+                   "nautical); none: only --scatter")
+    p.add_argument("--scatter", default=None, help="scatter diagram CSV (Hs x Tp occurrences): long-term operability; "
+                   "none: only --hindcast")
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--vessel-heading-deg", type=float, default=None, help="the vessel's heading (nautical deg)")
+    g.add_argument("--vessel-heading-deg", type=float, default=None, help="the vessel's heading (nautical deg); none: --best-heading")
     g.add_argument("--best-heading", action="store_true", help="the best heading the vessel can take at each step")
     p.add_argument("--duration-h", type=float, default=6.0, help="the lift's window length D (h)")
     p.add_argument("--alpha", type=float, default=1.0, help="forecast-uncertainty factor: OP_WF = alpha OP_LIM")
-    p.add_argument("--load-kg", type=float, default=None, help="the load (needed when the result has several)")
-    p.add_argument("--plot", default=None, metavar="FILE", help="the hindcast with its windows shaded (PNG)")
+    p.add_argument("--load-kg", type=float, default=None, help="the load (kg); none: the result's only load")
+    p.add_argument("--plot", default=None, metavar="FILE", help="the hindcast with its windows shaded (PNG); none: no picture")
     p.add_argument("--json", action="store_true", help="machine-readable result")
 
 
