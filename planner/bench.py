@@ -62,6 +62,28 @@ def bench_dynamics(repeats: int = 7) -> dict:
     return out
 
 
+def bench_limits(repeats: int = 7) -> dict:
+    """Every limit of `models.limits` (forces, buckling, strokes, pump and valve flows, the slew's torque,
+    joint speeds and positions) at 10 000 states on the numeric path, beside the numeric inverse dynamics
+    of 1000 states (`dynamics.pinocchio_loop1000_ms`'s work) scaled to the same count."""
+    from liftplan.models.crane import load_crane
+    from liftplan.models.dynamics import inverse_dynamics
+
+    crane = load_crane()
+    count, n = 10_000, crane.nq
+    rng = np.random.default_rng(3)
+    Q = rng.uniform(crane.lower, crane.upper, (count, n))
+    V, A = rng.normal(scale=0.2, size=(count, n)), rng.normal(scale=0.5, size=(count, n))
+    limits = crane.make_data().limits
+    tau = inverse_dynamics(crane, Q, V, A)
+    out = {"limits.eval_10k_us": 1e6 * median_time(lambda: limits.evaluate(Q, V, tau), repeats),
+           "limits.pinocchio_loop10k_us": 10 * 1e6 * median_time(
+               lambda: [inverse_dynamics(crane, Q[i], V[i], A[i]) for i in range(1000)], repeats),
+           "limits.count": len(limits.names())}
+    out["limits.eval_over_dynamics"] = out["limits.eval_10k_us"] / out["limits.pinocchio_loop10k_us"]
+    return out
+
+
 def bench_timing(repeats: int = 7) -> dict:
     """The default lift (the paper's synchronous lift, two segments of 200 gridpoints each, calm sea) with
     every cylinder, buckling, drive, pump and speed limit, beside plain toppra with joint velocity/acceleration boxes on the same
@@ -285,8 +307,32 @@ def bench_io(repeats: int = 7) -> dict:
     return out
 
 
-AREAS: dict[str, Callable[[int], dict]] = {"dynamics": bench_dynamics, "timing": bench_timing, "online": bench_online,
-                                           "loads": bench_loads, "sea": bench_sea, "ocp": bench_ocp, "io": bench_io,
+
+def bench_check(repeats: int = 7) -> dict:
+    """`liftplan check --monte-carlo 100` of the default plan (100 windows of other seeds' records, each
+    checked with the exact dynamics), beside 100 plain checks of the same plan in its own stored window."""
+    import tempfile
+    from pathlib import Path
+
+    from liftplan.planner.lift import plan_lift_toppra, read_lift
+    from liftplan.planner.loads import check_plan, read_plan
+    from liftplan.planner.montecarlo import monte_carlo
+    from liftplan.planner.planfile import write_plan
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = write_plan(Path(folder) / "plan.json", plan_lift_toppra(read_lift()).doc)
+        plan = read_plan(path)
+        reps = max(1, min(repeats, 3))
+        # seeds move with each repeat so every run builds its records afresh, as a user's run does
+        counter = iter(range(10 ** 6))
+        mc = median_time(lambda: monte_carlo(plan, 100, seed=next(counter)), reps)
+        plain = median_time(lambda: [check_plan(plan) for _ in range(100)], reps)
+    return {"check.monte_carlo_100_s": mc, "check.plain_100_s": plain, "check.monte_carlo_over_plain": mc / plain}
+
+
+AREAS: dict[str, Callable[[int], dict]] = {"dynamics": bench_dynamics, "limits": bench_limits, "timing": bench_timing,
+                                           "online": bench_online, "loads": bench_loads, "sea": bench_sea,
+                                           "ocp": bench_ocp, "check": bench_check, "io": bench_io,
                                            "operability": bench_operability}
 
 
@@ -303,5 +349,5 @@ def run(areas: list[str] | None = None, repeats: int = 7) -> dict:
     chosen = [name for name in AREAS if not areas or name in areas]
     for k, name in enumerate(chosen):
         with step(f"bench {k + 1}/{len(chosen)}: {name}", delay=0.0):
-            out.update(fn(repeats))
+            out.update(AREAS[name](repeats))
     return out

@@ -160,7 +160,6 @@ def _plan_and_write(lift, method: str, out_plan, out_report=None, objective: str
         raise LiftplanError(f"unknown planning method '{method}'", key="--method", valid="toppra, ocp")
     _raise_if_interrupted()
     if not planned.feasible:
-        print(f"infeasible lift: {planned.message}")
         return 1, planned
     write_plan(out_plan, planned.doc)
     if out_report is not None:
@@ -186,7 +185,16 @@ def cmd_plan(args) -> int:
     if args.duration is not None and not (math.isfinite(args.duration) and 0 < args.duration <= MAX_DURATION_S):
         raise LiftplanError(f"--duration {args.duration:g}", key="--duration", valid=f"0 < s <= {MAX_DURATION_S:g}")
     status, planned = _plan_and_write(lift, args.method, args.output, args.report, args.objective, args.duration)
-    if planned.feasible:
+    if not planned.feasible:
+        # every exceeded limit (planner.infeasibility): JSON on stdout with --json, else text on stderr
+        report = getattr(planned.result, "infeasibility", None)
+        if args.json:
+            _print_json(report.to_dict() if report is not None else
+                        {"feasible": False, "method": args.method, "summary": planned.result.message, "exceeded": []})
+        else:
+            print(report.text() if report is not None else f"infeasible lift: {planned.result.message}",
+                  file=sys.stderr)
+    else:
         if args.json:
             _print_json({"plan": str(args.output), "duration_s": planned.doc["duration_s"], "ok": planned.ok,
                          "limits_active_share": limit_shares(planned.doc["limits_active"]),
@@ -435,6 +443,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "file's")
     p.add_argument("--safety-factor", type=float, default=None,
                    help="rod buckling safety factor (1 .. 100); none: the crane file's (3.5 unless it says otherwise)")
+    p.add_argument("--monte-carlo", type=int, default=None, metavar="N",
+                   help="replay the plan in N windows of other seeds of its sea state (1..10000): the fraction "
+                        "in which a limit is exceeded, against the plan's stated probability")
+    p.add_argument("--seed", type=int, default=0, help="--monte-carlo: seed of the windows' seeds and start times")
     # size: the logic is in planner/loads.py
     p = parsers["size"]
     p.add_argument("--crane", default=None, help="crane parameter file (.toml); none: the built-in crane")

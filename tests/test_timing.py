@@ -12,29 +12,42 @@ from toppra.constraint import JointAccelerationConstraint, JointVelocityConstrai
 from liftplan.models.dynamics import inverse_dynamics
 from liftplan.models.errors import LiftplanError
 from liftplan.planner.path import synchronous_lift, waypoint_path
-from liftplan.planner.timing import ActuatorForceConstraint, BaseEnvelope, PumpFlowConstraint, plan_time_optimal
+from liftplan.planner.timing import (PLANNING_SHARE, ActuatorForceConstraint, BaseEnvelope, PumpFlowConstraint,
+                                     plan_time_optimal)
 
 D = math.radians
 PICKUP = np.array([0.0, 0.0, D(45), 1.8, 1.8])
 TRANSPORT = np.array([0.0, D(40), D(80), 0.0, 0.0])
 
 
-def replay_usage(crane, t, q, v, a, base=None):
-    """Independent check: Pinocchio RNEA, frame-Jacobian transmissions, areas by hand. Largest usage of
-    each cylinder's capacity, of the pump, of each joint's speed."""
+def replay_usage(crane, t, q, v, a, base=None, valve_flow=None):
+    """Independent check: Pinocchio RNEA, frame-Jacobian transmissions, areas by hand, Euler and Tetmajer
+    written out. Largest usage of each cylinder's capacity and buckling allowance, of each valve (flows in
+    m^3/s by name), of the pump (with the slew drive's oil), of the slew torque, of each joint's speed."""
     tau = inverse_dynamics(crane, q, v, a, base)
     data = crane.make_data()
     usage, flow = {}, np.zeros(len(t))
     for cyl in crane.cylinders:
         J = np.array([cyl.transmission(crane, data, qi) for qi in q])
+        L = np.array([cyl.length(crane, data, qi) for qi in q])
         force = tau[:, cyl.joint_index] / J[:, cyl.joint_index]
         usage[cyl.name] = float(np.max(np.where(force >= 0, force / cyl.push_capacity, -force / cyl.pull_capacity)))
+        # buckling, pinned at both eyes: min(Euler, Tetmajer (335 - 0.62 min(lambda, 89)) MPa) / 3.5
+        lam = 4 * L / cyl.rod
+        euler = math.pi ** 2 * 2.1e11 * math.pi * cyl.rod ** 4 / 64 / L ** 2
+        tetmajer = (335e6 - 0.62e6 * np.minimum(lam, 89.0)) * math.pi * cyl.rod ** 2 / 4
+        usage[f"{cyl.name} buckling"] = float(np.max(np.maximum(force, 0) / (np.minimum(euler, tetmajer) / 3.5)))
         speed = np.einsum("nj,nj->n", J, v)
         a1 = math.pi * cyl.bore ** 2 / 4
         a2 = math.pi * (cyl.bore ** 2 - cyl.rod ** 2) / 4
-        flow += np.where(speed >= 0, a1 * speed, -a2 * speed)
+        own = np.where(speed >= 0, a1 * speed, -a2 * speed)
+        flow += own
+        if valve_flow and cyl.name in valve_flow:
+            usage[f"{cyl.name} valve"] = float(np.max(own) / valve_flow[cyl.name])
+    # the slew: two racks of bore 100 mm on a 73 mm pinion, 1.146681e-3 m^3/rad, 25.055 kN m (crane file)
+    flow += 1.146681e-3 * np.abs(v[:, 0])
     usage["pump"] = float(np.max(flow) / crane.system.pump_flow)
-    usage["slew"] = float(np.max(np.abs(tau[:, 0])) / crane.system.slew_torque)
+    usage["slew"] = float(np.max(np.abs(tau[:, 0])) / 25.055e3)
     usage["speed"] = float(np.max(np.abs(v) / crane.velocity_limit))
     return usage
 
@@ -68,6 +81,30 @@ def test_calm_replay_at_ten_times_finer_resolution(crane, calm_plan):
     assert usage["pump"] > 0.999
 
 
+def test_valve_limited_replay_at_ten_times_finer_resolution(crane):
+    """Valve sections of 40 l/min on the telescopes: the plan holds them (and every other limit) between its
+    gridpoints, and the valves bind where the telescopes retract."""
+    import dataclasses
+
+    from liftplan.models.hydraulics import CylinderSizes
+    from liftplan.models.limits import Limits
+    from liftplan.planner.timing import JointSpeedConstraint
+
+    own = CylinderSizes.from_crane(crane)
+    valve = {"telescope_middle": 40e-3 / 60, "telescope_inner": 40e-3 / 60}
+    sizes = dataclasses.replace(own, valve_flow=np.array([valve.get(n, np.inf) for n in own.names]))
+    limits = Limits.of(crane, sizes=sizes)
+    constraints = [JointSpeedConstraint(crane), ActuatorForceConstraint(crane, limits=limits),
+                   PumpFlowConstraint(crane, limits=limits)]
+    plan = plan_time_optimal(crane, synchronous_lift(crane, PICKUP, TRANSPORT), constraints, 200)
+    assert plan.feasible
+    t = np.linspace(0, plan.duration, 10 * len(plan.t))
+    usage = replay_usage(crane, t, *plan.sample(t), valve_flow=valve)
+    assert max(usage.values()) <= 1.001, usage
+    assert max(usage["telescope_middle valve"], usage["telescope_inner valve"]) > 0.999
+    assert any(name and name.endswith(".valve") for name in plan.limits_active)
+
+
 def test_flow_limited_retraction_equals_stroke_volumes_over_pump_flow(crane):
     """The empty gripper's sections retract 1.8 m each at once: time = annulus volumes / pump flow (the
     short starts and stops at the force and buckling limits add well under 1 %)."""
@@ -82,28 +119,83 @@ def test_flow_limited_retraction_equals_stroke_volumes_over_pump_flow(crane):
     assert abs(plan.duration / by_hand - 1) < 0.01, (plan.duration, by_hand)
 
 
-def test_sea_envelope_plan_holds_under_the_realised_sea(crane):
-    from liftplan.models.seakeeping.report import base_motion_for_sea_state, design_envelope
+def test_angular_velocity_reserve_bounds_the_exact_torques(crane):
+    """The base turning at any w in its box, the path at the largest s' its speed and pump limits allow:
+    the change of every rod force (Pinocchio RNEA with the base velocity (0, w), minus without) stays within
+    `angular_velocity_reserve`, and at the box's corners reaches it (the bound is tight)."""
+    import itertools
 
-    sea = dict(hs=2.5, tp=8.0, gamma=3.3, heading_deg=150.0, pedestal=(20.0, 5.0, 5.0))
-    envelope = BaseEnvelope.from_design(design_envelope(**sea))
-    path = synchronous_lift(crane, PICKUP, TRANSPORT)
-    plan = plan_time_optimal(crane, path, gridpoints=200, envelope=envelope)
-    calm = plan_time_optimal(crane, path, gridpoints=200)
-    assert plan.feasible and plan.duration >= calm.duration
-    for seed in (1, 2, 3):
-        motion = base_motion_for_sea_state(**sea, duration=plan.duration + 40.0, dt=0.05, seed=seed)
-        t = np.linspace(0, plan.duration, 10 * len(plan.t))
-        base = motion.sample(t + 30.0)
-        usage = replay_usage(crane, t, *plan.sample(t), base=base)
-        assert max(usage.values()) <= 1.001, (seed, usage)
+    from liftplan.models.basemotion import BaseState
+    from liftplan.models.hydraulics import lengths_and_transmissions
+    from liftplan.planner.timing import angular_velocity_reserve, path_speed_bound
+
+    envelope = BaseEnvelope(angular_velocity_halfwidth=(0.012, 0.053, 0.02))
+    seg = synchronous_lift(crane, PICKUP, TRANSPORT).segments[-1]
+    s = np.linspace(0, 1, 25)
+    q, qs = seg.path(s), seg.path(s, 1)
+    _, J = lengths_and_transmissions(crane, q)
+    F = np.zeros((s.size, len(crane.cylinders), crane.nq))
+    for k, cyl in enumerate(crane.cylinders):
+        F[:, k, cyl.joint_index] = 1.0 / J[:, k]
+    reserve = angular_velocity_reserve(crane, envelope, q, qs, F)
+    sdot = path_speed_bound(crane, q, qs)
+    worst = np.zeros_like(reserve)
+    h = np.array(envelope.angular_velocity_halfwidth)
+    for signs in itertools.product((-1.0, 1.0), repeat=3):
+        for i in range(s.size):
+            v, a, w = qs[i] * sdot[i], np.zeros(crane.nq), h * np.array(signs)
+            d = (inverse_dynamics(crane, q[i], v, a, BaseState(velocity=np.r_[0.0, 0.0, 0.0, w]))
+                 - inverse_dynamics(crane, q[i], v, a, BaseState()))
+            worst[i] = np.maximum(worst[i], np.abs(F[i] @ d))
+    assert np.all(worst <= reserve * (1 + 1e-9))
+    assert np.max(worst / reserve) > 0.99
+    # what the issue measured: a few tenths of a per cent of push capacity, more than the planning reserve
+    push = np.array([c.push_capacity for c in crane.cylinders])
+    assert np.max(reserve / push) > 1 - PLANNING_SHARE
+
+
+def test_sea_plan_holds_where_the_realised_sea_stays_in_its_envelope(crane):
+    """The default lift in Hs 2.5 m with 1300 kg (forces bind here and there), planned against the envelope
+    at 0.99: replayed at 10 x toppra's resolution (Pinocchio) in the windows, of 400 in four records, that
+    came closest to the envelope's edge while inside it, with the realised angular velocity: no limit
+    exceeded by more than 0.1 %."""
+    import dataclasses
+
+    from liftplan.planner.lift import plan_lift_toppra, read_lift, sea_envelope
+    from liftplan.models.seakeeping.record import sea_record
+
+    lift = read_lift()
+    lift = dataclasses.replace(lift, crane=lift.crane.with_load(1300.0), load=1300.0,
+                               sea=dataclasses.replace(lift.sea, hs=2.5))
+    planned = plan_lift_toppra(lift)
+    assert planned.result.feasible and planned.ok
+    plan = planned.result
+    sea = planned.doc["sea_state"]
+    assert sea["probability"] == 0.99 and sea["exposure_s"] >= plan.duration
+    envelope = sea_envelope(lift, sea["exposure_s"])
+    assert list(envelope.angular_velocity_halfwidth) == sea["envelope"]["angular_velocity_rad_s"]
+    t = np.linspace(0, plan.duration, 10 * len(plan.t))
+    rng = np.random.default_rng(3)
+    candidates = []
+    for seed in (11, 12, 13, 14):
+        rec = sea_record(sea["hs_m"], sea["tp_s"], sea["gamma"], sea["heading_deg"], 0.0, sea["pedestal_m"], seed)
+        for start in rng.uniform(0, rec.period, 100):
+            window = rec.window(start, t)
+            ratio = float(np.max(envelope.excess(window)))
+            if ratio <= 1.0:
+                candidates.append((ratio, window))
+    assert len(candidates) >= 390
+    candidates.sort(key=lambda c: -c[0])
+    for ratio, window in candidates[:3]:
+        usage = replay_usage(lift.crane.with_load(1300.0), t, *plan.sample(t), base=window)
+        assert max(usage.values()) <= 1.001, (ratio, usage)
 
 
 def test_infeasible_load_names_the_cylinder(crane):
     heavy = crane.with_load(4000.0)
     plan = plan_time_optimal(heavy, synchronous_lift(heavy, PICKUP, TRANSPORT), gridpoints=100)
     assert not plan.feasible
-    assert "cylinder" in plan.message and "over" in plan.message
+    assert "cylinder.force" in plan.message and "short by" in plan.message
 
 
 def test_urdf_with_joint_torque_limits(ur5):
