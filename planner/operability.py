@@ -153,6 +153,7 @@ class SweepSpec:
     method: str = "toppra"
     monte_carlo: int = 0
     version: str = ""
+    probability: float | None = None     # the lift's stated non-exceedance probability of its sea envelope
 
     def key(self, cell) -> str:
         """The store key of one cell: every input its result depends on."""
@@ -174,7 +175,7 @@ def sweep_spec(lift_path, method: str = "toppra", monte_carlo: int = 0) -> Sweep
     vessel = lift.sea.vessel if lift.sea is not None else None
     vessel_hash = _file_hash(vessel) if vessel and Path(vessel).is_file() else str(vessel)
     return SweepSpec(str(path), _file_hash(path), crane_hash(lift.crane), lift.crane.source, vessel_hash, method,
-                     monte_carlo, package_version())
+                     monte_carlo, package_version(), None if lift.sea is None else lift.sea.probability)
 
 
 _LIFTS: dict = {}      # per worker process: (lift path, lift hash, crane hash) -> Lift, built once
@@ -212,29 +213,37 @@ def cell_lift(lift, cell):
     return dataclasses.replace(lift, crane=crane, load=float(load), sea=sea)
 
 
-_EXCEEDED = re.compile(r"': (\S+) exceeded at")
-
-
 def _finite(x) -> float | None:
     x = float(x)
     return x if math.isfinite(x) else None
 
 
-def exceeded_fraction(lift, planned, realisations: int) -> float:
-    """Share of `realisations` further seeded realisations of the cell's sea (seeds after the lift file's)
-    in which the plan fails the load check: the Monte Carlo estimate of the probability the plan is
-    exceeded, beside the one realisation the plan was checked against."""
-    from .lift import sea_motion
-    from .loads import check_trajectory
+def exceeded_fraction(lift, planned, windows: int) -> tuple[float, float]:
+    """The plan replayed in `windows` other seas of the cell's sea state (`planner.montecarlo.monte_carlo`,
+    as `liftplan check --monte-carlo`, seeded by the lift file's seed so every cell meets the same
+    windows): the exceeded fraction and the upper end of its 95 % Clopper-Pearson interval."""
+    from .loads import Plan
+    from .montecarlo import monte_carlo
 
     doc = planned.doc
     t, q, v, a = (np.asarray(doc[k], dtype=float) for k in ("t", "q", "v", "a"))
-    failed = 0
-    for k in range(1, realisations + 1):
-        other = dataclasses.replace(lift, sea=dataclasses.replace(lift.sea, seed=lift.sea.seed + k))
-        base = sea_motion(other, t)
-        failed += not check_trajectory(lift.crane, t, q, v, a, base, load_kg=lift.load).ok
-    return failed / realisations
+    plan = Plan(lift.source, lift.crane, t, q, v, a, lift.load, None, doc)
+    report = monte_carlo(plan, windows, seed=lift.sea.seed)
+    return report.exceeded_fraction, report.interval()[1]
+
+
+class _quiet:
+    """No progress bars from inside a cell (the sweep has its own); restored afterwards."""
+
+    def __enter__(self):
+        self.before = os.environ.get("LIFTPLAN_PROGRESS")
+        os.environ["LIFTPLAN_PROGRESS"] = "0"
+
+    def __exit__(self, *exc):
+        if self.before is None:
+            os.environ.pop("LIFTPLAN_PROGRESS", None)
+        else:
+            os.environ["LIFTPLAN_PROGRESS"] = self.before
 
 
 def compute_cell(spec: SweepSpec, cell) -> dict:
@@ -242,15 +251,18 @@ def compute_cell(spec: SweepSpec, cell) -> dict:
     from .lift import plan_lift_ocp, plan_lift_toppra, pump_energy
 
     record = {"key": spec.key(cell), "cell": [float(x) for x in cell], "feasible": False, "duration_s": None,
-              "energy_J": None, "utilisation": {}, "binding_limit": "", "exceeded_fraction": None, "error": ""}
+              "energy_J": None, "utilisation": {}, "binding_limit": "", "exceeded_fraction": None,
+              "exceeded_upper": None, "error": ""}
     try:
         lift = cell_lift(cached_lift(spec), cell)
-        planned = plan_lift_toppra(lift) if spec.method == "toppra" else plan_lift_ocp(lift)
-        result = planned.result
-        if not result.feasible:
-            found = _EXCEEDED.search(result.message or "")
-            record["binding_limit"] = found.group(1) if found else ""
-            record["error"] = f"infeasible: {result.message}"
+        with _quiet():
+            planned = plan_lift_toppra(lift) if spec.method == "toppra" else plan_lift_ocp(lift)
+        if not planned.feasible:
+            # the planner's own account (planner.infeasibility): its most exceeded limit binds
+            why = getattr(planned.result, "infeasibility", None)
+            limits = getattr(why, "limits", None) or []
+            record["binding_limit"] = max(limits, key=lambda x: x.utilisation).name if limits else ""
+            record["error"] = f"infeasible: {planned.message}"[:2000]
             return record
         check = planned.check
         record.update(feasible=bool(check.ok), duration_s=_finite(planned.doc["duration_s"]),
@@ -259,7 +271,9 @@ def compute_cell(spec: SweepSpec, cell) -> dict:
                       binding_limit=(max(check.failed, key=lambda r: r.utilisation_max) if check.failed
                                      else check.worst).name)
         if spec.monte_carlo:
-            record["exceeded_fraction"] = exceeded_fraction(lift, planned, spec.monte_carlo)
+            with _quiet():
+                record["exceeded_fraction"], record["exceeded_upper"] = exceeded_fraction(lift, planned,
+                                                                                          spec.monte_carlo)
     except Exception as err:     # noqa: BLE001 - a failed cell is a result; the sweep goes on
         record["error"] = f"{type(err).__name__}: {err}"[:2000]
     return record
@@ -459,7 +473,7 @@ def to_dataset(spec: SweepSpec, grid: Grid, records: dict[str, dict]):
     nan = float("nan")
 
     def field_(name, default=nan):
-        return np.array([default if r[name] is None else r[name] for r in recs]).reshape(shape)
+        return np.array([default if r.get(name) is None else r[name] for r in recs], dtype=float).reshape(shape)
 
     util = np.array([[nan if r["utilisation"].get(n) is None else r["utilisation"][n] for n in limits]
                      for r in recs], dtype=float).reshape(shape + (len(limits),))
@@ -482,10 +496,14 @@ def to_dataset(spec: SweepSpec, grid: Grid, records: dict[str, dict]):
     }
     if spec.monte_carlo:
         data["exceeded_fraction"] = (dims, field_("exceeded_fraction"), {
-            "units": "1", "long_name": f"share of {spec.monte_carlo} further sea realisations failing the check"})
+            "units": "1", "long_name": f"share of {spec.monte_carlo} other sea windows in which the plan fails "
+                                       "the check (liftplan check --monte-carlo)"})
+        data["exceeded_upper"] = (dims, field_("exceeded_upper"), {
+            "units": "1", "long_name": "upper end of the exceeded fraction's 95 % Clopper-Pearson interval"})
     attrs = {"format": FORMAT, "lift": spec.lift_path, "lift_sha256": spec.lift_sha256, "crane": spec.crane_source,
              "crane_sha256": spec.crane_sha256, "vessel_sha256": spec.vessel_sha256, "method": spec.method,
-             "monte_carlo": int(spec.monte_carlo), "liftplan_version": spec.version}
+             "monte_carlo": int(spec.monte_carlo), "liftplan_version": spec.version,
+             "sea_probability": "none" if spec.probability is None else float(spec.probability)}
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 

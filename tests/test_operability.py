@@ -275,23 +275,26 @@ def test_cli_end_to_end_json_and_plots(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["reused"] == 4
 
 
-def test_monte_carlo_exceeded_fraction_is_the_share_of_failed_checks():
-    """With --monte-carlo N the plan is checked against the N realisations after the lift file's seed; the
-    same as planning the lift file with each of those seeds (the toppra plan does not depend on the seed,
-    its check does) and counting the failed checks. On the default lift the toppra envelope holds in every
-    realisation tried, so the share is 0 there."""
+def test_monte_carlo_exceeded_fraction_is_liftplan_check_monte_carlo(tmp_path):
+    """With --monte-carlo N each cell's plan is replayed in N other seas as `liftplan check --monte-carlo N
+    --seed S` replays the plan.json of the same lift (S: the lift file's seed, the same windows for every
+    cell)."""
     import dataclasses
 
-    spec = dataclasses.replace(op.sweep_spec(None), monte_carlo=3)
-    cell = (1.5, 9.0, 90.0, 1000.0)
+    from liftplan.planner.montecarlo import monte_carlo
+    from liftplan.planner.planfile import write_plan
+
+    spec = dataclasses.replace(op.sweep_spec(None), monte_carlo=30)
+    cell = (2.0, 9.0, 180.0, 1000.0)
     rec = op.compute_cell(spec, cell)
     lift = op.cell_lift(read_lift(), cell)
-    failed = [not plan_lift_toppra(dataclasses.replace(lift, sea=dataclasses.replace(lift.sea, seed=lift.sea.seed + k)))
-              .check.ok for k in (1, 2, 3)]
-    assert rec["feasible"] and rec["exceeded_fraction"] == sum(failed) / 3
-    grid = op.Grid((1.5,), (9.0,), (90.0,), (1000.0,))
+    path = write_plan(tmp_path / "plan.json", plan_lift_toppra(lift).doc)
+    ref = monte_carlo(str(path), 30, seed=lift.sea.seed)
+    assert rec["feasible"] and rec["error"] == ""
+    assert rec["exceeded_fraction"] == ref.exceeded_fraction and rec["exceeded_upper"] == ref.interval()[1]
+    grid = op.Grid((2.0,), (9.0,), (180.0,), (1000.0,))
     ds = op.to_dataset(spec, grid, {rec["key"]: rec})
-    assert ds.exceeded_fraction.attrs["units"] == "1" and ds.attrs["monte_carlo"] == 3
+    assert ds.exceeded_fraction.attrs["units"] == "1" and ds.attrs["monte_carlo"] == 30
     assert spec.key(cell) != op.sweep_spec(None).key(cell)      # another N is another result
 
 
