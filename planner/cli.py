@@ -478,7 +478,7 @@ def _close_stdout_quietly() -> None:
 def main(argv: list[str] | None = None) -> int:
     """Run one sub-command; the exit status is EXIT_STATUS_TEXT's: 0 success, 1 infeasible lift or failed check,
     2 bad input, 3 internal error, 130 / 143 interrupted (Ctrl-C / SIGTERM), 141 stdout closed early.
-    Warnings (numpy's among them) never reach the terminal unless --verbose, where each is one line."""
+    Warnings are one line each on stderr: liftplan's own always, numpy's and other libraries' with --verbose."""
     import os
     import signal
     import warnings
@@ -509,11 +509,28 @@ def main(argv: list[str] | None = None) -> int:
         finally:
             if previous is not None:
                 signal.signal(signal.SIGTERM, previous)
-    if verbose:
-        for w in caught:
+    for w in caught:
+        if _is_ours(w):           # liftplan's own advice to the user (an RAO table used beyond its range, ...)
+            print(f"liftplan: warning: {' '.join(str(w.message).split())}", file=sys.stderr)
+        elif verbose:             # numpy's and other libraries' warnings: for whoever debugs
             print(f"liftplan: warning: {w.category.__name__}: {' '.join(str(w.message).split())} "
                   f"({w.filename}:{w.lineno})", file=sys.stderr)
     return status
+
+
+def _is_ours(w) -> bool:
+    """A UserWarning raised by liftplan's own code (not numpy's RuntimeWarnings, not a library's)."""
+    from pathlib import Path
+
+    import liftplan
+
+    roots = [Path(p).resolve() for p in getattr(liftplan, "__path__", [])]
+    roots += [Path(__file__).resolve().parents[1] / d for d in ("models", "planner", "urdf")]
+    try:
+        here = Path(w.filename).resolve()
+    except (OSError, ValueError):
+        return False
+    return issubclass(w.category, UserWarning) and any(here.is_relative_to(r) for r in roots)
 
 
 if __name__ == "__main__":

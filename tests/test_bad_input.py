@@ -315,3 +315,23 @@ def test_sizing_work_bounded(tmp_path, capfd):
 ])
 def test_option_sizes_bounded(tmp_path, capfd, args, pattern):
     bad(capfd, pattern, *args)
+
+
+def test_warnings_one_line_ours_shown_numpy_only_verbose(monkeypatch, capfd):
+    import warnings
+
+    import numpy as np
+
+    import liftplan.planner.cli as cli_module
+
+    def noisy(args):
+        np.log(np.zeros(1))                      # numpy: RuntimeWarning: divide by zero
+        from liftplan.models.seakeeping import rao
+        warnings.warn_explicit("RAO table used\nbeyond its range", UserWarning, rao.__file__, 1)
+        return 0
+
+    monkeypatch.setitem(cli_module.COMMANDS, "info", (noisy, "", ""))
+    status, err, _ = cli(capfd, "info")
+    assert status == 0 and err == ["liftplan: warning: RAO table used beyond its range"]
+    status, err, _ = cli(capfd, "info", "-v")
+    assert len(err) == 2 and any("RuntimeWarning: divide by zero" in x for x in err)
