@@ -335,3 +335,14 @@ def test_warnings_one_line_ours_shown_numpy_only_verbose(monkeypatch, capfd):
     assert status == 0 and err == ["liftplan: warning: RAO table used beyond its range"]
     status, err, _ = cli(capfd, "info", "-v")
     assert len(err) == 2 and any("RuntimeWarning: divide by zero" in x for x in err)
+
+
+def test_rao_values_bounded(tmp_path, capfd):
+    """An amplitude of 1e300 read fine and overflowed the response spectra (a RuntimeWarning, then inf)."""
+    text = small_rao_text()
+    row = next(x for x in text.splitlines() if x.startswith("0.5,0,heave,"))
+    cells = row.split(",")
+    cells[3] = "1e300"
+    rao = write(tmp_path, "r.csv", text.replace(row, ",".join(cells)))
+    bad(capfd, r"r\.csv:\d+: key 'amplitude': amplitude 1e300 is out of range \(valid: 0 \.\. 100\)",
+        "sea", "--hs", 2, "--tp", 8, "--vessel", rao)

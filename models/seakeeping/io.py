@@ -102,6 +102,12 @@ def _read_header_and_rows(path: Path):
     return meta, header, header_line, rows
 
 
+# stated ranges of the table's numbers, wide enough for any vessel (a response of 100 m or rad per metre of wave
+# is a typo), so that no value overflows the spectra downstream
+_COLUMN_RANGES = {"amplitude": (0.0, 100.0), "*_amp": (0.0, 100.0), "omega_rad_s": (1e-6, 100.0),
+                  "frequency_hz": (1e-6, 20.0), "period_s": (0.05, 1e4), "heading_deg": (-720.0, 720.0),
+                  "heading": (-720.0, 720.0), "phase_deg": (-1e4, 1e4), "phase_rad": (-200.0, 200.0),
+                  "*_phase": (-1e4, 1e4), "density_m2s_rad": (0.0, 1e4), "density_m2_hz": (0.0, 1e5)}
 # header lines read as numbers downstream, with their stated ranges (SI)
 _NUMERIC_META = {"speed_m_s": (-30.0, 30.0), "zg_m": (-1000.0, 1000.0), "natural_period_*": (0.0, 1e4)}
 
@@ -113,6 +119,10 @@ def _float(cell: str, path, lineno: int | None, key: str) -> float:
         raise LiftplanError(f"'{cell}' is not a number", file=str(path), line=lineno, key=key) from None
     if not math.isfinite(v):
         raise LiftplanError(f"{key} is {cell}", file=str(path), line=lineno, key=key, valid="a finite number")
+    lo, hi = _COLUMN_RANGES.get(key) or _COLUMN_RANGES.get("*" + key[key.rfind("_"):], (-math.inf, math.inf))
+    if not lo <= v <= hi:
+        raise LiftplanError(f"{key} {cell} is out of range", file=str(path), line=lineno, key=key,
+                            valid=f"{lo:g} .. {hi:g}")
     return v
 
 
