@@ -474,7 +474,9 @@ class SceneRecording:
         js = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text()
         blobs = ",\n".join(f'"{base64.b64encode(umsgpack.packb(d)).decode("ascii")}"'
                             for d in content_ids(self.commands()))
-        meta = json.dumps(self.metadata).replace("</", "<\\/")
+        from liftplan.models.files import json_text
+
+        meta = json_text(self.metadata, indent=None).replace("</", "<\\/")   # JSON.parse takes no NaN
         title = html_lib.escape(str(self.metadata.get("title", "liftplan scene")))
         return _HTML.format(title=title, mainminjs=js, commands=blobs, metadata=meta)
 
