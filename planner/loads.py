@@ -473,7 +473,9 @@ CHECK_OPTION_RANGES = {"daf": (1.0, 10.0), "load_factor": (1.0, 10.0), "end_fact
 
 def run_check(args) -> int:
     """`liftplan check PLAN.json [--crane FILE] [--json] [--daf X] [--load-factor X] [--end-factor X]
-    [--safety-factor X]`: 0 when every limit holds, 1 when one is exceeded (LiftplanError -> 2 in the CLI)."""
+    [--safety-factor X] [--monte-carlo N [--seed S]]`: 0 when every limit holds (with --monte-carlo: when the
+    exceeded fraction is within the plan's stated probability, `planner.montecarlo`), 1 when not
+    (LiftplanError -> 2 in the CLI)."""
     for option, value, (lo, hi) in (("--daf", args.daf, CHECK_OPTION_RANGES["daf"]),
                                     ("--load-factor", args.load_factor, CHECK_OPTION_RANGES["load_factor"]),
                                     ("--end-factor", args.end_factor, CHECK_OPTION_RANGES["end_factor"]),
@@ -491,6 +493,10 @@ def run_check(args) -> int:
         buckling = {n: Buckling(end_factor=args.end_factor if args.end_factor is not None else b.end_factor,
                                 safety_factor=args.safety_factor if args.safety_factor is not None else b.safety_factor)
                     for n, b in own.items()}
+    if getattr(args, "monte_carlo", None) is not None:
+        from .montecarlo import run_monte_carlo
+
+        return run_monte_carlo(args, plan, daf=args.daf, load_factor=args.load_factor, buckling=buckling)
     report = check_plan(plan, daf=args.daf, load_factor=args.load_factor, buckling=buckling)
     if args.json:
         print(json_text(report.to_dict()))
@@ -559,15 +565,14 @@ class SeaState:
     pedestal: tuple = (0.0, 0.0, 0.0)
 
     def base_motion(self, t: np.ndarray):
-        """None for calm water, else a seeded irregular-sea realisation at the pedestal sampled at t."""
+        """None for calm water, else the window at t of this sea's one seeded record (the same record, and the
+        same window for the same times, as a lift planned in this sea from its start)."""
         if self.hs is None:
             return None
-        from liftplan.models.seakeeping.report import base_motion_for_sea_state
+        from liftplan.models.seakeeping.record import sea_record
 
-        dt = min(0.1, float(np.min(np.diff(t)))) if t.size > 1 else 0.1
-        motion = base_motion_for_sea_state(self.hs, self.tp, self.gamma, self.heading_deg, self.speed, self.pedestal,
-                                           duration=float(t[-1]) + dt, dt=dt, seed=self.seed)
-        return motion.sample(t)
+        return sea_record(self.hs, self.tp, self.gamma, self.heading_deg, self.speed, self.pedestal,
+                          self.seed).window(0.0, t)
 
 
 @dataclass(frozen=True)
