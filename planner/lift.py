@@ -34,6 +34,7 @@ from liftplan.models.crane import Crane, load_crane
 from liftplan.models.errors import LiftplanError
 from liftplan.models.files import read_toml
 from liftplan.models.params import UNITS, split_unit
+from liftplan.models.seakeeping.record import MAX_RECORD_PERIOD
 
 from .path import KeepOutBox, LiftPath, solve_ik, synchronous_lift, telescope_joints
 from .planfile import motion_rows
@@ -50,7 +51,7 @@ LIMIT_KEYS = {"gridpoints": 200, "capacity_factor": 1.0}
 # a user gives so that no value can ask for unbounded memory or time (the record reaches start_time_s +
 # the lift at 0.05 s steps; toppra's work grows with the gridpoints).
 SEA_RANGES = {"hs_m": (0.0, 30.0), "tp_s": (1.0, 50.0), "gamma": (1.0, 20.0), "heading_deg": (-360.0, 360.0),
-              "speed_m_s": (-30.0, 30.0), "exposure_s": (1.0, 1e7), "start_time_s": (0.0, 10800.0),
+              "speed_m_s": (-30.0, 30.0), "exposure_s": (1.0, MAX_RECORD_PERIOD), "start_time_s": (0.0, 10800.0),
               "seed": (0, 2 ** 63 - 1)}
 MAX_PEDESTAL_MM = 1e6          # the pedestal lies within 1 km of G
 MAX_GRIDPOINTS = 5000
@@ -239,11 +240,6 @@ def read_lift(path: str | Path | None = None) -> Lift:
                 inclusive = low is not None and (lo is None or low > lo)
                 values[key] = _number(value, file, f"sea.{key}", lo=None if inclusive else lo,
                                       lo_inclusive=low if inclusive else None, hi=high)
-        from liftplan.models.seakeeping.record import MAX_RECORD_PERIOD
-
-        if values["exposure_s"] is not None and values["exposure_s"] > MAX_RECORD_PERIOD:
-            raise LiftplanError(f"must not exceed {MAX_RECORD_PERIOD:g} s, got {values['exposure_s']:g}", file=file,
-                                key="sea.exposure_s", valid=f"0 < exposure_s <= {MAX_RECORD_PERIOD:g}")
         sea = SeaState(values["hs_m"], values["tp_s"], values["gamma"], math.radians(values["heading_deg"]),
                        values["speed_m_s"], values["pedestal_mm"], values["exposure_s"], values["seed"],
                        values["start_time_s"], values["vessel"], values["probability"])
