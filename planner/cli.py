@@ -160,7 +160,6 @@ def _plan_and_write(lift, method: str, out_plan, out_report=None, objective: str
         raise LiftplanError(f"unknown planning method '{method}'", key="--method", valid="toppra, ocp")
     _raise_if_interrupted()
     if not planned.feasible:
-        print(f"infeasible lift: {planned.message}")
         return 1, planned
     write_plan(out_plan, planned.doc)
     if out_report is not None:
@@ -186,7 +185,16 @@ def cmd_plan(args) -> int:
     if args.duration is not None and not (math.isfinite(args.duration) and 0 < args.duration <= MAX_DURATION_S):
         raise LiftplanError(f"--duration {args.duration:g}", key="--duration", valid=f"0 < s <= {MAX_DURATION_S:g}")
     status, planned = _plan_and_write(lift, args.method, args.output, args.report, args.objective, args.duration)
-    if planned.feasible:
+    if not planned.feasible:
+        # every exceeded limit (planner.infeasibility): JSON on stdout with --json, else text on stderr
+        report = getattr(planned.result, "infeasibility", None)
+        if args.json:
+            _print_json(report.to_dict() if report is not None else
+                        {"feasible": False, "method": args.method, "summary": planned.result.message, "exceeded": []})
+        else:
+            print(report.text() if report is not None else f"infeasible lift: {planned.result.message}",
+                  file=sys.stderr)
+    else:
         if args.json:
             _print_json({"plan": str(args.output), "duration_s": planned.doc["duration_s"], "ok": planned.ok,
                          "limits_active_share": limit_shares(planned.doc["limits_active"]),
@@ -319,6 +327,12 @@ COMMANDS = {
     "bench": (cmd_bench, "speed figures (medians of repeats, each beside its baseline)", "liftplan bench --json"),
     "check": (lambda args: _loads().run_check(args), "cylinder, pump and slew loads of a plan.json: exit 0 when every "
               "limit holds, 1 when one is exceeded", "liftplan check plan.json --json"),
+    "operability": (lambda args: _module("operability").run_cli(args), "plan the lift over a grid of sea states, "
+                    "wave directions and loads on Dask: the operational limit Hs (NetCDF)",
+                    "liftplan operability lift.toml --hs 0.5:4:0.5 --tp 4:14:2 --wave-direction 0:330:30 -o op.nc"),
+    "windows": (lambda args: _module("windows").run_cli(args), "weather windows of a hindcast against an "
+                "operability result: operable share per month, windows, waiting times",
+                "liftplan windows op.nc --hindcast examples/data/nora3_north_sea_2022q4.csv --best-heading"),
     "size": (lambda args: _loads().run_size(args), "choose ISO 3320 cylinder bores and rods and the pump flow for "
              "lift cases in sea states", "liftplan size --crane urdf/default_crane.toml --cases examples/size_cases.toml"),
 }
@@ -328,6 +342,12 @@ def _loads():
     from liftplan.planner import loads
 
     return loads
+
+
+def _module(name: str):
+    import importlib
+
+    return importlib.import_module(f"liftplan.planner.{name}")
 
 
 class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
@@ -432,6 +452,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--crane", default=None, help="crane parameter file (.toml); none: the built-in crane")
     p.add_argument("--cases", required=True, help="lift cases and sea states (TOML, see examples/size_cases.toml)")
     p.add_argument("--json", action="store_true", help="machine-readable result (SI units) with the TOML snippet")
+    # operability and windows: the logic and the options are in planner/operability.py, planner/windows.py
+    _module("operability").add_arguments(parsers["operability"])
+    _module("windows").add_arguments(parsers["windows"])
     return parser
 
 

@@ -61,7 +61,8 @@ def test_infeasible_lift_exits_1_and_names_the_limit(tmp_path):
     path.write_text(default_lift_file().read_text().replace("load_kg = 1000.0", "load_kg = 4000.0"))
     result = run("plan", str(path), "-o", str(tmp_path / "plan.json"))
     assert result.returncode == 1
-    assert "infeasible" in result.stdout and "cylinder" in result.stdout
+    # the report is human text on stderr (JSON on stdout with --json: tests/test_infeasibility.py)
+    assert "infeasible" in result.stderr and "cylinder" in result.stderr and "Traceback" not in result.stderr
     assert not (tmp_path / "plan.json").exists()
 
 
