@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from liftplan.models.errors import LiftplanError
+from liftplan.models.files import json_text
 
 MAX_WINDOWS = 10_000
 WINDOWS_PER_RECORD = 25        # windows share a record (each record costs as much as ~20 checks)
@@ -177,7 +178,7 @@ def run_monte_carlo(args, plan=None, **options) -> int:
     none and no window exceeds a limit), else 1."""
     report = monte_carlo(plan if plan is not None else args.plan, args.monte_carlo, args.seed, **options)
     if args.json:
-        print(json.dumps(report.to_dict(), indent=2))
+        print(json_text(report.to_dict()))
     else:
         print(report.format_table())
     passed = report.within_probability if report.probability is not None else report.exceeded == 0

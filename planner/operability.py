@@ -30,6 +30,7 @@ from typing import Callable, Iterable
 import numpy as np
 
 from liftplan.models.errors import LiftplanError
+from liftplan.models.files import json_text
 
 FORMAT = "liftplan.operability/1"
 DIMS = ("hs_m", "tp_s", "wave_direction_deg", "load_kg")
@@ -635,7 +636,7 @@ def run_cli(args) -> int:
     s = summary(ds)
     s.update(output=str(args.output), computed=stats.computed, reused=stats.reused)
     if args.json:
-        print(json.dumps(s, indent=2))
+        print(json_text(s))
     else:
         print(f"{s['cells']} cells ({stats.computed} computed, {stats.reused} from {store_path(args.output).name}) "
               f"in {stats.seconds:.1f} s: {s['feasible']} feasible, {s['failed']} failed with an error")

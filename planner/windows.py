@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from liftplan.models.errors import LiftplanError
+from liftplan.models.files import json_text, read_text
 
 MAX_ROWS = 2_000_000
 MAX_DURATION_H = 24 * 366.0
@@ -67,10 +68,7 @@ def read_hindcast(path) -> Hindcast:
     not operable, times are sorted, repeats dropped, and a gap ends a window."""
     path = Path(path)
     file = str(path)
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as err:
-        raise LiftplanError(f"cannot read the hindcast: {getattr(err, 'strerror', None) or err}", file=file) from None
+    lines = read_text(path, "hindcast").splitlines()
     body = [(n + 1, line) for n, line in enumerate(lines) if line.strip() and not line.lstrip().startswith("#")]
     if not body:
         raise LiftplanError("no header and no rows", file=file, valid="a CSV with columns time,hs_m,tp_s,dir_deg")
@@ -340,12 +338,8 @@ def read_scatter(path):
     then one row per Hs class: `<Hs>,<occurrences at Tp 1>,...` (counts or probabilities, >= 0)."""
     path = Path(path)
     file = str(path)
-    try:
-        lines = [line for line in path.read_text(encoding="utf-8").splitlines()
-                 if line.strip() and not line.lstrip().startswith("#")]
-    except (OSError, UnicodeDecodeError) as err:
-        raise LiftplanError(f"cannot read the scatter diagram: {getattr(err, 'strerror', None) or err}",
-                            file=file) from None
+    lines = [line for line in read_text(path, "scatter diagram").splitlines()
+             if line.strip() and not line.lstrip().startswith("#")]
     valid = "header hs_m,<Tp values (s)>, rows <Hs (m)>,<occurrences>"
     if len(lines) < 2 or len(lines) > 1000:
         raise LiftplanError(f"{max(len(lines) - 1, 0)} Hs rows", file=file, valid=valid + "; 1 .. 999 rows")
@@ -437,7 +431,7 @@ def run_cli(args) -> int:
                                                                        best_heading=bool(args.best_heading),
                                                                        alpha=args.alpha)}
     if args.json:
-        print(json.dumps(out, indent=2))
+        print(json_text(out))
         return 0
     if "hindcast" in out:
         r = out["hindcast"]
