@@ -219,23 +219,81 @@ def utilisation_colour(u: float) -> tuple[float, float, float]:
     return UTILISATION_STOPS[-1][1]
 
 
+@dataclass(frozen=True)
+class CylinderSeries:
+    """One `cylinders.<name>` block of plan.json, validated (SI): rod force (N,) (+ push), push and pull
+    capacity, oil flow into the cylinder (N,) or None, the largest utilisations the plan states or None."""
+
+    force: np.ndarray
+    push: float
+    pull: float
+    flow: np.ndarray | None
+    utilisation_max: float | None
+    buckling_utilisation_max: float | None
+
+
+def _series(plan, value, key: str) -> np.ndarray:
+    try:
+        x = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise LiftplanError("must be a list of numbers", file=plan.path, key=key) from None
+    if x.shape != plan.t.shape or not np.all(np.isfinite(x)):
+        raise LiftplanError(f"has shape {list(x.shape)} or non-finite values", file=plan.path, key=key,
+                            valid=f"{plan.t.size} finite numbers, one per time")
+    return x
+
+
+def _number(plan, value, key: str, optional: bool = False, positive: bool = False) -> float | None:
+    if value is None and optional:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or \
+            (positive and value <= 0):
+        raise LiftplanError(f"= {value!r}", file=plan.path, key=key,
+                            valid="a finite number" + (" > 0" if positive else "") + (" or null" if optional else ""))
+    return float(value)
+
+
+def cylinder_series(plan) -> dict[str, CylinderSeries]:
+    """The `cylinders` blocks of plan.json as `CylinderSeries`; a malformed block is a LiftplanError naming
+    its key."""
+    blocks = plan.raw.get("cylinders") or {}
+    if not isinstance(blocks, dict):
+        raise LiftplanError("must be an object of cylinder blocks", file=plan.path, key="cylinders")
+    out = {}
+    for name, c in blocks.items():
+        key = f"cylinders.{name}"
+        if not isinstance(c, dict) or not {"force_N", "capacity_push_N", "capacity_pull_N"} <= set(c):
+            raise LiftplanError("needs force_N, capacity_push_N and capacity_pull_N", file=plan.path, key=key)
+        out[str(name)] = CylinderSeries(
+            _series(plan, c["force_N"], f"{key}.force_N"),
+            _number(plan, c["capacity_push_N"], f"{key}.capacity_push_N", positive=True),
+            _number(plan, c["capacity_pull_N"], f"{key}.capacity_pull_N", positive=True),
+            _series(plan, c["flow_m3s"], f"{key}.flow_m3s") if c.get("flow_m3s") is not None else None,
+            _number(plan, c.get("utilisation_max"), f"{key}.utilisation_max", optional=True),
+            _number(plan, c.get("buckling_utilisation_max"), f"{key}.buckling_utilisation_max", optional=True))
+    return out
+
+
+def pump_series(plan) -> tuple[np.ndarray | None, float | None]:
+    """plan.json's `pump` block: total flow (N,) m^3/s and capacity m^3/s, each None when absent."""
+    pump = plan.raw.get("pump") or {}
+    if not isinstance(pump, dict):
+        raise LiftplanError("must be an object", file=plan.path, key="pump", valid='{"flow_m3s": [...], '
+                                                                                   '"capacity_m3s": ...}')
+    flow = _series(plan, pump["flow_m3s"], "pump.flow_m3s") if pump.get("flow_m3s") is not None else None
+    cap = pump.get("capacity_m3s")
+    # an unlimited pump is written as null or left out; a number must be a finite positive flow
+    return flow, _number(plan, cap, "pump.capacity_m3s", optional=True, positive=True)
+
+
 def cylinder_utilisation(plan, times) -> dict[str, np.ndarray]:
     """Utilisation (F,) of each cylinder at `times`: force / push capacity when pushing, -force / pull
-    capacity when pulling, from plan.json's `cylinders` blocks (cylinders without one are absent)."""
+    capacity when pulling, the force taken linearly between samples, from plan.json's `cylinders` blocks
+    (cylinders without one are absent)."""
     out = {}
-    for name, c in _cylinder_blocks(plan).items():
-        try:
-            force = np.asarray(c["force_N"], dtype=float)
-            push, pull = float(c["capacity_push_N"]), float(c["capacity_pull_N"])
-        except (KeyError, TypeError, ValueError):
-            raise LiftplanError("needs force_N, capacity_push_N and capacity_pull_N", file=plan.path,
-                                key=f"cylinders.{name}") from None
-        if force.shape != plan.t.shape:
-            raise LiftplanError(f"force_N has {force.size} values for {plan.t.size} times", file=plan.path,
-                                key=f"cylinders.{name}.force_N")
-        f = np.interp(times, plan.t, force)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            out[name] = np.where(f >= 0, f / push, -f / pull)
+    for name, c in cylinder_series(plan).items():
+        f = np.interp(times, plan.t, c.force)
+        out[name] = np.where(f >= 0, f / c.push, -f / c.pull)
     return out
 
 
@@ -255,23 +313,10 @@ def buckling_allowance(plan) -> dict[str, np.ndarray]:
 def cylinder_buckling_utilisation(plan, times) -> dict[str, np.ndarray]:
     """Buckling utilisation (F,) of each cylinder at `times`: push force (plan.json `force_N`, pulling
     counts 0) over `buckling_allowance`, the `<cylinder>.buckling` limit of `planner.loads`."""
-    blocks = _cylinder_blocks(plan)
-    if not blocks:
-        return {}
-    allowance = buckling_allowance(plan)
-    out = {}
-    for name, c in blocks.items():
-        force = np.asarray(c.get("force_N"), dtype=float)
-        if name in allowance and force.shape == plan.t.shape:
-            out[name] = np.interp(times, plan.t, np.maximum(force, 0.0) / allowance[name])
-    return out
-
-
-def _cylinder_blocks(plan) -> dict:
-    blocks = plan.raw.get("cylinders") or {}
-    if not isinstance(blocks, dict):
-        raise LiftplanError("must be an object of cylinder blocks", file=plan.path, key="cylinders")
-    return blocks
+    series = cylinder_series(plan)
+    allowance = buckling_allowance(plan) if series else {}
+    return {name: np.interp(times, plan.t, np.maximum(c.force, 0.0) / allowance[name])
+            for name, c in series.items() if name in allowance}
 
 
 # ----------------------------------------------------------------------------------------------
@@ -931,16 +976,22 @@ def _is_revolute(crane, i: int) -> bool:
 
 
 def plan_segments(plan) -> list[tuple[str, float, float]]:
-    """(name, start, end) (s) of the plan's `segments` that carry a name and finite times, in time order."""
+    """(name, start, end) (s) of the plan's `segments`, in time order (a segment without an end runs to the
+    plan's end); a malformed list is a LiftplanError naming the entry."""
+    segments = plan.raw.get("segments")
+    if segments is None:
+        return []
+    if not isinstance(segments, list):
+        raise LiftplanError("must be a list of segments", file=plan.path, key="segments",
+                            valid='[{"name": ..., "t_start_s": ..., "t_end_s": ...}, ...]')
     out = []
-    for seg in plan.raw.get("segments") or []:
-        try:
-            name, t0 = str(seg["name"]), float(seg["t_start_s"])
-            t1 = float(seg.get("t_end_s", plan.t[-1]))
-        except (KeyError, TypeError, ValueError, AttributeError):
-            continue
-        if math.isfinite(t0) and math.isfinite(t1):
-            out.append((name, t0, t1))
+    for i, seg in enumerate(segments):
+        key = f"segments[{i}]"
+        if not isinstance(seg, dict) or not isinstance(seg.get("name"), str) or "t_start_s" not in seg:
+            raise LiftplanError("needs a name (text) and t_start_s", file=plan.path, key=key)
+        t0 = _number(plan, seg["t_start_s"], f"{key}.t_start_s")
+        t1 = _number(plan, seg.get("t_end_s", float(plan.t[-1])), f"{key}.t_end_s")
+        out.append((seg["name"], t0, t1))
     return sorted(out, key=lambda s: s[1])
 
 
@@ -999,13 +1050,12 @@ def joints_figure(plan):
 def cylinder_forces_figure(plan):
     """Each cylinder's rod force (kN, + push, - pull) against its push and pull capacity and against the
     buckling allowance at the rod's actual length (`buckling_allowance`)."""
-    blocks = _cylinder_blocks(plan)
-    allowance = buckling_allowance(plan)
-    n = max(1, len(blocks))
+    series = cylinder_series(plan)
+    allowance = buckling_allowance(plan) if series else {}
+    n = max(1, len(series))
     fig, axes = _figure(n, 1, 2.3 * n + 1.0, sharex=True)
-    for k, (ax, (name, c)) in enumerate(zip(axes[:, 0], blocks.items())):
-        force = np.asarray(c["force_N"], dtype=float) * KN
-        push, pull = float(c["capacity_push_N"]) * KN, float(c["capacity_pull_N"]) * KN
+    for k, (ax, (name, c)) in enumerate(zip(axes[:, 0], series.items())):
+        force, push, pull = c.force * KN, c.push * KN, c.pull * KN
         ax.axhline(0.0, color="0.3", lw=0.6)
         ax.plot(plan.t, force, color="C0", lw=1.8, label="rod force", gid="force")
         ax.axhline(push, color="C3", ls="--", lw=1.2, label="push capacity (+)", gid="push")
@@ -1013,15 +1063,14 @@ def cylinder_forces_figure(plan):
         if name in allowance:
             ax.plot(plan.t, allowance[name] * KN, color="C4", ls="-.", lw=1.4,
                     label="buckling limit at the rod's length (+)", gid="buckling")
-        # the buckling allowance of a short rod far exceeds the push capacity: keep the force readable
-        span = max(push, pull, float(np.nanmax(np.abs(force))) if force.size else 0.0)
-        ax.set_ylim(-1.15 * max(pull, float(np.nanmax(-force, initial=0.0))),
-                    1.15 * max(min(span, max(push, float(np.nanmax(force, initial=0.0)))), 0.05 * span))
+        # a short rod's buckling allowance far exceeds the push capacity: the capacities and the force set
+        # the scale, an allowance above them (not the binding limit) runs off the top
+        ax.set_ylim(-1.15 * max(pull, float(np.max(-force))), 1.15 * max(push, float(np.max(force))))
         ax.set_ylabel(f"{name}\nforce (kN), + push")
-        buckling = c.get("buckling_utilisation_max")
-        ax.set_title(f"{name}: max {100 * float(c.get('utilisation_max', math.nan)):.0f} % of capacity"
-                     + (f", {100 * float(buckling):.0f} % of buckling limit" if buckling is not None else ""),
-                     loc="left", fontsize=9)
+        title = f"{name}: max {100 * c.utilisation_max:.0f} % of capacity" if c.utilisation_max is not None else name
+        if c.buckling_utilisation_max is not None:
+            title += f", {100 * c.buckling_utilisation_max:.0f} % of buckling limit"
+        ax.set_title(title, loc="left", fontsize=9)
         _time_axis(ax)
         _segments(ax, plan, names=k == 0)
         _legend_outside(ax)
@@ -1034,20 +1083,19 @@ def flows_figure(plan):
     outside the axes, so it never covers a plateau where the pump limit binds."""
     fig, axes = _figure(1, 1, 4.8)
     ax = axes[0, 0]
-    for i, (name, c) in enumerate(_cylinder_blocks(plan).items()):
-        if "flow_m3s" in c:
-            style = _line_style(i, plan.t.size, len(_cylinder_blocks(plan)))
+    series = cylinder_series(plan)
+    for i, (name, c) in enumerate(series.items()):
+        if c.flow is not None:
+            style = _line_style(i, plan.t.size, len(series))
             style["lw"] = 1.0
-            ax.plot(plan.t, np.asarray(c["flow_m3s"], dtype=float) * LPM, label=name, **style)
-    pump = plan.raw.get("pump") or {}
-    if "flow_m3s" in pump:
-        ax.plot(plan.t, np.asarray(pump["flow_m3s"], dtype=float) * LPM, color="k", lw=2.2, label="pump flow (sum)",
-                gid="pump-flow")
-    if "capacity_m3s" in pump:
-        ax.axhline(float(pump["capacity_m3s"]) * LPM, color="C3", ls="--", lw=1.2, label="pump capacity",
-                   gid="pump-capacity")
-    ax.set_ylabel("flow into the cylinder (l/min)")
-    ax.set_title("hydraulic flows (+ into the cylinder)")
+            ax.plot(plan.t, c.flow * LPM, label=name, **style)
+    pump_flow, pump_capacity = pump_series(plan)
+    if pump_flow is not None:
+        ax.plot(plan.t, pump_flow * LPM, color="k", lw=2.2, label="pump flow (sum)", gid="pump-flow")
+    if pump_capacity is not None:
+        ax.axhline(pump_capacity * LPM, color="C3", ls="--", lw=1.2, label="pump capacity", gid="pump-capacity")
+    ax.set_ylabel("oil flow into the cylinders (l/min)")
+    ax.set_title("hydraulic flows", loc="left", fontsize=10)
     _time_axis(ax)
     _segments(ax, plan, names=True)
     _place_legend(ax)

@@ -11,6 +11,8 @@ import sys
 import numpy as np
 import pytest
 import umsgpack
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from liftplan.models.errors import LiftplanError
 from liftplan.planner import visual
@@ -397,6 +399,53 @@ def test_html_overlay_shows_time_and_utilisation(exported, report):
         np.testing.assert_allclose(c["buckling"], np.interp(t, report.t, ld.buckling_utilisation[:, k]), atol=2e-4)
     worst = report.limit("telescope_inner.buckling")
     assert max(o["cylinders"]["telescope_inner"]["buckling"]) == pytest.approx(worst.utilisation_max, abs=0.05)
+
+
+_json = st.recursive(st.none() | st.booleans() | st.integers(-10**6, 10**6) | st.floats() | st.text(max_size=5),
+                     lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=5), inner, max_size=4),
+                     max_leaves=12)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(key=st.sampled_from(["force_N", "capacity_push_N", "capacity_pull_N", "flow_m3s", "utilisation_max",
+                            "buckling_utilisation_max"]), value=_json | st.lists(st.floats(), min_size=1, max_size=3),
+       pump=_json, segments=_json, edit=st.sampled_from(["replace", "resize", "poke"]),
+       x=st.sampled_from([math.nan, math.inf, -math.inf]) | st.floats())
+def test_plot_inputs_from_any_plan_json_are_read_or_refused(plan, key, value, pump, segments, edit, x):
+    """What the plots read from a user's plan.json (cylinder and pump blocks, segments): valid data as written,
+    anything else a LiftplanError naming the key, never another exception or a NaN let through."""
+    import copy
+    import dataclasses
+
+    raw = copy.deepcopy(plan.raw)
+    block = raw["cylinders"]["boom_cylinder"]
+    if edit != "replace" and key in ("force_N", "flow_m3s"):   # one time series of the right length, one value
+        block[key] = list(block[key]) * 2 if edit == "resize" else [x] + list(block[key])[1:]   # changed
+    else:
+        block[key] = value
+    raw["pump"], raw["segments"] = pump, segments
+    edited = dataclasses.replace(plan, raw=raw)
+    try:
+        series = visual.cylinder_series(edited)
+    except LiftplanError as err:
+        assert "cylinders" in str(err)
+    else:
+        c = series["boom_cylinder"]
+        assert np.all(np.isfinite(c.force)) and c.force.shape == plan.t.shape and c.push > 0 and c.pull > 0
+        assert c.flow is None or (np.all(np.isfinite(c.flow)) and c.flow.shape == plan.t.shape)
+    try:
+        flow, cap = visual.pump_series(edited)
+    except LiftplanError as err:
+        assert "pump" in str(err)
+    else:
+        assert flow is None or (np.all(np.isfinite(flow)) and flow.shape == plan.t.shape)
+        assert cap is None or (math.isfinite(cap) and cap > 0)
+    try:
+        found = visual.plan_segments(edited)
+    except LiftplanError as err:
+        assert "segments" in str(err)
+    else:
+        assert all(isinstance(name, str) and math.isfinite(t0) and math.isfinite(t1) for name, t0, t1 in found)
 
 
 def test_bad_input(plan_path, tmp_path):
