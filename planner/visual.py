@@ -18,16 +18,25 @@ the mean position of G, x forward, y to port, z up), all of it played as one mes
   slew housing, column O-K, three nested boom sections sliding with the telescope joints), the
   rotator, grapple and load hanging at C; for a bare URDF, "bones" between joint frames. Each
   hydraulic cylinder is a barrel from its `<name>_base` frame and a rod from its `<name>_rod` frame,
-  the barrel coloured by its utilisation at that instant (green 0, yellow 0.5, orange 0.85, red 1 and
-  beyond), from `cylinders.<name>.force_N` and the push/pull capacities of plan.json.
+  the barrel coloured by its governing utilisation at that instant (green 0, yellow 0.5, orange 0.85,
+  red 1 and beyond): the larger of force over capacity (`cylinders.<name>.force_N` and the push/pull
+  capacities of plan.json) and push force over the buckling allowance at the rod's length
+  (`buckling_allowance`, models.hydraulics).
 
 `export_html(plan, path)` writes the scene as one self-contained HTML file (the meshcat viewer's
-JavaScript and every drawing command embedded) that opens in a browser with no server running.
-`serve(plan_path)` shows the same scene on a live meshcat server.
+JavaScript and every drawing command embedded) that opens in a browser with no server running; an
+overlay in its corner follows the animation's clock and shows the plan time, the segment and each
+cylinder's force and buckling utilisation (`overlay_data`). `serve(plan_path)` shows the same scene
+on a live meshcat server (meshcat's own page: no overlay there).
 
-Plots (`write_plots`, matplotlib with the Agg backend, PNG): joint motions, cylinder forces against
-their push/pull capacity, flows against the pump, base heave/roll/pitch; `write_sea_plot` draws the
-vessel's response spectra for `liftplan sea --plot`.
+Plots (`write_plots`, matplotlib Figures rendered by Agg, PNG; each `*_figure` returns the Figure):
+joint angles (deg) and telescope extensions (mm) in separate rows, positions and speeds, every line
+its own colour, dash and marker; rod forces (+ push) against the push and pull capacity and the
+buckling limit at the rod's length; flows against the pump capacity; the vessel's heave and the
+crane base's vertical motion about their means, roll and pitch. Segment names sit on the segment
+boundaries, every axis states its unit, and a legend goes in a corner no line crosses or else
+outside the axes. `write_sea_plot` draws the wave spectrum, the RAOs (translations in m/m and
+rotations in deg/m on separate axes) and the response spectra for `liftplan sea --plot`.
 """
 from __future__ import annotations
 
