@@ -939,14 +939,16 @@ def legend_overlaps_data(ax, legend=None) -> bool:
                for line in ax.get_lines())
 
 
-def _place_legend(ax):
-    """The legend in the first corner of the axes that no line crosses, else outside the axes on the right."""
-    for loc in LEGEND_CORNERS:
-        legend = ax.legend(loc=loc, fontsize=8)
-        ax.figure.draw_without_rendering()
-        if not legend_overlaps_data(ax, legend):
-            return legend
-    return _legend_outside(ax)
+def _place_legends(fig, axes) -> None:
+    """Each axes' legend in the first corner that no line crosses, else outside the axes on the right. One
+    layout for all: a legend inside the axes does not change it, and its box is known without redrawing."""
+    fig.draw_without_rendering()
+    for ax in axes:
+        for loc in LEGEND_CORNERS:
+            if not legend_overlaps_data(ax, ax.legend(loc=loc, fontsize=8)):
+                break
+        else:
+            _legend_outside(ax)
 
 
 def _legend_outside(ax):
@@ -1107,7 +1109,7 @@ def flows_figure(plan):
     ax.set_title("hydraulic flows", loc="left", fontsize=10)
     _time_axis(ax)
     _segments(ax, plan, names=True)
-    _place_legend(ax)
+    _place_legends(fig, [ax])
     return _settle_legends(fig)
 
 
@@ -1142,7 +1144,7 @@ def base_motion_figure(plan):
     for k, ax in enumerate((a1, a2)):
         _time_axis(ax)
         _segments(ax, plan, names=k == 0)
-        _place_legend(ax)
+    _place_legends(fig, [a1, a2])
     return _settle_legends(fig)
 
 
@@ -1225,10 +1227,9 @@ def sea_figure(hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 18
     ax["sr_deg"].set_ylabel("S_r of rotations (deg^2 s/rad)")
     ax["wave"].set_xlim(0.0, min(float(omega[-1]), 4.0 * 2.0 * math.pi / tp))   # the band that holds the energy
     fig.suptitle("response spectra S_r = |H|^2 S_zeta (Journee & Massie eq. 6.80)")
-    for key, a in ax.items():
+    for a in ax.values():
         _x_label(a, "wave frequency omega (rad/s)")
-        if key != "wave":
-            _place_legend(a)
+    _place_legends(fig, [a for key, a in ax.items() if key != "wave"])
     return _settle_legends(fig)
 
 
