@@ -15,9 +15,11 @@ Every control cycle (`OnlineGenerator.step`):
    them zero in general, to the target, one cycle of it taken.
 
 Deck-motion compensation (`compensate_deck_motion`): the target is the load point C held at a
-clearance above a moving landing spot (a supply vessel's deck with its own seakeeping realisation);
+clearance above a moving landing spot (a supply vessel's deck in the same wave field as the crane's
+vessel: `models.seakeeping.record.sea_record` with the same sea and seed at its own position, eq. 6.8);
 each cycle the joint target is the current configuration plus the least-squares joint step that puts
-C at the spot's height in the earth frame, with the spot's vertical velocity fed forward.
+C at the spot's height plus the clearance in the earth frame, with the spot's vertical velocity fed
+forward. The crane first brings the load to that height, then holds it there.
 """
 from __future__ import annotations
 
@@ -31,9 +33,9 @@ from ruckig import InputParameter, OutputParameter, Result, Ruckig
 from liftplan.models.basemotion import BaseMotion, BaseState
 from liftplan.models.crane import Crane
 from liftplan.models.errors import LiftplanError
-from liftplan.models.hydraulics import joint_torque_bounds, lengths_and_transmissions
+from liftplan.models.hydraulics import joint_torque_bounds
 
-from .timing import CALM, BaseEnvelope
+from .timing import CALM, BaseEnvelope, envelope_torque_reserve
 
 
 @dataclass
@@ -83,10 +85,10 @@ class OnlineGenerator:
         self.axes = list(range(n)) if axes is None else list(axes)   # the joints this generator moves
         self.otg = Ruckig(n, cycle)
         self.inp, self.out = InputParameter(n), OutputParameter(n)
-        self.data = crane.model.createData()
-        self._floating = None
-        self.cylinders = [c for c in crane.cylinders if c.bore is not None]
-        self.pump_flow = crane.system.pump_flow if crane.system is not None and self.cylinders else None
+        self.work = crane.make_data()            # this generator's own buffers (one per control thread)
+        self.data = self.work.pin
+        self.limits = self.work.limits
+        self.pump_flow = self.limits.pump_flow if crane.system is not None and self.limits.actuators else None
 
     # --- limits ---------------------------------------------------------------------------------
     def _bias(self, q, v, base: BaseState | None) -> np.ndarray:
@@ -95,18 +97,17 @@ class OnlineGenerator:
             return pin.rnea(self.crane.model, self.data, q, v, np.zeros_like(q))
         from liftplan.models.dynamics import inverse_dynamics
 
-        return inverse_dynamics(self.crane, q, v, np.zeros_like(q), base)
+        return inverse_dynamics(self.crane, q, v, np.zeros_like(q), base, self.work)
 
-    def limits(self, q, v, target, base: BaseState | None = None) -> CycleLimits:
+    def cycle_limits(self, q, v, target, base: BaseState | None = None) -> CycleLimits:
         """The velocity and acceleration limits per axis at this configuration (module docstring)."""
         crane = self.crane
-        lower, upper = joint_torque_bounds(crane, q)
+        lower, upper = joint_torque_bounds(crane, q, data=self.work)
         lower, upper = self.capacity_factor * lower, self.capacity_factor * upper
         bias = self._bias(q, v, base)
         reserve = 0.0
         if not self.envelope.is_calm:   # the sea's share: gravity tilt and base acceleration, worst direction
-            h = np.concatenate([self.envelope.gravity_halfwidth, self.envelope.angular_halfwidth])
-            reserve = self._envelope_reserve(q, h)
+            reserve = envelope_torque_reserve(crane, q, self.envelope, self.work)
         margin = np.minimum(upper - bias, bias - lower) - reserve
         margin = np.where(np.isfinite(margin), margin, np.inf)
         # sum_j |M_ij| d_j from the upper triangle Pinocchio's CRBA fills
@@ -124,35 +125,19 @@ class OnlineGenerator:
             velocity = np.minimum(velocity, self._flow_limited_speed(q, target))
         return CycleLimits(velocity, acceleration, margin)
 
-    def _envelope_reserve(self, q, halfwidths) -> np.ndarray:
-        """sum_k |dtau/d(g_eff, alpha)_k| h_k at q: the torque the sea may add in its worst direction."""
-        from liftplan.models.dynamics import inverse_dynamics
-
-        z = np.zeros_like(q)
-        reserve = np.zeros_like(q)
-        for k, h in enumerate(halfwidths):
-            if h > 0:
-                unit = np.zeros(6)
-                unit[k] = -1.0 if k < 3 else 1.0   # base_acceleration: g_eff = g - a, so a = -e_k
-                state = BaseState(rotation=np.eye(3), acceleration=unit)
-                tau = inverse_dynamics(self.crane, q, z, z, state) - inverse_dynamics(self.crane, q, z, z)
-                reserve += np.abs(tau) * h
-        return reserve
-
     def _flow_limited_speed(self, q, target) -> np.ndarray:
-        lengths, J = lengths_and_transmissions(self.crane, q)
-        oil = np.zeros(len(self.cylinders))
-        for i, cyl in enumerate(self.cylinders):
-            step = J[i] * (target[cyl.joint_index] - q[cyl.joint_index])
-            oil[i] = (cyl.piston_area if step >= 0 else cyl.annulus_area) * abs(step)
+        """The pump's flow shared among the oil consumers (cylinders and the slew drive, `Limits.flows`) in
+        proportion to the oil each must still take to reach the target; each axis's speed from its share."""
+        lim = self.limits
+        oil = np.array(lim.flows(q, target - q), float)
         share = oil / oil.sum() if oil.sum() > 0 else np.full(len(oil), 1.0 / len(oil))
+        J = lim.kinematics(q)[1]
         speed = np.full(self.crane.nq, np.inf)
-        for i, cyl in enumerate(self.cylinders):
-            if abs(J[i]) > 1e-9 and share[i] > 0:
-                # either direction may be needed within the cycle: the larger (piston) area is the safe one
-                speed[cyl.joint_index] = self.pump_flow * share[i] / (cyl.piston_area * abs(J[i]))
-            elif share[i] == 0:
-                speed[cyl.joint_index] = self.pump_flow * 1e-3 / (cyl.piston_area * max(abs(J[i]), 1e-9))
+        for k, act in enumerate(lim.actuators):
+            gain = abs(float(J[act.cylinder])) if act.cylinder is not None else 1.0
+            # either direction may be needed within the cycle: the larger (piston) area is the safe one
+            area = max(act.area_out, act.area_in) * max(gain, 1e-9)
+            speed[act.joint] = self.pump_flow * (share[k] if share[k] > 0 else 1e-3) / area
         return speed
 
     # --- one cycle ------------------------------------------------------------------------------
@@ -162,7 +147,7 @@ class OnlineGenerator:
         Returns (q, v, a) after one cycle, the limits used, and whether the target is reached."""
         q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
         target = np.clip(np.asarray(target, dtype=float), self.crane.lower, self.crane.upper)
-        lim = self.limits(q, v, target, base)
+        lim = self.cycle_limits(q, v, target, base)
         inp = self.inp
         inp.current_position, inp.current_velocity, inp.current_acceleration = q.tolist(), v.tolist(), a.tolist()
         inp.target_position = target.tolist()
@@ -212,15 +197,26 @@ class CompensationResult:
     relative_compensated: np.ndarray       # z_C - z_spot - clearance, m, with compensation
     relative_uncompensated: np.ndarray     # the same with the crane held still
     q: np.ndarray
+    settle_time: float = 0.0               # s from the start before the statistics count (reaching station)
+
+    @property
+    def held(self) -> np.ndarray:
+        """The samples after the load reached its station (t >= t[0] + settle_time)."""
+        return self.t >= self.t[0] + self.settle_time - 1e-9
 
     @property
     def significant_compensated(self) -> float:
-        """Significant double amplitude 4 sigma of the residual relative vertical motion (m)."""
-        return 4.0 * float(np.std(self.relative_compensated))
+        """Significant double amplitude 4 sigma of the residual relative vertical motion (m), once on station."""
+        return 4.0 * float(np.std(self.relative_compensated[self.held]))
 
     @property
     def significant_uncompensated(self) -> float:
-        return 4.0 * float(np.std(self.relative_uncompensated))
+        return 4.0 * float(np.std(self.relative_uncompensated[self.held]))
+
+    @property
+    def mean_clearance_error(self) -> float:
+        """Mean of z_C - z_spot - clearance once on station (m): zero when the clearance is kept."""
+        return float(np.mean(self.relative_compensated[self.held]))
 
 
 def _load_height(crane: Crane, data, q, state: BaseState) -> float:
@@ -230,13 +226,21 @@ def _load_height(crane: Crane, data, q, state: BaseState) -> float:
 
 def compensate_deck_motion(crane: Crane, q0, crane_base: BaseMotion, spot: BaseMotion, clearance: float = 2.0,
                            duration: float = 60.0, cycle: float = 0.02, joints=("alpha", "phi"),
-                           **generator_options) -> CompensationResult:
+                           settle_time: float = 10.0, **generator_options) -> CompensationResult:
     """Hold the load at `clearance` above a moving landing spot (the origin of `spot`, e.g. a point on a
-    supply vessel's deck) while the crane's own base moves as `crane_base`; both in the same earth frame.
+    supply vessel's deck) while the crane's own base moves as `crane_base`; both in the same earth frame
+    (two windows of one wave field, `models.seakeeping.record.sea_record`).
 
     Each cycle: the height error e = z_spot + clearance - z_C (earth frame) and the spot's vertical
     velocity give a joint target q + J_z^+ e and target velocity J_z^+ (w_spot - w_C|q' = 0) over the
-    compensating joints (least squares on the vertical row of C's Jacobian in earth axes)."""
+    compensating joints (least squares on the vertical row of C's Jacobian in earth axes). The statistics
+    of the result count from `settle_time` on, when the load has reached the clearance."""
+    for key, value in (("clearance", clearance), ("duration", duration), ("settle_time", settle_time)):
+        if not (math.isfinite(value) and value >= 0):
+            raise LiftplanError(f"{key} = {value}", key=key, valid=">= 0 m (clearance) or s")
+    if settle_time >= duration:
+        raise LiftplanError(f"settle_time {settle_time} s leaves nothing of {duration} s", key="settle_time",
+                            valid="< duration")
     idx = [crane.joint_names.index(j) for j in joints]
     gen = OnlineGenerator(crane, cycle, axes=idx, **generator_options)
     data = crane.make_data()
@@ -245,11 +249,9 @@ def compensate_deck_motion(crane: Crane, q0, crane_base: BaseMotion, spot: BaseM
     q, v, a = np.asarray(q0, float), np.zeros(crane.nq), np.zeros(crane.nq)
     fid = crane.frames["C"]
     rel, rel_still, qs = [], [], []
-    s0 = crane_base.at(t[0])
-    offset = _load_height(crane, data, q, s0) - (spot.at(t[0]).position[2] + clearance)
     for k, tk in enumerate(t):
         base, target = crane_base.at(tk), spot.at(tk)
-        z_goal = target.position[2] + clearance + offset     # start on station: hold the initial offset
+        z_goal = target.position[2] + clearance
         # vertical row of C's Jacobian in earth axes, over the compensating joints
         pin.computeJointJacobians(crane.model, data.pin, q)
         pin.updateFramePlacements(crane.model, data.pin)
@@ -268,8 +270,7 @@ def compensate_deck_motion(crane: Crane, q0, crane_base: BaseMotion, spot: BaseM
         goal_velocity = np.zeros(crane.nq)
         goal_velocity[idx] = pinv * (vz_spot - vz_still)
         q, v, a, _, _ = gen.step(q, v, a, goal, goal_velocity, base=base)
-        rel.append(_load_height(crane, data, q, base) - (target.position[2] + clearance + offset))
-        rel_still.append(_load_height(crane, data, np.asarray(q0, float), base)
-                         - (target.position[2] + clearance + offset))
+        rel.append(_load_height(crane, data, q, base) - z_goal)
+        rel_still.append(_load_height(crane, data, np.asarray(q0, float), base) - z_goal)
         qs.append(q)
-    return CompensationResult(t, np.array(rel), np.array(rel_still), np.array(qs))
+    return CompensationResult(t, np.array(rel), np.array(rel_still), np.array(qs), float(settle_time))

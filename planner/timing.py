@@ -25,13 +25,14 @@ acceleration of the base) in a box about the level value, and the angular
 acceleration in a box. The torque is affine in both, so the worst case over the
 box is exact per constraint row: F (c_level + sum_k S_k d_k) <= g for all |d_k| <= h_k
 is F c_level + sum_k |F S_k| h_k <= g, S_k the torque per unit of d_k. The base's
-angular velocity (below 0.1 rad/s in seas where cranes work) is left out:
-its Coriolis terms are linear in s', which no canonical form carries.
+angular velocity w in its box |w_i| <= h_i enters too (`angular_velocity_reserve`):
+its centrifugal and gyroscopic torques, quadratic in w, bounded term by term into
+c(s), and its Coriolis torques, linear in w and in s', bounded with the largest
+s' the joint speed and pump flow limits allow at each gridpoint.
 """
 from __future__ import annotations
 
 import math
-import weakref
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -44,7 +45,7 @@ from liftplan.models.basemotion import STANDARD_GRAVITY
 from liftplan.models.crane import Crane
 from liftplan.models.dynamics import rnea_expression
 from liftplan.models.errors import LiftplanError
-from liftplan.models.hydraulics import allowed_push, buckling_options, cylinder_flow, lengths_and_transmissions
+from liftplan.models.limits import Limits
 
 from .path import LiftPath
 
@@ -64,6 +65,7 @@ class BaseEnvelope:
 
     gravity_halfwidth: tuple[float, float, float] = (0.0, 0.0, 0.0)
     angular_halfwidth: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    angular_velocity_halfwidth: tuple[float, float, float] = (0.0, 0.0, 0.0)   # rad/s, base axes
 
     @classmethod
     def from_extremes(cls, roll: float, pitch: float, linear_acceleration, angular_acceleration,
@@ -85,14 +87,56 @@ class BaseEnvelope:
         gravity component, g (1 - cos tilt), is added to z."""
         f = np.abs(np.asarray(envelope.specific_force, dtype=float))
         f[2] += g * (1 - math.cos(envelope.tilt))
-        return cls(tuple(f), tuple(np.abs(np.asarray(envelope.angular_acceleration, dtype=float))))
+        return cls(tuple(float(x) for x in f),
+                   tuple(float(x) for x in np.abs(np.asarray(envelope.angular_acceleration, dtype=float))),
+                   tuple(float(x) for x in np.abs(np.asarray(envelope.angular_velocity, dtype=float))))
 
     @property
     def is_calm(self) -> bool:
-        return not any(self.gravity_halfwidth) and not any(self.angular_halfwidth)
+        return not any(self.gravity_halfwidth) and not any(self.angular_halfwidth) and \
+            not any(self.angular_velocity_halfwidth)
+
+    def excess(self, motion, g: float = STANDARD_GRAVITY) -> np.ndarray:
+        """(9,) the largest |d_k| / h_k of a `BaseMotion` over its samples, d the effective gravity's deviation
+        from level (R^T g minus the base origin's classical acceleration a + w x v, less (0, 0, -g)), the
+        angular acceleration and the angular velocity: all <= 1 where the motion stays in this box."""
+        w, v = motion.velocity[:, 3:], motion.velocity[:, :3]
+        d_gravity = motion.gravity_in_base(g) - (motion.acceleration[:, :3] + np.cross(w, v)) - np.array([0, 0, -g])
+        d = np.hstack([d_gravity, motion.acceleration[:, 3:], w])
+        h = np.concatenate([self.gravity_halfwidth, self.angular_halfwidth, self.angular_velocity_halfwidth])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(h > 0, np.max(np.abs(d), axis=0) / np.where(h > 0, h, 1.0), np.inf)
+
+    def to_dict(self) -> dict:
+        """Half-widths as plan.json states them (SI, base axes)."""
+        return {"specific_force_m_s2": list(self.gravity_halfwidth),
+                "angular_acceleration_rad_s2": list(self.angular_halfwidth),
+                "angular_velocity_rad_s": list(self.angular_velocity_halfwidth)}
 
 
 CALM = BaseEnvelope()
+
+
+def envelope_torque_reserve(crane: Crane, q, envelope: BaseEnvelope, data=None) -> np.ndarray:
+    """sum_k |dtau/d(g_eff, alpha)_k| h_k at rest at q (n,) or (N, n): the joint torque the sea's envelope may
+    add in its worst direction (Pinocchio RNEA; tau is affine in the base's acceleration). A force row
+    gain * tau_j takes |gain| times this of its capacity, as `ActuatorForceConstraint` does."""
+    from liftplan.models.basemotion import BaseState
+    from liftplan.models.dynamics import inverse_dynamics
+
+    q = np.asarray(q, float)
+    z = np.zeros_like(q)
+    reserve = np.zeros_like(q)
+    halfwidths = np.concatenate([envelope.gravity_halfwidth, envelope.angular_halfwidth])
+    level = None
+    for k, h in enumerate(halfwidths):
+        if h > 0:
+            level = inverse_dynamics(crane, q, z, z, None, data) if level is None else level
+            unit = np.zeros(6)
+            unit[k] = -1.0 if k < 3 else 1.0   # base_acceleration: g_eff = g - a, so a = -e_k
+            state = BaseState(rotation=np.eye(3), acceleration=unit)
+            reserve += np.abs(inverse_dynamics(crane, q, z, z, state, data) - level) * h
+    return reserve
 
 
 # ------------------------------------------------------------------------------------------------
@@ -144,70 +188,103 @@ class _PathTerms:
         return [np.asarray(x).T for x in fmap(q.T, qs.T, qss.T)]
 
 
-_TERMS: "weakref.WeakKeyDictionary[Crane, _PathTerms]" = weakref.WeakKeyDictionary()
-
-
-def path_terms(crane: Crane) -> _PathTerms:
-    terms = _TERMS.get(crane)
+def path_terms(crane: Crane, data=None) -> _PathTerms:
+    """The crane's path terms, built once into its work buffer (`CraneData.symbolic`)."""
+    data = data if data is not None else crane.default_data()
+    terms = data.symbolic.get("timing.path_terms")
     if terms is None:
-        terms = _TERMS[crane] = _PathTerms(crane)
+        terms = data.symbolic["timing.path_terms"] = _PathTerms(crane)
     return terms
+
+
+class _RotationTerms:
+    """casadi Functions of (q, q') for a base turning at w (base axes), mapped over gridpoints: the torque
+    tau_ww(w) = sum_ij w_i w_j Q_ij(q) (centrifugal and gyroscopic; Q_ii and P_ij = Q_ij + Q_ji, i < j) and
+    the Coriolis torque tau_wq = s' sum_i w_i C_i(q, q'), from the symbolic Newton-Euler with base velocity
+    (0, w), no base acceleration and no gravity."""
+
+    def __init__(self, crane: Crane):
+        n, sym = crane.nq, ca.SX.sym
+        q, qs = sym("q", n), sym("qs", n)
+        zero, zero3, zero6 = ca.SX.zeros(n), ca.DM.zeros(3), ca.DM.zeros(6)
+
+        def rnea(v, w):
+            return rnea_expression(crane.model, q, v, zero, ca.vertcat(zero3, ca.DM(w)), zero6, zero3)
+
+        e = np.eye(3)
+        diag = [rnea(zero, e[i]) for i in range(3)]
+        pairs = [rnea(zero, e[i] + e[j]) - diag[i] - diag[j] for i, j in ((0, 1), (0, 2), (1, 2))]
+        moving = rnea(qs, np.zeros(3))
+        coriolis = [rnea(qs, e[i]) - moving - diag[i] for i in range(3)]
+        self.function = ca.Function("rotation_terms", [q, qs], diag + pairs + coriolis)
+        self._maps: dict[int, ca.Function] = {}
+
+    def __call__(self, q: np.ndarray, qs: np.ndarray) -> list[np.ndarray]:
+        """[Q_00, Q_11, Q_22, P_01, P_02, P_12, C_0, C_1, C_2], each (N, n)."""
+        fmap = self._maps.get(q.shape[0])
+        if fmap is None:
+            fmap = self._maps[q.shape[0]] = self.function.map(q.shape[0])
+        return [np.asarray(x).T for x in fmap(q.T, qs.T)]
+
+
+def rotation_terms(crane: Crane, data=None) -> _RotationTerms:
+    """The crane's rotation terms, built once into its work buffer (`CraneData.symbolic`)."""
+    data = data if data is not None else crane.default_data()
+    terms = data.symbolic.get("timing.rotation_terms")
+    if terms is None:
+        terms = data.symbolic["timing.rotation_terms"] = _RotationTerms(crane)
+    return terms
+
+
+def path_speed_bound(crane: Crane, q: np.ndarray, qs: np.ndarray) -> np.ndarray:
+    """(N,) the largest s' any plan may have at each gridpoint: each joint's speed limit and, with
+    cylinders and a pump, the pump's whole flow (the first-order limits every plan keeps)."""
+    vlim = np.where(crane.velocity_limit > 0, crane.velocity_limit, np.inf)
+    bound = np.min(vlim / np.maximum(np.abs(qs), 1e-12), axis=1)
+    if crane.system is not None and any(c.bore is not None for c in crane.cylinders):
+        flows = PumpFlowConstraint(crane).flow_per_unit_speed(q, qs).sum(axis=1)
+        bound = np.minimum(bound, crane.system.pump_flow / np.maximum(flows, 1e-12))
+    return np.minimum(bound, 1e4)
+
+
+def angular_velocity_reserve(crane: Crane, envelope: BaseEnvelope, q: np.ndarray, qs: np.ndarray,
+                             F: np.ndarray) -> np.ndarray:
+    """(N, k) the most the base's angular velocity |w_i| <= h_i may add to each row F tau of a force
+    constraint: sum_i |F Q_ii| h_i^2 + sum_{i<j} |F P_ij| h_i h_j (into c(s)) plus
+    s'_max sum_i |F C_i| h_i (the Coriolis term, bounded with `path_speed_bound`); zero in calm water."""
+    h = np.asarray(envelope.angular_velocity_halfwidth, dtype=float)
+    if not np.any(h > 0):
+        return np.zeros(F.shape[:2])
+    out = rotation_terms(crane)(q, qs)
+    weights = [h[0] ** 2, h[1] ** 2, h[2] ** 2, h[0] * h[1], h[0] * h[2], h[1] * h[2]]
+    reserve = sum(np.abs(np.einsum("nkm,nm->nk", F, T)) * w for T, w in zip(out[:6], weights))
+    sdot = path_speed_bound(crane, q, qs)
+    reserve = reserve + sdot[:, None] * sum(np.abs(np.einsum("nkm,nm->nk", F, C)) * hi for C, hi in zip(out[6:], h))
+    return reserve
 
 
 # ------------------------------------------------------------------------------------------------
 # constraints in toppra's canonical form
 # ------------------------------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class ActuatorRow:
-    """One actuator limit: the force of `name` (a cylinder, through its transmission, or a direct drive)
-    within [-lower, upper]."""
-
-    name: str
-    joint: int
-    cylinder: int | None   # index into crane.cylinders, None for a direct drive
-    upper: float           # push capacity, or torque limit
-    lower: float           # pull capacity, or torque limit
-
-
-def actuator_rows(crane: Crane, capacity_factor: float = 1.0) -> list[ActuatorRow]:
-    """Cylinders with hydraulic data, and a direct drive on every other joint with an effort limit."""
-    rows, driven = [], set()
-    for i, cyl in enumerate(crane.cylinders):
-        if cyl.bore is not None:
-            rows.append(ActuatorRow(cyl.name, cyl.joint_index, i, capacity_factor * cyl.push_capacity,
-                                    capacity_factor * cyl.pull_capacity))
-            driven.add(cyl.joint_index)
-    for j, name in enumerate(crane.joint_names):
-        limit = crane.effort_limit[j]
-        if j not in driven and limit > 0:
-            drive = "slew drive" if name == "slew" else f"{name} drive"
-            rows.append(ActuatorRow(drive, j, None, capacity_factor * limit, capacity_factor * limit))
-    return rows
-
-
 class ActuatorForceConstraint(LinearConstraint):
-    """Rod forces and drive torques within their capacity, with the base inside an envelope (module doc)."""
+    """Rod forces, rod buckling and drive torques within their capacity (`models.limits.Limits.force_rows`:
+    gain(q) tau_j <= capacity(q)), with the base inside an envelope (module doc)."""
 
-    def __init__(self, crane: Crane, envelope: BaseEnvelope = CALM, capacity_factor: float = 1.0):
+    def __init__(self, crane: Crane, envelope: BaseEnvelope = CALM, capacity_factor: float = 1.0, data=None,
+                 limits: Limits | None = None):
         super().__init__()
         self.crane, self.envelope, self.capacity_factor = crane, envelope, capacity_factor
-        self.rows = actuator_rows(crane, capacity_factor)
-        if not self.rows:
+        data = data if data is not None else crane.default_data()
+        self.limits = limits if limits is not None else data.limits
+        if not self.limits.rows:
             raise LiftplanError(f"crane '{crane.name}' has neither cylinders nor joint effort limits to plan with",
                                 file=crane.source)
-        self.terms = path_terms(crane)
+        self.terms = path_terms(crane, data)
         # Interpolation: each interval's (u, x) must hold at both its ends, where the motion really
         # passes with that u; collocation checks the start only and overshoots between gridpoints
         self.set_discretization_type(DiscretizationType.Interpolation)
-        self.names = []
-        for r in self.rows:
-            # the limit names of `planner.loads` (plan.json's limits_active): <cylinder>.force (either
-            # direction), <cylinder>.buckling, <joint>.torque for a drive
-            if r.cylinder is not None:
-                self.names += [f"{r.name}.force", f"{r.name}.force", f"{r.name}.buckling"]
-            else:
-                self.names += [f"{self.crane.joint_names[r.joint]}.torque"] * 2
+        self.names = [row.name for row in self.limits.rows]
         self.last = None
 
     def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
@@ -218,34 +295,17 @@ class ActuatorForceConstraint(LinearConstraint):
         a, b, c = out[0], out[1], out[2]
         sensitivities, halfwidths = out[3:], halfwidths[list(active)]
         N, n = q.shape
+        self.limits.check_leverage(q)
         F = np.zeros((N, len(self.names), n))
         g = np.zeros((N, len(self.names)))
-        if self.crane.cylinders:
-            lengths, J = lengths_and_transmissions(self.crane, q)
-            allowed = {name: b for name, b in buckling_options(self.crane).items()}
-        k = 0
-        for row in self.rows:
-            if row.cylinder is None:
-                gain = np.ones(N)
-            else:
-                gain = J[:, row.cylinder]
-                weakest = int(np.argmin(np.abs(gain)))
-                if abs(gain[weakest]) < 1e-6:
-                    raise LiftplanError(f"cylinder '{row.name}' has no leverage (dl/dq = {gain[weakest]:.2e}) at "
-                                        f"q = {np.round(q[weakest], 4).tolist()}: the path passes a singular pose")
-                gain = 1.0 / gain          # rod force = tau_j / J_l
-            F[:, k, row.joint], g[:, k] = gain, row.upper          # push (or drive torque +)
-            F[:, k + 1, row.joint], g[:, k + 1] = -gain, row.lower  # pull (or drive torque -)
-            k += 2
-            if row.cylinder is not None:   # the rod may push only as hard as buckling allows at its length
-                cyl = self.crane.cylinders[row.cylinder]
-                F[:, k, row.joint] = gain
-                g[:, k] = self.capacity_factor * allowed_push(cyl.rod, lengths[:, row.cylinder], allowed[cyl.name])
-                k += 1
+        for k, (row, (gain, cap)) in enumerate(zip(self.limits.rows, self.limits.force_rows(q))):
+            F[:, k, row.joint] = gain
+            g[:, k] = self.capacity_factor * cap
         self.capacity = g.copy()
         # worst case of the base over the envelope box, row by row
         for S, h in zip(sensitivities, halfwidths):
             g -= np.abs(np.einsum("nkm,nm->nk", F, S)) * h
+        g -= angular_velocity_reserve(self.crane, self.envelope, q, qs, F)
         self.last = (np.asarray(gridpoints), a, b, c, F, g)
         return canlinear_colloc_to_interpolate(a, b, c, F, g, None, None, np.asarray(gridpoints))
 
@@ -259,31 +319,31 @@ class ActuatorForceConstraint(LinearConstraint):
 
 
 class PumpFlowConstraint(LinearConstraint):
-    """sum_i A_i |dl_i/ds| s' <= Q_pump, and A_i |dl_i/ds| s' <= Q_valve,i: bounds on x = s'^2."""
+    """sum_a flow_a(q'(s)) s' <= Q_pump over every actuator (cylinders and the slew drive) and
+    flow_i(q'(s)) s' <= Q_valve,i (`models.limits.Limits.flows`, positively homogeneous in the speed, so per
+    unit s' along the path): bounds on x = s'^2."""
 
-    def __init__(self, crane: Crane, capacity_factor: float = 1.0):
+    def __init__(self, crane: Crane, capacity_factor: float = 1.0, data=None, limits: Limits | None = None):
         super().__init__()
         self.crane, self.capacity_factor = crane, capacity_factor
-        self.cylinders = [(i, c) for i, c in enumerate(crane.cylinders) if c.bore is not None]
-        if crane.system is None or not self.cylinders:
+        self.limits = limits if limits is not None else (data if data is not None else crane.default_data()).limits
+        if crane.system is None or not self.limits.actuators:
             raise LiftplanError(f"crane '{crane.name}' has no pump and cylinder data", file=crane.source)
-        self.names = ["pump.flow"] + [f"{c.name}.valve_flow" for _, c in self.cylinders if c.valve_flow]
+        self.valves = [k for k, a in enumerate(self.limits.actuators) if math.isfinite(a.valve_flow)]
+        self.names = ["pump.flow"] + [f"{self.limits.actuators[k].name}.valve" for k in self.valves]
         self.last = None
 
     def flow_per_unit_speed(self, q: np.ndarray, qs: np.ndarray) -> np.ndarray:
-        """(N, m) oil flow of each cylinder per unit s' (m^3 per unit s)."""
-        _, J = lengths_and_transmissions(self.crane, q)
-        flows = [cylinder_flow(J[:, i] * qs[:, cyl.joint_index], cyl.bore, cyl.rod) for i, cyl in self.cylinders]
-        return np.stack(flows, axis=1)
+        """(N, k) oil flow of each actuator per unit s' (m^3 per unit s)."""
+        return np.stack(self.limits.flows(q, qs), axis=1)
 
     def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
         q, qs = path(gridpoints), path(gridpoints, 1)
         flows = self.flow_per_unit_speed(q, qs)
         share = self.capacity_factor
-        bounds = [share * self.crane.system.pump_flow / np.maximum(flows.sum(axis=1), 1e-12)]
-        for k, (_, cyl) in enumerate(self.cylinders):
-            if cyl.valve_flow:
-                bounds.append(share * cyl.valve_flow / np.maximum(flows[:, k], 1e-12))
+        bounds = [share * self.limits.pump_flow / np.maximum(flows.sum(axis=1), 1e-12)]
+        for k in self.valves:
+            bounds.append(share * self.limits.actuators[k].valve_flow / np.maximum(flows[:, k], 1e-12))
         sdot_max = np.stack(bounds, axis=1)
         self.last = (np.asarray(gridpoints), sdot_max)
         xbound = np.zeros((len(gridpoints), 2))
@@ -298,8 +358,8 @@ class PumpFlowConstraint(LinearConstraint):
 class JointSpeedConstraint(JointVelocityConstraint):
     """toppra's joint velocity limits, remembering the bound for the active-limit report."""
 
-    def __init__(self, crane: Crane):
-        vlim = np.where(crane.velocity_limit > 0, crane.velocity_limit, np.inf)
+    def __init__(self, crane: Crane, data=None):
+        vlim = (data if data is not None else crane.default_data()).limits.speed_limit
         super().__init__(np.stack([-vlim, vlim], axis=1))
         self.speed_limit = vlim
         self.names = [f"{name}.speed" for name in crane.joint_names]
@@ -334,6 +394,8 @@ class TimedLift:
     feasible: bool = True
     message: str = ""
     trajectories: list = field(default_factory=list, repr=False)   # toppra trajectory per segment
+    infeasibility: object = None      # planner.infeasibility.Infeasibility when not feasible
+    active_usage: list = field(default_factory=list)   # per sample, the most used limit's share of capacity
 
     @property
     def duration(self) -> float:
@@ -351,15 +413,16 @@ class TimedLift:
         return q, v, a
 
 
-def default_constraints(crane: Crane, envelope: BaseEnvelope = CALM, capacity_factor: float = 1.0) -> list:
+def default_constraints(crane: Crane, envelope: BaseEnvelope = CALM, capacity_factor: float = 1.0, data=None) -> list:
     """Every limit the crane has: actuator forces, pump and valve flows (when it has cylinders), joint speeds."""
-    constraints = [JointSpeedConstraint(crane), ActuatorForceConstraint(crane, envelope, capacity_factor)]
+    constraints = [JointSpeedConstraint(crane, data), ActuatorForceConstraint(crane, envelope, capacity_factor, data)]
     if crane.system is not None and any(c.bore is not None for c in crane.cylinders):
-        constraints.append(PumpFlowConstraint(crane, capacity_factor))
+        constraints.append(PumpFlowConstraint(crane, capacity_factor, data))
     return constraints
 
 
-def _active_limits(constraints, gridpoints, sd, sdd) -> list:
+def _active_limits(constraints, gridpoints, sd, sdd, usage_out=None) -> list:
+    """Per gridpoint the binding limit's name (or None); its usage appended to `usage_out` (NaN: none)."""
     x, u = sd ** 2, sdd
     names, usage = [], []
     for c in constraints:
@@ -368,9 +431,13 @@ def _active_limits(constraints, gridpoints, sd, sdd) -> list:
         names += c.names
         usage.append(c.usage(u, x))
     if not usage:       # only foreign constraints (toppra's own classes): nothing to report
+        if usage_out is not None:
+            usage_out.extend([math.nan] * len(gridpoints))
         return [None] * len(gridpoints)
     usage = np.concatenate(usage, axis=1)
     best = np.argmax(usage, axis=1)
+    if usage_out is not None:
+        usage_out.extend(float(usage[i, j]) for i, j in enumerate(best))
     return [names[j] if usage[i, j] >= ACTIVE_TOLERANCE else None for i, j in enumerate(best)]
 
 
@@ -390,6 +457,16 @@ def _diagnose(constraints, gridpoints) -> str:
     return "toppra found no feasible parameterisation (the limits leave no controllable speed)"
 
 
+def _static_infeasibility(crane, constraints, grid, where, seg_path):
+    """The force rows holding still breaks, as a report (`planner.infeasibility.from_toppra`), or None."""
+    from .infeasibility import from_toppra
+
+    for c in constraints:
+        if isinstance(c, ActuatorForceConstraint) and c.last is not None:
+            return from_toppra(crane, c, grid, where, seg_path)
+    return None
+
+
 def plan_time_optimal(crane: Crane, path: LiftPath, constraints: list | None = None, gridpoints: int = 200,
                       envelope: BaseEnvelope = CALM) -> TimedLift:
     """Time-optimal motion along each segment of the path, at rest where segments meet.
@@ -397,23 +474,40 @@ def plan_time_optimal(crane: Crane, path: LiftPath, constraints: list | None = N
     An infeasible lift is a result (feasible = False, the message naming the limit, the path position
     and by how much it is exceeded), not an exception."""
     constraints = constraints if constraints is not None else default_constraints(crane, envelope)
-    ts, qs, vs, as_, active, seg_times, trajs = [], [], [], [], [], [], []
+    ts, qs, vs, as_, active, seg_times, trajs, usages = [], [], [], [], [], [], [], []
     t_offset = 0.0
     for k, seg in enumerate(path.segments):
         grid = np.linspace(0.0, 1.0, gridpoints)
         instance = ta.algorithm.TOPPRA(constraints, seg.path, gridpoints=grid, solver_wrapper="seidel",
                                        parametrizer="ParametrizeConstAccel")
-        traj = instance.compute_trajectory(0.0, 0.0)
+        where = f"segment {k + 1} '{seg.name}'"
+        # A row that holding still breaks where the path gives it no (u, x) dependence (a = b = 0: a joint
+        # that does not move on this segment, e.g. the slew under the sea's reserve) is 0 u + 0 x + c <= 0
+        # with c > 0; seidel's 2-D LP projects onto such a row and divides by a^2 + b^2 = 0. Every row
+        # holding still breaks makes the segment infeasible anyway, so it is reported before toppra runs.
+        report = _static_infeasibility(crane, constraints, grid, where, seg.path)
+        traj = None
+        if report is None:
+            try:
+                traj = instance.compute_trajectory(0.0, 0.0)
+            except (ZeroDivisionError, ValueError, FloatingPointError) as err:   # the solver's own failures
+                report = _static_infeasibility(crane, constraints, grid, where, seg.path)
+                if report is None:
+                    from .infeasibility import Infeasibility
+                    report = Infeasibility("toppra", f"{where}: toppra's solver failed ({type(err).__name__}: {err})")
         data = instance.problem_data
         if traj is None:
-            reason = _diagnose(constraints, grid)
+            if report is None:
+                from .infeasibility import Infeasibility
+                report = Infeasibility("toppra", f"{where}: {_diagnose(constraints, grid)}")
             return TimedLift(crane, path, np.array([]), np.zeros((0, crane.nq)), np.zeros((0, crane.nq)),
                              np.zeros((0, crane.nq)), [], seg_times, feasible=False,
-                             message=f"segment {k + 1} '{seg.name}': {reason}")
+                             message=report.text(), infeasibility=report)
         sd, sdd = np.asarray(data.sd_vec), np.asarray(data.sdd_vec)
         sdd = np.append(sdd, sdd[-1]) if len(sdd) == len(grid) - 1 else sdd
         t_grid = np.asarray(traj._ts) if hasattr(traj, "_ts") else None
-        seg_active = _active_limits(constraints, grid, sd, sdd)
+        seg_usage = []
+        seg_active = _active_limits(constraints, grid, sd, sdd, seg_usage)
         local = t_grid
         first = 0 if k == 0 else 1   # the junction sample is shared with the previous segment
         ts.append(local[first:] + t_offset)
@@ -421,8 +515,9 @@ def plan_time_optimal(crane: Crane, path: LiftPath, constraints: list | None = N
         vs.append(traj(local, 1)[first:])
         as_.append(traj(local, 2)[first:])
         active += seg_active[first:]
+        usages += seg_usage[first:]
         seg_times.append((t_offset, t_offset + traj.duration, seg.name))
         trajs.append(traj)
         t_offset += traj.duration
     return TimedLift(crane, path, np.concatenate(ts), np.concatenate(qs), np.concatenate(vs), np.concatenate(as_),
-                     active, seg_times, trajectories=trajs)
+                     active, seg_times, trajectories=trajs, active_usage=usages)

@@ -3,7 +3,7 @@
 Scene (`build_scene`), in the earth frame O of `models.seakeeping` (origin in the still water plane at
 the mean position of G, x forward, y to port, z up), all of it played as one meshcat `Animation`:
 
-* the sea: the wave elevation of the plan's seeded realisation (`sea_state`: the same JONSWAP
+* the sea: the wave elevation of the plan's seeded record (`sea_state`: the same JONSWAP
   components as `planner.lift.sea_motion`, hence as the plan's `base_motion`) on a grid around the
   hull, zeta(x, y, t) = sum a cos(omega_e t - k (x cos mu + y sin mu) + eps) (Journee & Massie
   eq. 6.9 in the frame moving with the ship). Meshcat cannot stream vertices, so the surface is one
@@ -45,11 +45,15 @@ import html as html_lib
 import json
 import math
 import os
+import re
+import tempfile
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from liftplan.models.crane import is_prismatic
 from liftplan.models.errors import LiftplanError
 
 DEFAULT_FPS = 30
@@ -160,10 +164,9 @@ def vessel_poses(plan, times) -> np.ndarray:
 
 
 def _components(plan):
-    """The wave components of the plan's seeded realisation (the same call as `planner.lift.sea_motion`
-    makes through `base_motion_for_sea_state`), or None for a calm plan."""
-    from liftplan.models.seakeeping.response import wave_components
-    from liftplan.models.seakeeping.spectra import jonswap
+    """The wave components of the plan's seeded record (`models.seakeeping.record.wave_field`, the same
+    field whose window is the plan's `base_motion`), or None for a calm plan."""
+    from liftplan.models.seakeeping.record import record_period, wave_field
 
     sea = _sea_state(plan)
     if not sea:
@@ -173,12 +176,15 @@ def _components(plan):
         gamma, heading = float(sea.get("gamma", 3.3)), float(sea.get("heading_deg", 180.0))
         speed, seed = float(sea.get("speed_m_s", 0.0)), int(sea.get("seed", 0))
         start = float(sea.get("start_time_s", 0.0))
+        period = float(sea["record_period_s"]) if sea.get("record_period_s") is not None else record_period()
     except (KeyError, TypeError, ValueError) as err:
         raise LiftplanError(f"cannot read the sea state ({err})", file=plan.path, key="sea_state",
-                            valid="hs_m, tp_s, gamma, heading_deg, speed_m_s, seed, start_time_s") from None
-    duration = start + float(plan.t[-1]) + 10.0   # as planner.lift.sea_motion
-    comps = wave_components(jonswap(hs, tp, gamma), heading, duration, 0.05, seed, 300, speed)
-    return comps, start
+                            valid="hs_m, tp_s, gamma, heading_deg, speed_m_s, seed, start_time_s, record_period_s") \
+            from None
+    if not (math.isfinite(period) and 0 < period <= 6 * 3600.0 + 1.0):
+        raise LiftplanError(f"record_period_s = {period}", file=plan.path, key="sea_state.record_period_s",
+                            valid="0 < record_period_s <= 21600")
+    return wave_field(hs, tp, gamma, heading, speed, seed, record_period(period)).components, start
 
 
 def sea_surface(plan, key_times, grid=SEA_GRID, extent=None):
@@ -555,10 +561,49 @@ class SceneRecording:
         import umsgpack
 
         js = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text()
-        blobs = ",\n".join(f'"{base64.b64encode(umsgpack.packb(d)).decode("ascii")}"' for d in self.commands())
+        blobs = ",\n".join(f'"{base64.b64encode(umsgpack.packb(d)).decode("ascii")}"'
+                            for d in content_ids(self.commands()))
         meta = json.dumps(self.metadata).replace("</", "<\\/")
         title = html_lib.escape(str(self.metadata.get("title", "liftplan scene")))
         return _HTML.format(title=title, mainminjs=js, commands=blobs, metadata=meta)
+
+
+_UUID = re.compile(r"[0-9a-fA-F]{8}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{4}-[0-9a-fA-F]{12}")
+
+
+def content_ids(commands: list[dict]) -> list[dict]:
+    """The commands with every uuid (meshcat makes time-based uuid1s for its objects, geometries and
+    materials) replaced by a uuid5 of the command's content with its uuids blanked and the id's rank in it:
+    the same scene gives the same bytes, and references between commands stay consistent."""
+    import hashlib
+
+    import umsgpack
+
+    mapping: dict[str, str] = {}
+
+    def walk(x, seen, replace):
+        if isinstance(x, str):
+            if _UUID.fullmatch(x):
+                if replace:
+                    return mapping[x]
+                if x not in seen:
+                    seen.append(x)
+                return "uuid"
+            return x
+        if isinstance(x, dict):
+            return {walk(k, seen, replace): walk(v, seen, replace) for k, v in x.items()}
+        if isinstance(x, (list, tuple)):
+            return [walk(v, seen, replace) for v in x]
+        return x
+
+    out = []
+    for data in commands:
+        seen: list[str] = []
+        digest = hashlib.sha256(umsgpack.packb(walk(data, seen, False))).hexdigest()
+        for rank, old in enumerate(seen):
+            mapping.setdefault(old, str(uuid.uuid5(uuid.NAMESPACE_URL, f"liftplan:{digest}:{rank}")))
+        out.append(walk(data, [], True))
+    return out
 
 
 _HTML = """<!DOCTYPE html>
@@ -867,18 +912,21 @@ def serve(plan_path, open_browser: bool = False, *, block: bool = True, **option
 
     import meshcat
 
+    from . import meshcat_server
+
     recorded = build_scene(plan_path, **options)
-    live = meshcat.Visualizer()
+    server, zmq_url, web_url = meshcat_server.start()       # on 127.0.0.1 only
+    live = meshcat.Visualizer(zmq_url=zmq_url)
     recorded.window.replay(live.window)
     if open_browser:
         live.open()
     if block:
-        print(f"meshcat: {live.url()}  (Ctrl-C to stop)", flush=True)
+        print(f"meshcat: {web_url}  (Ctrl-C to stop)", flush=True)
         try:
             while True:
                 time.sleep(1.0)
-        except KeyboardInterrupt:
-            pass
+        finally:                # Ctrl-C or SIGTERM: the server goes with us
+            meshcat_server.stop(server)
     return live
 
 
@@ -980,12 +1028,6 @@ def _line_style(i: int, n_samples: int, n_lines: int) -> dict:
             "markevery": (int(i * step / max(n_lines, 1)) % step, step)}
 
 
-def _is_revolute(crane, i: int) -> bool:
-    from liftplan.models.crane import joint_motion_axis
-
-    return joint_motion_axis(crane.model, i + 1)[0]
-
-
 def plan_segments(plan) -> list[tuple[str, float, float]]:
     """(name, start, end) (s) of the plan's `segments`, in time order (a segment without an end runs to the
     plan's end); a malformed list is a LiftplanError naming the entry."""
@@ -1036,9 +1078,9 @@ def _time_axis(ax) -> None:
 def joints_figure(plan):
     """Joint angles (deg) and telescope extensions (mm) in separate rows, positions left, speeds right."""
     crane = plan.crane
-    groups = [([i for i in range(crane.nq) if _is_revolute(crane, i)], 180.0 / math.pi,
+    groups = [([i for i in range(crane.nq) if not is_prismatic(crane, i)], 180.0 / math.pi,
                "joint angle (deg)", "angular speed (deg/s)"),
-              ([i for i in range(crane.nq) if not _is_revolute(crane, i)], 1e3,
+              ([i for i in range(crane.nq) if is_prismatic(crane, i)], 1e3,
                "extension (mm)", "extension speed (mm/s)")]
     groups = [g for g in groups if g[0]]
     fig, axes = _figure(len(groups), 2, 2.9 * len(groups) + 1.0, width=12.0, sharex=True)
