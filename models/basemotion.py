@@ -1,7 +1,7 @@
 """Motion of the crane base (the pedestal frame) over time: the currency between
 `models.seakeeping` (which produces it) and `models.dynamics` (which imposes it).
 
-Frames and conventions (DESIGN.md):
+Frames and conventions (docs/design.md):
 
 * earth frame E: inertial, z up, gravity (0, 0, -g);
 * base frame B: the crane's root frame (the URDF's root link, fixed to the deck

@@ -1,7 +1,7 @@
 """The one error type of liftplan: a user mistake, said plainly.
 
 The CLI prints a `LiftplanError` without a traceback and exits with status 2
-(DESIGN.md, "Errors and bad input").
+(docs/design.md, "Errors and exit statuses").
 """
 from __future__ import annotations
 

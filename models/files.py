@@ -1,4 +1,4 @@
-"""Reading the files people write and writing outputs atomically (DESIGN.md, "Errors and bad input").
+"""Reading the files people write and writing outputs atomically (docs/design.md, "Errors and exit statuses").
 
 Every reader of a user file starts with `read_text`: unreadable files, files above `MAX_FILE_BYTES`
 and text that is not UTF-8 are a `LiftplanError` naming the file. `json_text` is the one JSON writer of
@@ -84,7 +84,7 @@ def read_json(path: str | Path, what: str):
     text = read_text(path, what)
     if not _depth_ok(text):
         raise LiftplanError(f"not JSON that a {what} can be: nested deeper than {MAX_NESTING} levels", file=str(path),
-                            valid="the format of DESIGN.md")
+                            valid="the format of docs/formats.md")
     try:
         return json.loads(text)
     except json.JSONDecodeError as err:

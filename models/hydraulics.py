@@ -1,7 +1,7 @@
 """Hydraulic cylinders: length, speed, transmission (moment arm), rod force from joint torque,
 capacity, chamber pressure, flow, rod buckling, standard sizes.
 
-Conventions (DESIGN.md): SI units; a rod force is positive when it pushes (extends the cylinder).
+Conventions (docs/design.md): SI units; a rod force is positive when it pushes (extends the cylinder).
 
 Kinematics. A cylinder `<name>` runs between the frames `<name>_base` and `<name>_rod`, on two
 bodies joined by one joint j (the crane checks this). Its length l = |p_rod - p_base| depends on

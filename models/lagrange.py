@@ -1,6 +1,7 @@
 """The paper's two-degree-of-freedom model of the synchronous lift, in (alpha, phi).
 
-Poletaykin & Kolesnikov (2016), `../shared/seeds/001_caee776b4f430a80.txt`.
+V F Poletaykin, P G Kolesnikov, "Model of Synchronous Motion of Links of the Combined Manipulator
+during Load Lifting", IOP Conf. Ser.: Mater. Sci. Eng. (2016).
 The text extraction lost the formulas; they are derived here from the
 definitions that survive, in liftplan's conventions (both angles turn about
 the same horizontal axis direction, alpha from the column's foremost position,

@@ -3,7 +3,7 @@
 Each limit is a utilisation (<= 1 holds) written once below as an expression over an array namespace
 `xp`: numpy for the numeric path (vectorised over N states, columns of arrays), CasADi for the symbolic
 path (the optimal control problem). Both paths run the very same Python expressions, so a planner and the
-check cannot disagree. Names are DESIGN.md's vocabulary:
+check cannot disagree. Names are the one vocabulary of docs/design.md:
 
     <cylinder>.force     rod force F = tau_j / J_l (virtual work, Poletaykin & Kolesnikov eq. 13) within
                          [-eta p A2, eta p A1]

@@ -1,6 +1,6 @@
 """Why a lift cannot be done: every exceeded limit, where, by how much, and what would help.
 
-An infeasible lift is a result (DESIGN.md), reported per limit in its own unit (kN for a cylinder, kN m
+An infeasible lift is a result (docs/design.md), reported per limit in its own unit (kN for a cylinder, kN m
 for a drive, l/min for flows): what holding the load still needs there, the capacity, the share the sea's
 envelope holds back, what is left, the pose in joint units (deg, mm), the load's position, and a
 suggestion where one exists (a larger bore, a thicker rod, a stronger slew drive, more pump flow, a

@@ -287,7 +287,7 @@ def check_trajectory(crane: Crane, t, q, v, a, base=None, *, load_kg: float | No
 
 
 def plan_load_blocks(crane: Crane, t, q, v, a, base=None, **options) -> dict:
-    """The `cylinders`, `pump` and `limits_active` blocks of plan.json (DESIGN.md) for a trajectory;
+    """The `cylinders`, `pump` and `limits_active` blocks of plan.json (docs/formats.md) for a trajectory;
     options as `check_trajectory`. Per cylinder: force_N [N], capacity_push_N, capacity_pull_N, flow_m3s [N],
     utilisation_max (force, in its direction) and buckling_utilisation_max; pump: flow_m3s [N], capacity_m3s."""
     report = check_trajectory(crane, t, q, v, a, base, **options)
@@ -349,7 +349,7 @@ def read_plan(path, crane: Crane | None = None) -> Plan:
                             valid=" or ".join(f'"{f}"' for f in PLAN_FORMATS))
     for key in ("joint_names", "t", "q", "v", "a"):
         if key not in raw:
-            raise LiftplanError("missing key", file=src, key=key, valid="joint_names, t, q, v, a (DESIGN.md)")
+            raise LiftplanError("missing key", file=src, key=key, valid="joint_names, t, q, v, a (docs/formats.md)")
     notes: list[str] = []
     if crane is None:
         from .planfile import crane_of_plan

@@ -7,7 +7,7 @@ distributed: a `LocalCluster` of worker processes on 127.0.0.1 by default, or an
 (`scheduler="tcp://HOST:8786"`). Cells go out in chunks; every finished cell is appended to a store beside
 the output (`<output>.cells.jsonl`, one JSON line per cell keyed by a hash of the lift, the crane, the cell,
 the method and the package version), so a rerun computes only the missing cells. The result is an xarray
-Dataset (DESIGN.md, "operability result"), written atomically to NetCDF (version 3, scipy's writer: no
+Dataset (docs/formats.md, "Operability result"), written atomically to NetCDF (version 3, scipy's writer: no
 extra install, byte-identical for the same inputs).
 
 On a remote cluster every worker needs liftplan installed at the same version and the lift file (and the
@@ -468,7 +468,7 @@ class _NullStore:
 # The Dataset
 
 def to_dataset(spec: SweepSpec, grid: Grid, records: dict[str, dict]):
-    """The operability Dataset (DESIGN.md): dims hs_m, tp_s, wave_direction_deg, load_kg (and limit for
+    """The operability Dataset (docs/formats.md): dims hs_m, tp_s, wave_direction_deg, load_kg (and limit for
     utilisation); variables feasible, duration_s, energy_J, utilisation, binding_limit, error (and
     exceeded_fraction with Monte Carlo)."""
     import xarray as xr
@@ -492,7 +492,7 @@ def to_dataset(spec: SweepSpec, grid: Grid, records: dict[str, dict]):
         ("hs_m", "m", "significant wave height"), ("tp_s", "s", "peak period"),
         ("wave_direction_deg", "degree", "wave direction mu (Journee & Massie Fig. 6.1: 0 following, 180 head seas)"),
         ("load_kg", "kg", "payload"))}
-    coords["limit"] = ("limit", np.array(limits, dtype=str), {"long_name": "limit name (DESIGN.md vocabulary)"})
+    coords["limit"] = ("limit", np.array(limits, dtype=str), {"long_name": "limit name (docs/design.md vocabulary)"})
     dims = DIMS
     data = {
         "feasible": (dims, np.array([bool(r["feasible"]) for r in recs]).reshape(shape),

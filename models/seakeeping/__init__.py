@@ -1,7 +1,7 @@
 """Seakeeping: from a sea state and the vessel's RAOs to the motion of the crane base.
 
-After Chapter 6 of J.M.J. Journee and W.W. Massie, "Offshore Hydromechanics" (TU Delft, 2001),
-``../shared/seeds/000_4e28b8be2fe5e470.txt``. Conventions (DESIGN.md): SI units; body axes
+After Chapter 6 of J.M.J. Journee and W.W. Massie, "Offshore Hydromechanics" (TU Delft, 2001).
+Conventions (docs/design.md): SI units; body axes
 G(xb, yb, zb) x forward, y to port, z up; wave direction mu = 0 for following waves, 90 deg for
 waves travelling to port (coming from starboard), 180 deg head waves; phases are leads relative to
 the wave elevation at G (eqs. 6.9-6.11), i.e. a response is Re(H zeta_a exp(i omega_e t)); RAO
