@@ -413,7 +413,9 @@ def _sea_record(lift: Lift, horizon: float):
     """The lift's realised sea from its start time over `horizon` seconds (None in a calm sea)."""
     if lift.sea is None:
         return None
-    return sea_motion(lift, np.arange(0.0, horizon + 0.05, 0.05))
+    # every 0.05 s or a little less, ending on the horizon itself: the OCP's free final time may reach it
+    # (an arange would stop short of a horizon that is no multiple of 0.05 s)
+    return sea_motion(lift, np.linspace(0.0, horizon, int(math.ceil(horizon / 0.05)) + 1))
 
 
 def plan_lift_ocp(lift: Lift, objective: str = "time", duration: float | None = None, N: int = 100,

@@ -119,3 +119,14 @@ def test_plan_json_prints_the_report(tmp_path, capsys):
     assert main(["plan", str(lift_file), "-o", str(tmp_path / "plan.json")]) == 1
     captured = capsys.readouterr()
     assert "infeasible lift" in captured.err and ".force" in captured.err
+
+
+def test_the_sea_record_covers_any_ocp_horizon():
+    """The OCP reads the sea up to its largest final time, the horizon; the record must reach it for any
+    horizon, not only multiples of its 0.05 s step (`liftplan compare` once stopped on 32.4 s)."""
+    from liftplan.planner.lift import _sea_record
+
+    lift = read_lift()
+    for horizon in (32.41, 20.0, 7.123456):
+        record = _sea_record(lift, horizon)
+        assert record.t[0] == 0.0 and record.t[-1] >= horizon and np.max(np.diff(record.t)) <= 0.05 + 1e-12
