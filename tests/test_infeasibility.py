@@ -126,7 +126,11 @@ def test_the_sea_record_covers_any_ocp_horizon():
     horizon, not only multiples of its 0.05 s step (`liftplan compare` once stopped on 32.4 s)."""
     from liftplan.planner.lift import _sea_record
 
+    import math
+
     lift = read_lift()
-    for horizon in (32.41, 20.0, 7.123456):
+    # multiples of the step computed the way the OCP gets them (3 x a duration), where rounding bites
+    for horizon in [3.0 * x for x in (10.8, 2.35, 7.15, 10.0 / 3.0)] + [32.41, 7.123456]:
         record = _sea_record(lift, horizon)
-        assert record.t[0] == 0.0 and record.t[-1] >= horizon and np.max(np.diff(record.t)) <= 0.05 + 1e-12
+        assert record.t[0] == 0.0 and record.t[-1] >= horizon, horizon
+        assert np.max(np.diff(record.t)) <= 0.05 + 1e-12 and math.isclose(record.t[-1], horizon, abs_tol=0.05)
