@@ -173,7 +173,10 @@ class LiftOCP:
             constrain("joint limits", (ca.repmat(ca.DM(lo), 1, N + 1), Q, ca.repmat(ca.DM(hi), 1, N + 1)))
             constrain("joint limits (middle of intervals)", (ca.repmat(ca.DM(lo), 1, N), middle_q,
                                                               ca.repmat(ca.DM(hi), 1, N)))
-        speed = ca.repmat(ca.DM(np.where(crane.velocity_limit > 0, crane.velocity_limit, 1e3)), 1, N + 1)
+        # the planners' share of the speed limits too: IPOPT holds a bound only to its tolerance (1e-8), and
+        # the check allows none
+        speed = ca.repmat(ca.DM(capacity_factor * np.where(crane.velocity_limit > 0, crane.velocity_limit, 1e3)),
+                          1, N + 1)
         constrain("joint speeds", (-speed, V, speed))
 
         # node terms (use of every limit, cylinder speeds and powers) as one function mapped over the nodes,
