@@ -107,7 +107,8 @@ def _base_functions(base: BaseMotion | None, start_time: float, horizon: float):
     if len(base.t) > 1 and (start_time < base.t[0] or t_end > base.t[-1]):
         raise LiftplanError(f"the base motion covers {base.t[0]:.1f}..{base.t[-1]:.1f} s, the lift needs up to "
                             f"{start_time:.1f}..{t_end:.1f} s", key="start_time")
-    grid = np.arange(start_time, t_end + 0.05, 0.05)
+    # every 0.05 s or a little less, from the start to the horizon's end exactly (inside the record)
+    grid = np.linspace(start_time, t_end, int(math.ceil((t_end - start_time) / 0.05)) + 1)
     s = base.sample(grid)
     values = np.concatenate([s.velocity, s.acceleration, s.gravity_in_base()], axis=1)
     return ca.interpolant("base_motion", "bspline", [grid], values.ravel(order="C"))
