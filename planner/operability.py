@@ -7,7 +7,7 @@ distributed: a `LocalCluster` of worker processes on 127.0.0.1 by default, or an
 (`scheduler="tcp://HOST:8786"`). Cells go out in chunks; every finished cell is appended to a store beside
 the output (`<output>.cells.jsonl`, one JSON line per cell keyed by a hash of the lift, the crane, the cell,
 the method and the package version), so a rerun computes only the missing cells. The result is an xarray
-Dataset (DESIGN.md, "operability result"), written atomically to NetCDF (version 3, scipy's writer: no
+Dataset (docs/formats.md, "Operability result"), written atomically to NetCDF (version 3, scipy's writer: no
 extra install, byte-identical for the same inputs).
 
 On a remote cluster every worker needs liftplan installed at the same version and the lift file (and the
@@ -154,6 +154,7 @@ class SweepSpec:
     method: str = "toppra"
     monte_carlo: int = 0
     version: str = ""
+    probability: float | None = None     # the lift's stated non-exceedance probability of its sea envelope
 
     def key(self, cell) -> str:
         """The store key of one cell: every input its result depends on."""
@@ -175,7 +176,7 @@ def sweep_spec(lift_path, method: str = "toppra", monte_carlo: int = 0) -> Sweep
     vessel = lift.sea.vessel if lift.sea is not None else None
     vessel_hash = _file_hash(vessel) if vessel and Path(vessel).is_file() else str(vessel)
     return SweepSpec(str(path), _file_hash(path), crane_hash(lift.crane), lift.crane.source, vessel_hash, method,
-                     monte_carlo, package_version())
+                     monte_carlo, package_version(), None if lift.sea is None else lift.sea.probability)
 
 
 _LIFTS: dict = {}      # per worker process: (lift path, lift hash, crane hash) -> Lift, built once
@@ -213,29 +214,37 @@ def cell_lift(lift, cell):
     return dataclasses.replace(lift, crane=crane, load=float(load), sea=sea)
 
 
-_EXCEEDED = re.compile(r"': (\S+) exceeded at")
-
-
 def _finite(x) -> float | None:
     x = float(x)
     return x if math.isfinite(x) else None
 
 
-def exceeded_fraction(lift, planned, realisations: int) -> float:
-    """Share of `realisations` further seeded realisations of the cell's sea (seeds after the lift file's)
-    in which the plan fails the load check: the Monte Carlo estimate of the probability the plan is
-    exceeded, beside the one realisation the plan was checked against."""
-    from .lift import sea_motion
-    from .loads import check_trajectory
+def exceeded_fraction(lift, planned, windows: int) -> tuple[float, float]:
+    """The plan replayed in `windows` other seas of the cell's sea state (`planner.montecarlo.monte_carlo`,
+    as `liftplan check --monte-carlo`, seeded by the lift file's seed so every cell meets the same
+    windows): the exceeded fraction and the upper end of its 95 % Clopper-Pearson interval."""
+    from .loads import Plan
+    from .montecarlo import monte_carlo
 
     doc = planned.doc
     t, q, v, a = (np.asarray(doc[k], dtype=float) for k in ("t", "q", "v", "a"))
-    failed = 0
-    for k in range(1, realisations + 1):
-        other = dataclasses.replace(lift, sea=dataclasses.replace(lift.sea, seed=lift.sea.seed + k))
-        base = sea_motion(other, t)
-        failed += not check_trajectory(lift.crane, t, q, v, a, base, load_kg=lift.load).ok
-    return failed / realisations
+    plan = Plan(lift.source, lift.crane, t, q, v, a, lift.load, None, doc)
+    report = monte_carlo(plan, windows, seed=lift.sea.seed)
+    return report.exceeded_fraction, report.interval()[1]
+
+
+class _quiet:
+    """No progress bars from inside a cell (the sweep has its own); restored afterwards."""
+
+    def __enter__(self):
+        self.before = os.environ.get("LIFTPLAN_PROGRESS")
+        os.environ["LIFTPLAN_PROGRESS"] = "0"
+
+    def __exit__(self, *exc):
+        if self.before is None:
+            os.environ.pop("LIFTPLAN_PROGRESS", None)
+        else:
+            os.environ["LIFTPLAN_PROGRESS"] = self.before
 
 
 def compute_cell(spec: SweepSpec, cell) -> dict:
@@ -243,15 +252,18 @@ def compute_cell(spec: SweepSpec, cell) -> dict:
     from .lift import plan_lift_ocp, plan_lift_toppra, pump_energy
 
     record = {"key": spec.key(cell), "cell": [float(x) for x in cell], "feasible": False, "duration_s": None,
-              "energy_J": None, "utilisation": {}, "binding_limit": "", "exceeded_fraction": None, "error": ""}
+              "energy_J": None, "utilisation": {}, "binding_limit": "", "exceeded_fraction": None,
+              "exceeded_upper": None, "error": ""}
     try:
         lift = cell_lift(cached_lift(spec), cell)
-        planned = plan_lift_toppra(lift) if spec.method == "toppra" else plan_lift_ocp(lift)
-        result = planned.result
-        if not result.feasible:
-            found = _EXCEEDED.search(result.message or "")
-            record["binding_limit"] = found.group(1) if found else ""
-            record["error"] = f"infeasible: {result.message}"
+        with _quiet():
+            planned = plan_lift_toppra(lift) if spec.method == "toppra" else plan_lift_ocp(lift)
+        if not planned.feasible:
+            # the planner's own account (planner.infeasibility): its most exceeded limit binds
+            why = getattr(planned.result, "infeasibility", None)
+            limits = getattr(why, "limits", None) or []
+            record["binding_limit"] = max(limits, key=lambda x: x.utilisation).name if limits else ""
+            record["error"] = f"infeasible: {planned.message}"[:2000]
             return record
         check = planned.check
         record.update(feasible=bool(check.ok), duration_s=_finite(planned.doc["duration_s"]),
@@ -260,7 +272,9 @@ def compute_cell(spec: SweepSpec, cell) -> dict:
                       binding_limit=(max(check.failed, key=lambda r: r.utilisation_max) if check.failed
                                      else check.worst).name)
         if spec.monte_carlo:
-            record["exceeded_fraction"] = exceeded_fraction(lift, planned, spec.monte_carlo)
+            with _quiet():
+                record["exceeded_fraction"], record["exceeded_upper"] = exceeded_fraction(lift, planned,
+                                                                                          spec.monte_carlo)
     except Exception as err:     # noqa: BLE001 - a failed cell is a result; the sweep goes on
         record["error"] = f"{type(err).__name__}: {err}"[:2000]
     return record
@@ -334,7 +348,7 @@ CONNECT_TIMEOUT_S = 5.0
 def connect(scheduler: str | None = None, workers: int = 2):
     """A Dask client: on an existing scheduler (tcp://HOST:PORT), or on a new LocalCluster of `workers`
     single-threaded worker processes listening on 127.0.0.1 only. Returns (client, cluster or None)."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler is not None:
         if not re.fullmatch(r"(tcp|tls)://[^\s:/]+:\d{1,5}", scheduler):
@@ -347,9 +361,19 @@ def connect(scheduler: str | None = None, workers: int = 2):
                                 valid="the address printed by `dask scheduler`") from None
     if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
         raise LiftplanError(f"--workers {workers!r}", key="--workers", valid="0 (serial) .. 256")
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, silence_logs=40)
+    cluster = local_cluster(workers)
     return Client(cluster), cluster
+
+
+def local_cluster(workers: int):
+    """A LocalCluster of `workers` single-threaded worker processes, every server on 127.0.0.1: the
+    scheduler, the workers and the scheduler's HTTP endpoint (no dashboard; a free port, not 8787, so two
+    clusters on one machine do not collide)."""
+    from distributed import LocalCluster
+
+    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                        dashboard_address=None, silence_logs=40,
+                        scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
 
 
 def chunk_size(cells: int, workers: int) -> int:
@@ -444,7 +468,7 @@ class _NullStore:
 # The Dataset
 
 def to_dataset(spec: SweepSpec, grid: Grid, records: dict[str, dict]):
-    """The operability Dataset (DESIGN.md): dims hs_m, tp_s, wave_direction_deg, load_kg (and limit for
+    """The operability Dataset (docs/formats.md): dims hs_m, tp_s, wave_direction_deg, load_kg (and limit for
     utilisation); variables feasible, duration_s, energy_J, utilisation, binding_limit, error (and
     exceeded_fraction with Monte Carlo)."""
     import xarray as xr
@@ -460,7 +484,7 @@ def to_dataset(spec: SweepSpec, grid: Grid, records: dict[str, dict]):
     nan = float("nan")
 
     def field_(name, default=nan):
-        return np.array([default if r[name] is None else r[name] for r in recs]).reshape(shape)
+        return np.array([default if r.get(name) is None else r[name] for r in recs], dtype=float).reshape(shape)
 
     util = np.array([[nan if r["utilisation"].get(n) is None else r["utilisation"][n] for n in limits]
                      for r in recs], dtype=float).reshape(shape + (len(limits),))
@@ -468,7 +492,7 @@ def to_dataset(spec: SweepSpec, grid: Grid, records: dict[str, dict]):
         ("hs_m", "m", "significant wave height"), ("tp_s", "s", "peak period"),
         ("wave_direction_deg", "degree", "wave direction mu (Journee & Massie Fig. 6.1: 0 following, 180 head seas)"),
         ("load_kg", "kg", "payload"))}
-    coords["limit"] = ("limit", np.array(limits, dtype=str), {"long_name": "limit name (DESIGN.md vocabulary)"})
+    coords["limit"] = ("limit", np.array(limits, dtype=str), {"long_name": "limit name (docs/design.md vocabulary)"})
     dims = DIMS
     data = {
         "feasible": (dims, np.array([bool(r["feasible"]) for r in recs]).reshape(shape),
@@ -483,10 +507,14 @@ def to_dataset(spec: SweepSpec, grid: Grid, records: dict[str, dict]):
     }
     if spec.monte_carlo:
         data["exceeded_fraction"] = (dims, field_("exceeded_fraction"), {
-            "units": "1", "long_name": f"share of {spec.monte_carlo} further sea realisations failing the check"})
+            "units": "1", "long_name": f"share of {spec.monte_carlo} other sea windows in which the plan fails "
+                                       "the check (liftplan check --monte-carlo)"})
+        data["exceeded_upper"] = (dims, field_("exceeded_upper"), {
+            "units": "1", "long_name": "upper end of the exceeded fraction's 95 % Clopper-Pearson interval"})
     attrs = {"format": FORMAT, "lift": spec.lift_path, "lift_sha256": spec.lift_sha256, "crane": spec.crane_source,
              "crane_sha256": spec.crane_sha256, "vessel_sha256": spec.vessel_sha256, "method": spec.method,
-             "monte_carlo": int(spec.monte_carlo), "liftplan_version": spec.version}
+             "monte_carlo": int(spec.monte_carlo), "liftplan_version": spec.version,
+             "sea_probability": "none" if spec.probability is None else float(spec.probability)}
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
@@ -593,14 +621,16 @@ def add_arguments(p) -> None:
     p.add_argument("--load-kg", default=None, help="payloads (kg); none: the lift file's")
     p.add_argument("--method", default="toppra", choices=["toppra", "ocp"], help="planner of every cell")
     p.add_argument("--monte-carlo", type=int, default=0, metavar="N",
-                   help="also check each plan against N further sea realisations: the exceeded fraction")
+                   help="also check each plan against N further sea realisations: the exceeded fraction "
+                        "(default: %(default)s)")
     p.add_argument("--workers", type=int, default=2,
                    help="worker processes of the local Dask cluster (0: serial in this process)")
-    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="an existing Dask scheduler; none: a local cluster of --workers processes")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                   help="an existing Dask scheduler; none: a LocalCluster of --workers processes on 127.0.0.1")
     p.add_argument("-o", "--output", default="operability.nc", help="NetCDF result; finished cells are kept "
                    "beside it in <output>.cells.jsonl")
     p.add_argument("--plots", default=None, metavar="FOLDER",
-                   help="also draw operability.png and polar.png in this folder; none: no plots")
+                   help="also draw operability.png and polar.png in this folder; none: no pictures")
     p.add_argument("--json", action="store_true", help="summary: the operational limit Hs per (Tp, direction, load)")
 
 
