@@ -283,10 +283,12 @@ def cmd_demo(args) -> int:
     if planned.feasible:
         print(_plan_summary(planned))
         print(f"wrote {out / 'plan.json'} and {out / 'report.md'}")
+        from liftplan.planner.progress import step
         from liftplan.planner.visual import export_html, write_plots
 
-        plots = write_plots(out / "plan.json", out)
-        export_html(out / "plan.json", out / "plan.html")
+        with step("demo: drawing the plots and plan.html"):
+            plots = write_plots(out / "plan.json", out)
+            export_html(out / "plan.json", out / "plan.html")
         print(f"wrote {', '.join(p.name for p in plots)} and plan.html (open it in a browser) in {out}")
     return status
 
