@@ -401,6 +401,12 @@ class CraneData:
         self._limits = None
         self.symbolic: dict = {}
 
+    def built(self, key: str, build):
+        """What `build()` makes for this crane, made once and kept under `key` in `symbolic`."""
+        if key not in self.symbolic:
+            self.symbolic[key] = build()
+        return self.symbolic[key]
+
     @property
     def floating(self):
         if self._floating is None:

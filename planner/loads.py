@@ -11,7 +11,6 @@ factor on every actuator load (rod forces and the slew torque) before it is comp
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,9 +23,9 @@ from liftplan.models.dynamics import inverse_dynamics
 from liftplan.models.errors import LiftplanError
 from liftplan.models.files import json_text, number_array, read_json, read_toml
 from liftplan.models.limits import SINGULAR_TRANSMISSION, Limits
-from liftplan.models.hydraulics import (Buckling, allowed_push, buckling_options, SizeChoice, CylinderLoads, CylinderSizes, SingularTransmission, SizeRequirement,
-                               cylinder_flow, lengths_and_transmissions, loads_from_torques, select_size,
-                               standard_sizes)
+from liftplan.models.hydraulics import (Buckling, CylinderLoads, CylinderSizes, SingularTransmission,
+                                        SizeRequirement, allowed_push, buckling_options, loads_from_torques,
+                                        select_size)
 
 PLAN_FORMAT = "liftplan.plan/2"     # written; read: PLAN_FORMATS
 PLAN_FORMATS = ("liftplan.plan/1", PLAN_FORMAT)

@@ -10,7 +10,6 @@ non-exceedance probability.
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 

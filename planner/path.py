@@ -186,21 +186,3 @@ def straight_load_path(crane: Crane, start, target, samples: int = 25) -> LiftPa
         qs.append(seed)
     return LiftPath((_segment("straight load path", np.array(qs)),), crane.joint_names)
 
-
-def check_keep_out(crane: Crane, path: LiftPath, boxes: list[KeepOutBox], frames=("C", "boom_inner"),
-                   samples: int = 200) -> None:
-    """Reject a path on which the load (C) or the boom tip enters a keep-out box, naming where."""
-    if not boxes:
-        return
-    data = crane.make_data()
-    present = [f for f in frames if f in crane.frames]
-    for k, seg in enumerate(path.segments):
-        for s in np.linspace(0, 1, samples):
-            q = seg(s)
-            for frame in present:
-                p = crane.frame_position(data, q, frame)
-                for box in boxes:
-                    if box.contains(p):
-                        raise LiftplanError(f"the path enters keep-out box '{box.name}' with {frame} at "
-                                            f"{np.round(p, 3).tolist()} m, segment {k + 1} '{seg.name}' at "
-                                            f"s = {s:.3f} (q = {np.round(q, 4).tolist()})", key="keep_out")

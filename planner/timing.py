@@ -200,10 +200,7 @@ class _PathTerms:
 def path_terms(crane: Crane, data=None) -> _PathTerms:
     """The crane's path terms, built once into its work buffer (`CraneData.symbolic`)."""
     data = data if data is not None else crane.default_data()
-    terms = data.symbolic.get("timing.path_terms")
-    if terms is None:
-        terms = data.symbolic["timing.path_terms"] = _PathTerms(crane)
-    return terms
+    return data.built("timing.path_terms", lambda: _PathTerms(crane))
 
 
 class _RotationTerms:
@@ -239,10 +236,7 @@ class _RotationTerms:
 def rotation_terms(crane: Crane, data=None) -> _RotationTerms:
     """The crane's rotation terms, built once into its work buffer (`CraneData.symbolic`)."""
     data = data if data is not None else crane.default_data()
-    terms = data.symbolic.get("timing.rotation_terms")
-    if terms is None:
-        terms = data.symbolic["timing.rotation_terms"] = _RotationTerms(crane)
-    return terms
+    return data.built("timing.rotation_terms", lambda: _RotationTerms(crane))
 
 
 def path_speed_bound(crane: Crane, q: np.ndarray, qs: np.ndarray) -> np.ndarray:

@@ -42,11 +42,9 @@ from __future__ import annotations
 
 import base64
 import html as html_lib
-import json
 import math
 import os
 import re
-import tempfile
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
@@ -788,7 +786,7 @@ def build_scene(plan, vis=None, *, fps: int = DEFAULT_FPS, sea_grid=SEA_GRID,
     # vessel in its body frame G
     v = root["vessel"]
     keel = -(hull.draft + hull.zg)
-    half_l, half_b = hull.length / 2, hull.beam / 2
+    half_l = hull.length / 2
     v["hull"].set_object(g.Box([hull.length, hull.beam, hull.deck - keel]),
                          g.MeshPhongMaterial(color=COLOURS["hull"]))
     v["hull"].set_transform(_translation((0, 0, (hull.deck + keel) / 2)))

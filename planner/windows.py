@@ -391,7 +391,6 @@ def add_arguments(p) -> None:
 
 
 def run_cli(args) -> int:
-    import json
     import sys
 
     from .operability import read_dataset

@@ -13,7 +13,7 @@ from scipy.stats import binom
 
 from liftplan.models.seakeeping.record import record_period, sea_record, wave_field
 from liftplan.models.seakeeping.report import design_envelope, resolve_vessel
-from liftplan.models.seakeeping.response import point_translation_rao, response_statistics
+from liftplan.models.seakeeping.response import response_statistics
 from liftplan.models.seakeeping.spectra import jonswap
 
 SEA = dict(hs=2.0, tp=8.0, gamma=3.3, heading_deg=150.0, speed=0.0)

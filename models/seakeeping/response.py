@@ -180,7 +180,6 @@ def wave_components(spectrum: WaveSpectrum, heading_deg: float, duration: float,
         raise LiftplanError("n_components must be at least 1", file="realisation", key="n_components")
     n_samples = int(round(duration / dt)) + 1
     n_fft = scipy.fft.next_fast_len(max(n_samples, 16), real=True)
-    delta = 2.0 * np.pi / (n_fft * dt)
     lo, hi = _energy_band(spectrum)
     edges = np.linspace(lo, hi, int(n_components) + 1)
     rng = np.random.default_rng(seed)

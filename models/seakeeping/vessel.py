@@ -44,7 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import LiftplanError
-from .rao import DOFS, RAOTable, encounter_frequency, wave_number
+from .rao import RAOTable, encounter_frequency, wave_number
 from .spectra import GRAVITY
 
 RHO_SEA = 1025.0  # kg/m^3
