@@ -10,13 +10,13 @@ non-exceedance probability.
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from liftplan.models.errors import LiftplanError
+from liftplan.models.files import json_text
 
 MAX_WINDOWS = 10_000
 WINDOWS_PER_RECORD = 25        # windows share a record (each record costs as much as ~20 checks)
@@ -147,11 +147,11 @@ def monte_carlo(plan, windows: int, seed: int = 0, **options) -> MonteCarloRepor
     if duration > period:
         raise LiftplanError(f"the plan lasts {duration:.0f} s, longer than its sea's record", file=plan.path,
                             key="sea_state.record_period_s")
-    rng = np.random.default_rng(seed)
+    # two streams, so the first windows of a larger run are those of a smaller one
     n_records = math.ceil(windows / WINDOWS_PER_RECORD)
-    record_seeds = rng.integers(0, 2 ** 63 - 1, size=n_records, dtype=np.int64)
+    record_seeds = np.random.default_rng([seed, 0]).integers(0, 2 ** 63 - 1, size=n_records, dtype=np.int64)
     seeds = np.repeat(record_seeds, WINDOWS_PER_RECORD)[:windows]
-    starts = rng.uniform(0.0, period, size=windows)
+    starts = np.random.default_rng([seed, 1]).uniform(0.0, period, size=windows)
     options.setdefault("load_kg", plan.load_kg)
     t = plan.t - plan.t[0]
     ok = np.zeros(windows, dtype=bool)
@@ -177,7 +177,7 @@ def run_monte_carlo(args, plan=None, **options) -> int:
     none and no window exceeds a limit), else 1."""
     report = monte_carlo(plan if plan is not None else args.plan, args.monte_carlo, args.seed, **options)
     if args.json:
-        print(json.dumps(report.to_dict(), indent=2))
+        print(json_text(report.to_dict()))
     else:
         print(report.format_table())
     passed = report.within_probability if report.probability is not None else report.exceeded == 0

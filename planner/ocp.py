@@ -33,9 +33,9 @@ every one the symbolic path of `models.limits` (the same expressions as the chec
 
 * cylinder rod force F_i = tau_j / J_l,i(q) within [-pull, min(push, buckling(l_i(q)))];
 * drive torques (the slew) within their capacity;
-* the pump: sum_a (A_out e_a + A_in r_a) <= Q_pump over every actuator a (cylinders: A1, A2 and
-  r_a = l'_a = J_l v; the slew drive: its oil per radian D both ways and r_a = q'_slew), r_a = e_a - r_a,
-  e, r >= 0: |l'| and the choice of piston or annulus area, both non-smooth,
+* the pump: sum_a (A_out e_a + A_in x_a) <= Q_pump over every actuator a (cylinders: A1, A2 and
+  r_a = l'_a = J_l v; the slew drive: its oil per radian D both ways and r_a = q'_slew), r_a = e_a - x_a,
+  e, x >= 0: |r| and the choice of piston or annulus area, both non-smooth,
   become linear in two slack variables per cylinder and node (exact at the
   solution, see `_pump_flow`), better for IPOPT than a smoothed |x|, whose
   curvature near rest (1/eps) spoils the Hessian; each cylinder's valve flow in the same form;
@@ -114,7 +114,8 @@ def _base_functions(base: BaseMotion | None, start_time: float, horizon: float):
     if len(base.t) > 1 and (start_time < base.t[0] or t_end > base.t[-1]):
         raise LiftplanError(f"the base motion covers {base.t[0]:.1f}..{base.t[-1]:.1f} s, the lift needs up to "
                             f"{start_time:.1f}..{t_end:.1f} s", key="start_time")
-    grid = np.arange(start_time, t_end + 0.05, 0.05)
+    # every 0.05 s or a little less, from the start to the horizon's end exactly (inside the record)
+    grid = np.linspace(start_time, t_end, int(math.ceil((t_end - start_time) / 0.05)) + 1)
     s = base.sample(grid)
     values = np.concatenate([s.velocity, s.acceleration, s.gravity_in_base()], axis=1)
     return ca.interpolant("base_motion", "bspline", [grid], values.ravel(order="C"))
@@ -203,7 +204,10 @@ class LiftOCP:
             constrain("joint limits", (ca.repmat(ca.DM(lo), 1, N + 1), Q, ca.repmat(ca.DM(hi), 1, N + 1)))
             constrain("joint limits (middle of intervals)", (ca.repmat(ca.DM(lo), 1, N), middle_q,
                                                               ca.repmat(ca.DM(hi), 1, N)))
-        speed = ca.repmat(ca.DM(np.where(crane.velocity_limit > 0, crane.velocity_limit, 1e3)), 1, N + 1)
+        # the planners' share of the speed limits too: IPOPT holds a bound only to its tolerance (1e-8), and
+        # the check allows none
+        speed = ca.repmat(ca.DM(capacity_factor * np.where(crane.velocity_limit > 0, crane.velocity_limit, 1e3)),
+                          1, N + 1)
         constrain("joint speeds", (-speed, V, speed))
 
         # node terms (use of every limit, cylinder speeds and powers) as one function mapped over the nodes,

@@ -117,11 +117,13 @@ class BaseEnvelope:
 CALM = BaseEnvelope()
 
 
-def envelope_torque_reserve(crane: Crane, q, envelope: BaseEnvelope, data=None, symbolic: bool = False):
-    """sum_k |dtau/d(g_eff, alpha)_k| h_k at rest at q (n,) or (N, n): the joint torque the sea's envelope may
-    add in its worst direction (Pinocchio RNEA; tau is affine in the base's acceleration). A force row
-    gain * tau_j takes |gain| times this of its capacity, as `ActuatorForceConstraint` does. symbolic: q a
-    CasADi vector, the same sum over `models.dynamics.symbolic_inverse_dynamics`."""
+def envelope_torque_reserve(crane: Crane, q, envelope: BaseEnvelope, data=None, v=None, symbolic: bool = False):
+    """sum_k |dtau/d(g_eff, alpha)_k| h_k at q (n,) or (N, n): the joint torque the sea's envelope may add in
+    its worst direction (Pinocchio RNEA; tau is affine in the base's acceleration); with joint velocities v
+    (N, n), also the base's angular velocity's share, sum_i |Q_ii| h_i^2 + sum_i<j |P_ij| h_i h_j +
+    sum_i |C_i(q, v)| h_i (`_RotationTerms`, as `angular_velocity_reserve` takes it along a path with s' = 1).
+    A force row gain * tau_j takes |gain| times this of its capacity, as `ActuatorForceConstraint` does.
+    symbolic: q (and v) CasADi vectors, the same sums over `models.dynamics.symbolic_inverse_dynamics`."""
     from liftplan.models.basemotion import BaseState
     from liftplan.models.dynamics import base_inputs, inverse_dynamics, symbolic_inverse_dynamics
 
@@ -148,6 +150,16 @@ def envelope_torque_reserve(crane: Crane, q, envelope: BaseEnvelope, data=None, 
             unit[k] = -1.0 if k < 3 else 1.0   # base_acceleration: g_eff = g - a, so a = -e_k
             state = BaseState(rotation=np.eye(3), acceleration=unit)
             reserve = reserve + fabs(at_rest(state) - level) * h
+    w = np.asarray(envelope.angular_velocity_halfwidth, dtype=float)
+    if v is not None and np.any(w > 0):
+        weights = [w[0] ** 2, w[1] ** 2, w[2] ** 2, w[0] * w[1], w[0] * w[2], w[1] * w[2], w[0], w[1], w[2]]
+        if symbolic:
+            out = rotation_terms(crane, data).function(q, v)
+            return reserve + sum(fabs(T) * h for T, h in zip(out, weights))
+        Q, V = np.atleast_2d(q), np.atleast_2d(np.asarray(v, float))
+        out = rotation_terms(crane, data)(Q, V)
+        extra = sum(np.abs(T) * h for T, h in zip(out, weights))
+        reserve = reserve + (extra[0] if np.ndim(q) == 1 else extra)
     return reserve
 
 
@@ -203,10 +215,7 @@ class _PathTerms:
 def path_terms(crane: Crane, data=None) -> _PathTerms:
     """The crane's path terms, built once into its work buffer (`CraneData.symbolic`)."""
     data = data if data is not None else crane.default_data()
-    terms = data.symbolic.get("timing.path_terms")
-    if terms is None:
-        terms = data.symbolic["timing.path_terms"] = _PathTerms(crane)
-    return terms
+    return data.built("timing.path_terms", lambda: _PathTerms(crane))
 
 
 class _RotationTerms:
@@ -242,10 +251,7 @@ class _RotationTerms:
 def rotation_terms(crane: Crane, data=None) -> _RotationTerms:
     """The crane's rotation terms, built once into its work buffer (`CraneData.symbolic`)."""
     data = data if data is not None else crane.default_data()
-    terms = data.symbolic.get("timing.rotation_terms")
-    if terms is None:
-        terms = data.symbolic["timing.rotation_terms"] = _RotationTerms(crane)
-    return terms
+    return data.built("timing.rotation_terms", lambda: _RotationTerms(crane))
 
 
 def path_speed_bound(crane: Crane, q: np.ndarray, qs: np.ndarray) -> np.ndarray:

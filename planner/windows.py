@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from liftplan.models.errors import LiftplanError
+from liftplan.models.files import json_text, read_text
 
 MAX_ROWS = 2_000_000
 MAX_DURATION_H = 24 * 366.0
@@ -67,10 +68,7 @@ def read_hindcast(path) -> Hindcast:
     not operable, times are sorted, repeats dropped, and a gap ends a window."""
     path = Path(path)
     file = str(path)
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as err:
-        raise LiftplanError(f"cannot read the hindcast: {getattr(err, 'strerror', None) or err}", file=file) from None
+    lines = read_text(path, "hindcast").splitlines()
     body = [(n + 1, line) for n, line in enumerate(lines) if line.strip() and not line.lstrip().startswith("#")]
     if not body:
         raise LiftplanError("no header and no rows", file=file, valid="a CSV with columns time,hs_m,tp_s,dir_deg")
@@ -340,12 +338,8 @@ def read_scatter(path):
     then one row per Hs class: `<Hs>,<occurrences at Tp 1>,...` (counts or probabilities, >= 0)."""
     path = Path(path)
     file = str(path)
-    try:
-        lines = [line for line in path.read_text(encoding="utf-8").splitlines()
-                 if line.strip() and not line.lstrip().startswith("#")]
-    except (OSError, UnicodeDecodeError) as err:
-        raise LiftplanError(f"cannot read the scatter diagram: {getattr(err, 'strerror', None) or err}",
-                            file=file) from None
+    lines = [line for line in read_text(path, "scatter diagram").splitlines()
+             if line.strip() and not line.lstrip().startswith("#")]
     valid = "header hs_m,<Tp values (s)>, rows <Hs (m)>,<occurrences>"
     if len(lines) < 2 or len(lines) > 1000:
         raise LiftplanError(f"{max(len(lines) - 1, 0)} Hs rows", file=file, valid=valid + "; 1 .. 999 rows")
@@ -383,20 +377,20 @@ def scatter_operability(hs, tp, occ, tp_grid, mu_grid, table, *, best_heading: b
 def add_arguments(p) -> None:
     p.add_argument("operability", help="an operability result (NetCDF of `liftplan operability`)")
     p.add_argument("--hindcast", default=None, help="time series CSV: time, hs_m, tp_s, dir_deg (coming from, "
-                   "nautical); none: --scatter only")
-    p.add_argument("--scatter", default=None, help="scatter diagram CSV (Hs x Tp occurrences): long-term operability; none: no scatter")
+                   "nautical); none: only --scatter")
+    p.add_argument("--scatter", default=None, help="scatter diagram CSV (Hs x Tp occurrences): long-term operability; "
+                   "none: only --hindcast")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--vessel-heading-deg", type=float, default=None, help="the vessel's heading (nautical deg); none: --best-heading")
     g.add_argument("--best-heading", action="store_true", help="the best heading the vessel can take at each step")
     p.add_argument("--duration-h", type=float, default=6.0, help="the lift's window length D (h)")
     p.add_argument("--alpha", type=float, default=1.0, help="forecast-uncertainty factor: OP_WF = alpha OP_LIM")
-    p.add_argument("--load-kg", type=float, default=None, help="the load (needed when the result has several); none: the result's only load")
-    p.add_argument("--plot", default=None, metavar="FILE", help="the hindcast with its windows shaded (PNG); none: no plot")
+    p.add_argument("--load-kg", type=float, default=None, help="the load (kg); none: the result's only load")
+    p.add_argument("--plot", default=None, metavar="FILE", help="the hindcast with its windows shaded (PNG); none: no picture")
     p.add_argument("--json", action="store_true", help="machine-readable result")
 
 
 def run_cli(args) -> int:
-    import json
     import sys
 
     from .operability import read_dataset
@@ -437,7 +431,7 @@ def run_cli(args) -> int:
                                                                        best_heading=bool(args.best_heading),
                                                                        alpha=args.alpha)}
     if args.json:
-        print(json.dumps(out, indent=2))
+        print(json_text(out))
         return 0
     if "hindcast" in out:
         r = out["hindcast"]
