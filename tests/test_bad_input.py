@@ -22,7 +22,7 @@ from fuzzing import lift_text, small_plan_text, small_rao_text
 
 CRANE_TOML = default_crane_path().read_text()
 CRANE_URDF = default_crane_path().with_suffix(".urdf").read_text()
-CASES = (default_crane_path().parents[1] / "examples" / "size_cases.toml").read_text()
+CASES = (Path(__file__).resolve().parent.parent / "examples" / "size_cases.toml").read_text()
 
 
 def cli(capfd, *args) -> tuple[int, list[str], str]:
