@@ -12,6 +12,7 @@ import sys
 import numpy as np
 import pytest
 
+from liftplan.models.crane import load_crane
 from liftplan.planner.lift import plan_lift_ocp, plan_lift_toppra, read_lift, sea_motion
 from liftplan.planner.loads import check_plan, check_trajectory, read_plan
 from liftplan.planner.planfile import motion_rows, write_plan
@@ -95,8 +96,6 @@ def test_plan_travels_with_its_crane(planned, tmp_path):
     crane_file = tmp_path / "mine" / "crane.toml"
     crane_file.parent.mkdir()
     shutil.copy(lift.crane.source, crane_file)
-    user = dataclasses.replace(lift, crane=lift.crane.__class__.__new__(lift.crane.__class__))
-    from liftplan.models.crane import load_crane
     mine = load_crane(crane_file).with_load(lift.load)
     doc = dict(p.doc, crane=str(crane_file), crane_file={"type": "toml", "sha256": mine.content_hash,
                                                          "text": mine.source_text})
@@ -115,7 +114,6 @@ def test_plan_travels_with_its_crane(planned, tmp_path):
     result = subprocess.run([sys.executable, "-m", "liftplan", "check", str(plan_path), "--crane", str(crane_file)],
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 1, result.stdout + result.stderr      # 120 bar does not hold the lift
-    del user
 
 
 def test_builtin_crane_is_named_default_and_a_hand_edited_embedding_is_refused(planned, tmp_path):
