@@ -146,18 +146,13 @@ def test_format_1_plans_are_read_and_checked_between_their_samples(planned, tmp_
 
 def test_output_files_follow_the_umask(planned, tmp_path):
     _, p = planned["toppra", "calm"]
-    old = os.umask(0o027)
-    try:
-        path = write_plan(tmp_path / "plan.json", p.doc)
-    finally:
-        os.umask(old)
-    assert path.stat().st_mode & 0o777 == 0o640
-    old = os.umask(0o022)
-    try:
-        path = write_plan(tmp_path / "plan2.json", p.doc)
-    finally:
-        os.umask(old)
-    assert path.stat().st_mode & 0o777 == 0o644
+    for mask, mode in ((0o027, 0o640), (0o022, 0o644)):
+        old = os.umask(mask)
+        try:
+            path = write_plan(tmp_path / f"plan-{mask:o}.json", p.doc)
+        finally:
+            os.umask(old)
+        assert path.stat().st_mode & 0o777 == mode
 
 
 def test_same_inputs_same_plan_file(lift, tmp_path):
