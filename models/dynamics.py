@@ -149,10 +149,6 @@ def inverse_dynamics_derivatives(crane: Crane, q, v, a, base=None, data=None) ->
 # Symbolic (CasADi) Newton-Euler from the Pinocchio model
 # ----------------------------------------------------------------------------------------------
 
-def _skew(w):
-    return ca.vertcat(ca.horzcat(0, -w[2], w[1]), ca.horzcat(w[2], 0, -w[0]), ca.horzcat(-w[1], w[0], 0))
-
-
 def _joint_axis(model: pin.Model, j: int) -> tuple[str, np.ndarray]:
     """Kind ('R' or 'P') and unit axis of joint j in its own frame (`models.crane.joint_motion_axis`)."""
     revolute, axis = joint_motion_axis(model, j)

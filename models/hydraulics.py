@@ -101,12 +101,6 @@ def cylinder_flow(speed, bore, rod):
     return oil_flow(np.asarray(speed, float), piston_area(bore), annulus_area(bore, rod))
 
 
-def return_flow(speed, bore, rod):
-    """Oil flow out of the cylinder to tank (m^3/s): A2 l' extending, A1 |l'| retracting."""
-    speed = np.asarray(speed, float)
-    return np.where(speed >= 0, annulus_area(bore, rod) * speed, -piston_area(bore) * speed)
-
-
 # ----------------------------------------------------------------------------------------------
 # Buckling
 # ----------------------------------------------------------------------------------------------
