@@ -123,16 +123,23 @@ def compile_function(f: ca.Function, force: bool = False):
 
 
 def library_for(f: ca.Function) -> Path:
-    """The shared library of f, compiled once per source text (hash) into the cache; concurrent first
-    uses each compile into a private temporary file and rename it into place (atomic, same content)."""
-    source = ca.CodeGenerator(f"{f.name()}.c", {"with_header": False})
-    source.add(f)
+    """The shared library of f (`library_of`)."""
+    return library_of([f], f.name())
+
+
+def library_of(functions, name: str) -> Path:
+    """The shared library of these functions, compiled once per source text (hash) into the cache;
+    concurrent first uses each compile into a private temporary file and rename it into place (atomic,
+    same content)."""
+    source = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    for f in functions:
+        source.add(f)
     with tempfile.TemporaryDirectory() as tmp:
         c_file = Path(source.generate(tmp + os.sep))
         text = c_file.read_bytes()
         digest = hashlib.sha256(text + ca.__version__.encode()).hexdigest()[:20]
         folder = cache_dir()
-        library = folder / f"{f.name()}_{digest}.so"
+        library = folder / f"{name}_{digest}.so"
         if library.exists():
             return library
         folder.mkdir(parents=True, exist_ok=True)
@@ -144,3 +151,17 @@ def library_for(f: ca.Function) -> Path:
         finally:
             partial.unlink(missing_ok=True)
     return library
+
+
+def external_functions(functions, name: str, force: bool = False) -> list:
+    """These casadi.Functions as `casadi.external` functions of one compiled library from the cache (for
+    CasADi itself to call, e.g. inside a map or a solver), or the functions themselves where compilation is
+    disabled or fails (module docstring)."""
+    functions = list(functions)
+    if (compilation_disabled() and not force) or _compiler() is None:
+        return functions
+    try:
+        library = library_of(functions, name)
+        return [ca.external(f.name(), str(library)) for f in functions]
+    except (OSError, RuntimeError, subprocess.SubprocessError):   # a broken compiler or cache: slower, same
+        return functions

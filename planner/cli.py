@@ -83,6 +83,7 @@ def cmd_urdf(args) -> int:
 
 MAX_BENCH_REPEATS = 1000
 MAX_DURATION_S = 3600.0      # --duration of an OCP lift (its sea record is three times as long)
+OCP_NODES, OCP_NODES_MIN, OCP_NODES_MAX = 100, 10, 2000     # --nodes: the OCP's intervals
 
 
 def cmd_bench(args) -> int:
@@ -144,7 +145,7 @@ def _plan_summary(planned) -> str:
 
 
 def _plan_and_write(lift, method: str, out_plan, out_report=None, objective: str = "time",
-                    duration: float | None = None) -> tuple[int, object]:
+                    duration: float | None = None, nodes: int = OCP_NODES) -> tuple[int, object]:
     from liftplan.planner.lift import plan_lift_ocp, plan_lift_toppra
     from liftplan.planner.planfile import report_markdown, write_plan
 
@@ -154,7 +155,7 @@ def _plan_and_write(lift, method: str, out_plan, out_report=None, objective: str
                                 valid="time (or --method ocp)")
         planned = plan_lift_toppra(lift)
     elif method == "ocp":
-        planned = plan_lift_ocp(lift, objective, duration)
+        planned = plan_lift_ocp(lift, objective, duration, N=nodes)
     else:
         raise LiftplanError(f"unknown planning method '{method}'", key="--method", valid="toppra, ocp")
     _raise_if_interrupted()
@@ -183,7 +184,10 @@ def cmd_plan(args) -> int:
         lift = dataclasses.replace(lift, sea=dataclasses.replace(lift.sea, start_time=start))
     if args.duration is not None and not (math.isfinite(args.duration) and 0 < args.duration <= MAX_DURATION_S):
         raise LiftplanError(f"--duration {args.duration:g}", key="--duration", valid=f"0 < s <= {MAX_DURATION_S:g}")
-    status, planned = _plan_and_write(lift, args.method, args.output, args.report, args.objective, args.duration)
+    if not OCP_NODES_MIN <= args.nodes <= OCP_NODES_MAX:
+        raise LiftplanError(f"--nodes {args.nodes}", key="--nodes", valid=f"{OCP_NODES_MIN} to {OCP_NODES_MAX} intervals")
+    status, planned = _plan_and_write(lift, args.method, args.output, args.report, args.objective, args.duration,
+                                      args.nodes)
     if not planned.feasible:
         # every exceeded limit (planner.infeasibility): JSON on stdout with --json, else text on stderr
         report = getattr(planned.result, "infeasibility", None)
@@ -405,6 +409,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="ocp, energy and peak objectives: the lift's duration (s); none: 1.5 x toppra's")
     p.add_argument("--start-time", type=float, default=None,
                    help="where in the sea realisation the lift starts (s); none: the lift file's")
+    p.add_argument("--nodes", type=int, default=OCP_NODES,
+                   help=f"ocp: intervals of the transcription ({OCP_NODES_MIN} to {OCP_NODES_MAX}); more follow the "
+                        "sea and the optimum more closely and take longer")
     p.add_argument("-o", "--output", default="plan.json", help="plan file to write")
     p.add_argument("--report", default=None, help="also write a markdown report here; none: no report")
     p.add_argument("--json", action="store_true", help="machine-readable summary")

@@ -61,12 +61,14 @@ import casadi as ca
 import numpy as np
 
 from liftplan.models.basemotion import STANDARD_GRAVITY, BaseMotion
+from liftplan.models.compiled import compilation_disabled
 from liftplan.models.crane import Crane
 from liftplan.models.dynamics import frame_position_expressions, symbolic_inverse_dynamics
 from liftplan.models.errors import LiftplanError
 from liftplan.models.limits import SYMBOLIC
 
 from .path import KeepOutBox
+from .structured_nlp import Family, StructuredNLP
 
 
 
@@ -135,142 +137,107 @@ def _path_parameter(qa, qb, q, key: str) -> float:
     return s
 
 
+class _Layout:
+    """The decision vector x as named blocks of indices (column-major), with their bounds."""
+
+    def __init__(self):
+        self.size, self.blocks, self._lower, self._upper = 0, {}, [], []
+
+    def add(self, name: str, shape: tuple, lower=-np.inf, upper=np.inf) -> np.ndarray:
+        count = int(np.prod(shape))
+        index = np.arange(self.size, self.size + count).reshape(shape, order="F")
+        self.size += count
+        self.blocks[name] = index
+        self._lower.append(np.broadcast_to(np.asarray(lower, float), shape).ravel(order="F"))
+        self._upper.append(np.broadcast_to(np.asarray(upper, float), shape).ravel(order="F"))
+        return index
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.concatenate(self._lower), np.concatenate(self._upper)
+
+
+class _Problem:
+    """One objective's NLP, built once: its layout, families, structured NLP and IPOPT solver."""
+
+    def __init__(self, layout, families, nlp, solver, checkpoints):
+        self.layout, self.families, self.nlp, self.solver = layout, families, nlp, solver
+        self.warm_solver = None
+        self.checkpoints = checkpoints       # label -> its Family
+
+
+class _IterationCallback(ca.Callback):
+    """IPOPT's iterations to a Python function (progress, Ctrl-C): nlpsol's `iteration_callback`."""
+
+    def __init__(self, nx: int, ng: int, np_: int, each):
+        ca.Callback.__init__(self)
+        self.sizes, self.each = {"x": nx, "f": 1, "g": ng, "lam_x": nx, "lam_g": ng, "lam_p": np_}, each
+        self.construct("lift_ocp_iteration", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        return ca.Sparsity.dense(self.sizes[ca.nlpsol_out(i)], 1)
+
+    def eval(self, arg):
+        self.each()
+        return [0]
+
+
 class LiftOCP:
-    """The lift as an optimal control problem (module docstring), built once, solved for an objective."""
+    """The lift as an optimal control problem (module docstring), built once per objective, solved from a
+    warm start. `compile`: the blocks' derivatives as C (`models.compiled`; None: unless disabled by the
+    environment or without a compiler); `derivatives`: "structured" (the blocks' own, assembled,
+    `planner.structured_nlp`) or "casadi" (CasADi's of the expanded whole: the bench's baseline)."""
 
     def __init__(self, crane: Crane, pickup, transport, *, N: int = 100, base: BaseMotion | None = None,
                  start_time: float = 0.0, horizon: float | None = None, keep_out: tuple[KeepOutBox, ...] = (),
-                 path: tuple | None = None, capacity_factor: float = 1.0, check_interval_ends: bool = True):
+                 path: tuple | None = None, capacity_factor: float = 1.0, check_interval_ends: bool = True,
+                 compile: bool | None = None, derivatives: str = "structured"):
         if crane.system is None or not crane.cylinders:
             raise LiftplanError(f"crane '{crane.name}' has no cylinder data: the OCP needs a parameter file",
                                 file=crane.source)
-        self.crane, self.N, self.capacity_factor = crane, N, capacity_factor
+        if derivatives not in ("structured", "casadi"):
+            raise LiftplanError(f"derivatives '{derivatives}'", key="derivatives", valid="structured, casadi")
+        self.crane, self.N, self.capacity_factor = crane, int(N), capacity_factor
         self.limits = crane.default_data().limits
-        self.flow_split: dict = {}
         self.q0, self.q1 = np.asarray(pickup, float), np.asarray(transport, float)
-        n = crane.nq
-        self.base, self.start_time = base, start_time
-        self.horizon = horizon
-        opti = ca.Opti()
-        self.opti = opti
-        self.T = opti.variable()
-        if path is None:
-            self.Q, self.V, self.A = opti.variable(n, N + 1), opti.variable(n, N + 1), opti.variable(n, N)
-            Q, V, A = self.Q, self.V, self.A
-        else:   # restricted to the straight joint-space path q = q_a + s (q_b - q_a)
+        self.base, self.start_time, self.horizon = base, start_time, horizon
+        self.keep_out, self.check_interval_ends = tuple(keep_out), check_interval_ends
+        self.compile = (not compilation_disabled()) if compile is None else bool(compile)
+        self.derivatives = derivatives
+        if path is not None:
             qa, qb = (np.asarray(x, float) for x in path)
-            self.S, self.SD, self.SDD = opti.variable(1, N + 1), opti.variable(1, N + 1), opti.variable(1, N)
-            d = ca.DM(qb - qa)
-            Q = ca.repmat(ca.DM(qa), 1, N + 1) + d @ self.S
-            V, A = d @ self.SD, d @ self.SDD
-            self.Q, self.V, self.A = Q, V, A
-            opti.subject_to(opti.bounded(0, self.S, 1))
-        h = self.T / N
-        self.groups = {}
-
-        def constrain(name, expr_lo_hi):
-            lo, expr, hi = expr_lo_hi
-            opti.subject_to(opti.bounded(lo, expr, hi))
-            self.groups[name] = (lo, expr, hi)
-
-        # exact integration of q'' = a on every interval
-        if path is None:
-            opti.subject_to(Q[:, 1:] == Q[:, :-1] + h * V[:, :-1] + h ** 2 / 2 * A)
-            opti.subject_to(V[:, 1:] == V[:, :-1] + h * A)
-        else:
-            opti.subject_to(self.S[:, 1:] == self.S[:, :-1] + h * self.SD[:, :-1] + h ** 2 / 2 * self.SDD)
-            opti.subject_to(self.SD[:, 1:] == self.SD[:, :-1] + h * self.SDD)
-        if path is None:
-            opti.subject_to(Q[:, 0] == self.q0)
-            opti.subject_to(Q[:, N] == self.q1)
-            opti.subject_to(V[:, 0] == 0)
-            opti.subject_to(V[:, N] == 0)
-        else:
             # the end conditions on s itself: written on q, each joint would give s its own bound, equal only
-            # to the last bit (IPOPT's simple-bound detection then finds lower > upper)
-            s0, s1 = (_path_parameter(qa, qb, x, key) for x, key in ((self.q0, "pickup"), (self.q1, "transport")))
-            opti.subject_to(self.S[0, 0] == s0)
-            opti.subject_to(self.S[0, N] == s1)
-            opti.subject_to(self.SD[0, 0] == 0)
-            opti.subject_to(self.SD[0, N] == 0)
+            # to the last bit (lower > upper)
+            self.path = (qa, qb)
+            self.s_ends = tuple(_path_parameter(qa, qb, x, key) for x, key in ((self.q0, "pickup"),
+                                                                               (self.q1, "transport")))
+        else:
+            self.path = None
         # the free final time stays inside the sea record the base motion is read from
         self.T_max = float(horizon) if (base is not None and horizon is not None) else 600.0
-        opti.subject_to(opti.bounded(1e-2, self.T, self.T_max))
-        lo = np.where(np.isfinite(crane.lower), crane.lower, -1e3)
-        hi = np.where(np.isfinite(crane.upper), crane.upper, 1e3)
-        # q(t) is quadratic on an interval: its middle as well as its ends inside the range
-        middle_q = Q[:, :-1] + h / 2 * V[:, :-1] + h ** 2 / 8 * A
-        if path is None:
-            constrain("joint limits", (ca.repmat(ca.DM(lo), 1, N + 1), Q, ca.repmat(ca.DM(hi), 1, N + 1)))
-            constrain("joint limits (middle of intervals)", (ca.repmat(ca.DM(lo), 1, N), middle_q,
-                                                              ca.repmat(ca.DM(hi), 1, N)))
-        # the planners' share of the speed limits too: IPOPT holds a bound only to its tolerance (1e-8), and
-        # the check allows none
-        speed = ca.repmat(ca.DM(capacity_factor * np.where(crane.velocity_limit > 0, crane.velocity_limit, 1e3)),
-                          1, N + 1)
-        constrain("joint speeds", (-speed, V, speed))
-
-        # node terms (use of every limit, cylinder speeds and powers) as one function mapped over the nodes,
-        # at the start and the end of every interval with its acceleration and, when the base moves, also
-        # at its middle: the sea's own variation within an interval is then checked too
-        node = self._node_function(capacity_factor)
-        self.node = node
-        two_sided = self._two_sided_rows()
-        base_fn = _base_functions(base, start_time, self.T_max if base is not None else 60.0)
-        self.base_fn = base_fn
-        # each point at t = c T / N, c its place in intervals
-        points = {"start": (Q[:, :-1], V[:, :-1], np.arange(N, dtype=float)),
-                  "end": (Q[:, 1:], V[:, 1:], np.arange(1, N + 1, dtype=float)),
-                  "middle": (middle_q, V[:, :-1] + h / 2 * A, np.arange(N) + 0.5)}
-        if not check_interval_ends:
-            points = {"start": points["start"]}
-        self.force_use, self.power = [], {}
-        # the base motion outside the NLP: sampled at t0 = c T0 / N with its slope in T,
-        # B(c T / N) ~ B(t0) + (c / N) B'(t0) (T - T0), exact at T = T0; `solve` re-solves with T0 = T until
-        # they agree (a B-spline inside the expanded graph costs most of the Hessian, and its rows would
-        # hide the simple bounds from IPOPT)
-        self.T0 = opti.parameter() if base_fn is not None else None
-        self._base_samples = []
-        for label, (Qe, Ve, c) in points.items():
-            if base_fn is None:
-                BV = ca.DM.zeros(6, N)
-                BA = ca.DM.zeros(6, N)
-                BG = ca.repmat(ca.DM([0, 0, -STANDARD_GRAVITY]), 1, N)
-            else:
-                B0, slope = opti.parameter(15, N), opti.parameter(15, N)
-                self._base_samples.append((c, B0, slope))
-                B = B0 + slope * (self.T - self.T0)     # (15, N)
-                BV, BA, BG = B[0:6, :], B[6:12, :], B[12:15, :]
-            push_use, pull_use, buck_use, drive_use, rates, power = node.map(N)(Qe, Ve, A, BV, BA, BG)
-            for name, pos, neg in (("cylinder force", push_use, pull_use), ("drive torque", drive_use, None)):
-                if not pos.shape[0]:
-                    continue
-                if two_sided[name] is not None:     # one row -1/k <= u+ <= 1 for u+ <= 1 and u- = -k u+ <= 1
-                    lower, positive = two_sided[name]
-                    constrain(f"{name} ({label} of intervals)",
-                              (ca.repmat(ca.DM(lower), 1, N), pos[positive, :], 1))
-                elif neg is None:
-                    constrain(f"{name} ({label} of intervals)", (-ca.inf, pos, 1))
-                else:
-                    constrain(f"cylinder push ({label} of intervals)", (-ca.inf, pos, 1))
-                    constrain(f"cylinder pull ({label} of intervals)", (-ca.inf, neg, 1))
-            constrain(f"rod buckling ({label} of intervals)", (-ca.inf, buck_use, 1))
-            if label in ("start", "middle"):   # the last node is at rest: no flow
-                self._pump_flow(rates, label)
-            self.force_use += [push_use, pull_use, buck_use]
-            self.power[label] = power
-        self.h = h
-        if base_fn is not None:
+        self.node = self._node_function(capacity_factor)
+        self.two_sided = self._two_sided_rows()
+        self.base_fn = _base_functions(base, start_time, self.T_max if base is not None else 60.0)
+        if self.base_fn is not None:
             t = ca.MX.sym("t")
-            self._base_slope = ca.Function("base_slope", [t], [base_fn(t), ca.jacobian(base_fn(t), t)])
-        for box in keep_out:
-            self._keep_out(box, Q, "nodes")
-            self._keep_out(box, middle_q, "middle of intervals")
+            self._base_slope = ca.Function("base_slope", [t], [self.base_fn(t), ca.jacobian(self.base_fn(t), t)])
         self._problems: dict = {}
         # overrides of the solver settings {"casadi": {...}, "ipopt": {...}} (the bench's baseline), set
         # before the first solve
         self.solver_options: dict = {}
 
+    # --- the blocks ---------------------------------------------------------------------------
     def _node_function(self, capacity_factor: float) -> ca.Function:
         """(q, v, a, base) -> push, pull and buckling use of every cylinder, drive-torque use (both signs),
         the rate of every oil consumer (`Limits.rates`) and the power F l' (W) of every cylinder: the
@@ -290,17 +257,6 @@ class LiftOCP:
         return ca.Function("node_limits", [q, v, a, bv, ba, bg],
                            stack + [ca.vertcat(*rates) if rates else ca.SX(0, 1), ca.vertcat(*power)])
 
-    def _set_base(self, opti, T0: float) -> None:
-        """The base motion's samples and slopes at the points c T0 / N (see __init__)."""
-        if self.T0 is None:
-            return
-        opti.set_value(self.T0, T0)
-        for c, B0, slope in self._base_samples:
-            t = np.clip(self.start_time + c * T0 / self.N, self.start_time, self.start_time + self.T_max)
-            value, rate = self._base_slope.map(len(c))(t)
-            opti.set_value(B0, np.asarray(value))
-            opti.set_value(slope, np.asarray(rate) * (c / self.N))
-
     def _two_sided_rows(self) -> dict:
         """Where the two directions of a limit are one row: for the cylinder force (push and pull rows) and
         the drive torque (both signs), the lower bounds -1/k and the rows u+ of the positive direction such
@@ -308,11 +264,11 @@ class LiftOCP:
         `models.limits.Limits.force_rows` gives them); None where the rows do not allow it. Two one-sided
         rows, each with its own slack in IPOPT, become one two-sided row: fewer rows, the same feasible set."""
         limits = self.limits
-        pairs = {"cylinder force": (("push", "pull"), []), "drive torque": (("torque", "torque"), [])}
+        pairs = {"cylinder force": ("push", "pull"), "drive torque": ("torque", "torque")}
         states = [self.q0, self.q1, 0.5 * (self.q0 + self.q1)]
         rows = [limits.force_rows(q) for q in states]
         out = {}
-        for name, ((kpos, kneg), _) in pairs.items():
+        for name, (kpos, kneg) in pairs.items():
             pos = [i for i, r in enumerate(limits.rows) if r.kind == kpos and r.sign > 0]
             neg = [i for i, r in enumerate(limits.rows) if r.kind == kneg and r.sign < 0]
             ok = len(pos) == len(neg) and bool(pos)
@@ -331,63 +287,276 @@ class LiftOCP:
             out[name] = (np.array(lower), [of_kind.index(i) for i in pos]) if ok else None
         return out
 
-    def _energy(self, opti):
-        """The work the cylinders take from the oil, int sum_i max(0, F_i l'_i) dt in kJ, trapezoid over
-        both ends of every interval. max(0, .) by its epigraph: slack powers P >= 0, P >= F l' (in kW, so
-        that these rows are scaled like the others), exact at the minimum the energy objective seeks, and
-        smooth, unlike max. Returns the energy and the slacks with their powers (for the initial guess)."""
-        total, slacks = 0, []
-        for label in ("start", "end"):
-            power = self.power.get(label)
-            if power is None:
-                continue
-            P = opti.variable(*power.shape)
-            opti.subject_to(ca.vec(P) >= 0)
-            opti.subject_to(ca.vec(P - power / 1e3) >= 0)
-            total = total + ca.sum1(ca.sum2(P))
-            slacks.append((P, power / 1e3))
-        return total * self.h / 2, slacks
+    def _kinematics(self, node, acc):
+        """q, v, a of a node's local variables (q, v) and its interval's a, or on the restricted path
+        (s, s') and s'': q = q_a + s (q_b - q_a)."""
+        n = self.crane.nq
+        if self.path is None:
+            return node[:n], node[n:], acc
+        qa, qb = self.path
+        d = ca.DM(qb - qa)
+        return ca.DM(qa) + d * node[0], d * node[1], d * acc[0]
 
-    def _pump_flow(self, rates, label: str) -> None:
-        """The pump's flow and each valve's at nodes 0..N-1 (the last node is at rest) or at the middle of
-        every interval: each actuator's rate r = e - x split into its extending and retracting parts
-        e, x >= 0 (slack variables), the flow A_out e + A_in x (`models.limits.oil_flow`). Exact where
-        e x = 0, and a solution never gains from both being positive (it would only spend flow), so this
-        linear form replaces |r| without smoothing."""
-        opti, limits = self.opti, self.limits
+    def _checkpoint(self, label: str, objective: str, layout, base_params: int):
+        """The limits at one point of every interval (`label` start, end or middle) as a family's block:
+        w = (node, a, T, pump slacks, energy slacks, peak), p = the base sample (B0, slope, T0) at sea."""
+        crane, limits, N = self.crane, self.limits, self.N
+        width = layout.blocks["node"].shape[0]
+        acc_width = layout.blocks["acc"].shape[0]
+        flows = label in ("start", "middle")
+        energy = objective in ("energy", "weighted") and label in ("start", "end")
+        peak = objective in ("peak", "weighted")
         m = len(limits.actuators)
-        ext, ret = opti.variable(m, self.N), opti.variable(m, self.N)
-        opti.subject_to(ca.vec(ext) >= 0)
-        opti.subject_to(ca.vec(ret) >= 0)
-        opti.subject_to(rates == ext - ret)
-        a_out = ca.DM([act.area_out for act in limits.actuators])
-        a_in = ca.DM([act.area_in for act in limits.actuators])
-        flows = ca.diag(a_out) @ ext + ca.diag(a_in) @ ret
-        flow = ca.sum1(flows) / (self.capacity_factor * limits.pump_flow)
-        opti.subject_to(flow <= 1)
-        where = "nodes" if label == "start" else "middle of intervals"
-        self.groups[f"pump flow ({where})"] = (-ca.inf, flow, 1)
-        for k, act in enumerate(limits.actuators):
-            if math.isfinite(act.valve_flow):
-                valve = flows[k, :] / (self.capacity_factor * act.valve_flow)
-                opti.subject_to(valve <= 1)
-                self.groups[f"{act.name} valve ({where})"] = (-ca.inf, valve, 1)
-        self.flow_split[label] = (ext, ret)
+        ncyl = len(limits.joints)
+        parts = [("node", width), ("acc", acc_width), ("T", 1)]
+        parts += [("ext", m)] if flows else []
+        parts += [("power", ncyl)] if energy else []
+        parts += [("peak", 1)] if peak else []
+        w = ca.SX.sym("w", sum(k for _, k in parts))
+        local, at = {}, 0
+        for name, k in parts:
+            local[name], at = w[at:at + k], at + k
+        p = ca.SX.sym("p", base_params)
+        q, v, a = self._kinematics(local["node"], local["acc"])
+        T = local["T"]
+        h = T / N
+        if label == "middle":
+            q, v = q + h / 2 * v + h ** 2 / 8 * a, v + h / 2 * a
+        if base_params:
+            B = p[0:15] + p[15:30] * (T - p[30])
+            bv, ba, bg = B[0:6], B[6:12], B[12:15]
+        else:
+            bv, ba, bg = ca.DM.zeros(6), ca.DM.zeros(6), ca.DM([0, 0, -STANDARD_GRAVITY])
+        push, pull, buck, drive, rates, power = self.node(q, v, a, bv, ba, bg)
+        where = {"start": "nodes", "end": "nodes", "middle": "middle of intervals"}[label]
+        rows, lower, upper, groups = [], [], [], []
 
-    def _keep_out(self, box: KeepOutBox, Q, where: str) -> None:
-        """C and the boom tip outside the box at every node: the smooth maximum over the six faces,
-        log-sum-exp minus its overshoot log(6)/kappa, is positive (which implies the true maximum is)."""
-        crane = self.crane
-        kappa = 20.0
+        def add(expr, lo, hi, group):
+            k = expr.shape[0]
+            rows.append(expr)
+            lower.append(np.broadcast_to(lo, (k,)))
+            upper.append(np.broadcast_to(hi, (k,)))
+            groups.extend([group] * k)
+
+        if label == "middle" and self.path is None:
+            lo = np.where(np.isfinite(crane.lower), crane.lower, -1e3)
+            hi = np.where(np.isfinite(crane.upper), crane.upper, 1e3)
+            add(q, lo, hi, "joint limits (middle of intervals)")
+        for name, pos, neg in (("cylinder force", push, pull), ("drive torque", drive, None)):
+            if not pos.shape[0]:
+                continue
+            if self.two_sided[name] is not None:     # one row -1/k <= u+ <= 1 for u+ <= 1 and u- = -k u+ <= 1
+                bound, positive = self.two_sided[name]
+                add(pos[positive], bound, 1.0, f"{name} ({label} of intervals)")
+            elif neg is None:
+                add(pos, -np.inf, 1.0, f"{name} ({label} of intervals)")
+            else:
+                add(pos, -np.inf, 1.0, f"cylinder push ({label} of intervals)")
+                add(neg, -np.inf, 1.0, f"cylinder pull ({label} of intervals)")
+        add(buck, -np.inf, 1.0, f"rod buckling ({label} of intervals)")
+        if flows:
+            # |r| and the choice of piston or annulus area by a slack e >= max(r, 0) per actuator (rows
+            # e - r >= 0 and the bound e >= 0): the oil A_out e + A_in (e - r) equals `models.limits.oil_flow`
+            # at e = max(r, 0) and exceeds it above, so these rows are never weaker than the limit, exact
+            # wherever a flow limit binds, and linear (a smoothed |r| has curvature 1/eps near rest, which
+            # spoils the Hessian)
+            ext = local["ext"]
+            add(ext - rates, 0.0, np.inf, f"flow split ({where})")
+            a_out = np.array([act.area_out for act in limits.actuators])
+            a_in = np.array([act.area_in for act in limits.actuators])
+            oil = ca.DM(a_out) * ext + ca.DM(a_in) * (ext - rates)
+            add(ca.sum1(oil) / (self.capacity_factor * limits.pump_flow), -np.inf, 1.0, f"pump flow ({where})")
+            for k, act in enumerate(limits.actuators):
+                if math.isfinite(act.valve_flow):
+                    add(oil[k] / (self.capacity_factor * act.valve_flow), -np.inf, 1.0, f"{act.name} valve ({where})")
+        if energy:      # the epigraph of max(0, F l'), in kW so that these rows are scaled like the others
+            add(local["power"] - power / 1e3, 0.0, np.inf, "cylinder power")
+        if peak:        # the epigraph of the largest rod-force use
+            add(ca.vertcat(push, pull, buck) - local["peak"], -np.inf, 0.0, "peak use")
+        function = ca.Function(f"limits_{label}", [w, p], [ca.vertcat(*rows)])
+        K = N
+        node_of = {"start": np.arange(N), "end": np.arange(1, N + 1), "middle": np.arange(N)}[label]
+        blocks = {"node": layout.blocks["node"][:, node_of], "acc": layout.blocks["acc"],
+                  "T": np.full((1, K), layout.blocks["T"][0])}
+        if flows:
+            blocks["ext"] = layout.blocks[f"ext_{label}"]
+        if energy:
+            blocks["power"] = layout.blocks[f"power_{label}"]
+        if peak:
+            blocks["peak"] = np.full((1, K), layout.blocks["peak"][0])
+        index = np.vstack([blocks[name] for name, _ in parts])
+        lo, hi = np.concatenate(lower), np.concatenate(upper)
+        return Family(f"limits_{label}", function, index, np.tile(lo[:, None], (1, K)),
+                      np.tile(hi[:, None], (1, K)), groups, np.zeros((base_params, K)))
+
+    def _dynamics(self, layout) -> Family:
+        """q'' = a integrated exactly on every interval: w = (node k, a_k, node k + 1, T)."""
+        width, acc_width, N = layout.blocks["node"].shape[0], layout.blocks["acc"].shape[0], self.N
+        half = width // 2
+        w = ca.SX.sym("w", 2 * width + acc_width + 1)
+        x0, acc, x1, T = w[:width], w[width:width + acc_width], w[width + acc_width:-1], w[-1]
+        h = T / N
+        rows = ca.vertcat(x1[:half] - (x0[:half] + h * x0[half:] + h ** 2 / 2 * acc), x1[half:] - (x0[half:] + h * acc))
+        node = layout.blocks["node"]
+        index = np.vstack([node[:, :-1], layout.blocks["acc"], node[:, 1:], np.full((1, N), layout.blocks["T"][0])])
+        zero = np.zeros((width, N))
+        return Family("dynamics", ca.Function("dynamics", [w, ca.SX.sym("p", 0)], [rows]), index, zero, zero,
+                      ["dynamics"] * width, np.zeros((0, N)))
+
+    def _keep_out_family(self, layout, middle: bool) -> Family | None:
+        """C and the boom tip outside every box at every node (or the middle of every interval): the smooth
+        maximum over the six faces, log-sum-exp minus its overshoot log(6)/kappa, is positive (which implies
+        the true maximum is)."""
+        if not self.keep_out:
+            return None
+        crane, N, kappa = self.crane, self.N, 20.0
         frames = [crane.frames[f] for f in ("C", "boom_inner") if f in crane.frames]
-        q = ca.SX.sym("q", crane.nq)
-        exprs = []
-        for p in frame_position_expressions(crane.model, q, frames):
-            d = ca.vertcat(ca.DM(box.lower) - p, p - ca.DM(box.upper))
-            exprs.append(ca.log(ca.sum1(ca.exp(kappa * d))) / kappa - math.log(6) / kappa)
-        f = ca.Function("keep_out", [q], [ca.vertcat(*exprs)]).map(Q.shape[1])
-        self.opti.subject_to(ca.vec(f(Q)) >= 0)     # element-wise (a non-square matrix is no matrix inequality)
-        self.groups[f"keep-out box {box.name} ({where})"] = (0, f(Q), ca.inf)
+        width, acc_width = layout.blocks["node"].shape[0], layout.blocks["acc"].shape[0]
+        w = ca.SX.sym("w", width + (acc_width + 1 if middle else 0))
+        if middle:
+            q, v, a = self._kinematics(w[:width], w[width:width + acc_width])
+            h = w[-1] / N
+            q = q + h / 2 * v + h ** 2 / 8 * a
+        else:
+            q = self._kinematics(w[:width], ca.SX.zeros(acc_width))[0]
+        exprs, groups = [], []
+        where = "middle of intervals" if middle else "nodes"
+        for box in self.keep_out:
+            for pos in frame_position_expressions(crane.model, q, frames):
+                d = ca.vertcat(ca.DM(box.lower) - pos, pos - ca.DM(box.upper))
+                exprs.append(ca.log(ca.sum1(ca.exp(kappa * d))) / kappa - math.log(6) / kappa)
+                groups.append(f"keep-out box {box.name} ({where})")
+        node = layout.blocks["node"]
+        if middle:
+            index = np.vstack([node[:, :-1], layout.blocks["acc"], np.full((1, N), layout.blocks["T"][0])])
+        else:
+            index = node
+        K, m = index.shape[1], len(exprs)
+        return Family("keep_out_middle" if middle else "keep_out_nodes",
+                      ca.Function("keep_out", [w, ca.SX.sym("p", 0)], [ca.vertcat(*exprs)]), index,
+                      np.zeros((m, K)), np.full((m, K), np.inf), groups, np.zeros((0, K)))
+
+    def _layout(self, objective: str) -> _Layout:
+        """x for one objective: T, the states and accelerations (or s, s', s''), the pump slacks, the energy
+        slacks, the peak; with their bounds (end conditions, joint ranges and speeds, slacks >= 0)."""
+        crane, N, n = self.crane, self.N, self.crane.nq
+        layout = _Layout()
+        layout.add("T", (1,), 1e-2, self.T_max)
+        # the planners' share of the speed limits too: IPOPT holds a bound only to its tolerance, the check
+        # allows none
+        speed = self.capacity_factor * np.where(crane.velocity_limit > 0, crane.velocity_limit, 1e3)
+        if self.path is None:
+            lo = np.where(np.isfinite(crane.lower), crane.lower, -1e3)
+            hi = np.where(np.isfinite(crane.upper), crane.upper, 1e3)
+            q_lo, q_hi = np.tile(lo[:, None], (1, N + 1)), np.tile(hi[:, None], (1, N + 1))
+            q_lo[:, 0] = q_hi[:, 0] = self.q0
+            q_lo[:, N] = q_hi[:, N] = self.q1
+            v_lo, v_hi = np.tile(-speed[:, None], (1, N + 1)), np.tile(speed[:, None], (1, N + 1))
+            v_lo[:, [0, N]] = v_hi[:, [0, N]] = 0.0
+            Q, V = layout.add("q", (n, N + 1), q_lo, q_hi), layout.add("v", (n, N + 1), v_lo, v_hi)
+            layout.blocks["node"] = np.vstack([Q, V])
+            layout.blocks["acc"] = layout.add("a", (n, N))
+        else:
+            qa, qb = self.path
+            d = np.abs(qb - qa)
+            sd_max = float(np.min(np.where(d > 0, speed / np.where(d > 0, d, 1.0), np.inf)))   # |d_j s'| <= speed_j
+            s_lo, s_hi = np.zeros(N + 1), np.ones(N + 1)
+            s_lo[0] = s_hi[0] = self.s_ends[0]
+            s_lo[N] = s_hi[N] = self.s_ends[1]
+            sd_lo, sd_hi = np.full(N + 1, -sd_max), np.full(N + 1, sd_max)
+            sd_lo[[0, N]] = sd_hi[[0, N]] = 0.0
+            S, SD = layout.add("s", (1, N + 1), s_lo[None], s_hi[None]), layout.add("sd", (1, N + 1), sd_lo[None],
+                                                                                       sd_hi[None])
+            layout.blocks["node"] = np.vstack([S, SD])
+            layout.blocks["acc"] = layout.add("sdd", (1, N))
+        m, ncyl = len(self.limits.actuators), len(self.limits.joints)
+        labels = ("start", "end", "middle") if self.check_interval_ends else ("start",)
+        for label in labels:
+            if label != "end":
+                layout.add(f"ext_{label}", (m, N), 0.0)
+            if objective in ("energy", "weighted") and label != "middle":
+                layout.add(f"power_{label}", (ncyl, N), 0.0)
+        if objective in ("peak", "weighted"):
+            layout.add("peak", (1,))
+        return layout
+
+    def _objective(self, objective: str, layout, weights: dict | None):
+        """The objective as a function of x (SX): T, the energy (kJ, trapezoid over both ends of every
+        interval), the peak use, or a weighted sum."""
+        N = self.N
+        if objective not in ("time", "energy", "peak", "weighted"):
+            raise LiftplanError(f"unknown objective '{objective}'", key="--objective",
+                                valid="time, energy, peak, weighted")
+
+        def f(x):
+            T = x[int(layout.blocks["T"][0])]
+            h = T / N
+            energy = 0
+            for label in ("start", "end"):
+                block = layout.blocks.get(f"power_{label}")
+                if block is not None:
+                    energy = energy + ca.sum1(x[block.ravel(order="F").tolist()])
+            energy = energy * h / 2
+            if objective == "time":
+                return T
+            peak = x[int(layout.blocks["peak"][0])] if "peak" in layout.blocks else 0
+            if objective == "weighted":
+                w = {"time": 1.0, "energy": 0.0, "peak": 0.0, **(weights or {})}
+                return w["time"] * T + w["energy"] * energy + w["peak"] * peak
+            # energy and peak leave directions the objective does not see (which of two equally cheap paths):
+            # a small penalty on the accelerations, int |a|^2 dt / 10 (kJ-sized units, below 0.1 % of the
+            # objective), picks the smoother one and keeps IPOPT's steps well posed
+            acc = x[layout.blocks["acc"].ravel(order="F").tolist()]
+            if self.path is not None:
+                acc = acc * float(np.linalg.norm(self.path[1] - self.path[0]))
+            smooth = ca.sumsqr(acc) * h / 10 / (1.0 if objective == "energy" else 1e3)
+            return (energy if objective == "energy" else peak) + smooth
+
+        return f
+
+    def _problem(self, objective: str, weights: dict | None, max_iter: int, print_level: int) -> _Problem:
+        """The NLP for one objective, built (and its solver made) once and kept for later solves."""
+        key = (objective, tuple(sorted((weights or {}).items())), max_iter, print_level)
+        cached = self._problems.get(key)
+        if cached is not None:
+            return cached
+        layout = self._layout(objective)
+        objective_fn = self._objective(objective, layout, weights)
+        base_params = 31 if self.base_fn is not None else 0
+        labels = ("start", "end", "middle") if self.check_interval_ends else ("start",)
+        checkpoints = {label: self._checkpoint(label, objective, layout, base_params) for label in labels}
+        families = [self._dynamics(layout), *checkpoints.values()]
+        families += [f for f in (self._keep_out_family(layout, False), self._keep_out_family(layout, True)) if f]
+        structured = self.derivatives == "structured"
+        nlp = StructuredNLP(layout.size, families, objective_fn, compile=self.compile and structured,
+                            name=f"ocp_{self.crane.name}", assemble=structured)
+        # tol 1e-6 (= acceptable_tol): at 1e-8 the dual residual stalls near 1e-7 and half the iterations
+        # end "solved to acceptable level" anyway; the barrier's globalisation by the KKT error (20 iterations
+        # where the filter takes 35); MUMPS with AMD ordering and no scaling of its own (the rows are
+        # fractions of capacities already)
+        ipopt = {"print_level": print_level, "max_iter": max_iter, "tol": 1e-6, "acceptable_tol": 1e-6,
+                 "mu_strategy": "adaptive", "adaptive_mu_globalization": "kkt-error",
+                 "hessian_approximation": "exact", "sb": "yes", "linear_solver": "mumps",
+                 "mumps_pivot_order": 0, "mumps_permuting_scaling": 0, "mumps_scaling": 0,
+                 # MUMPS' workspace at 20 % above its estimate, not IPOPT's default 1000 %: the larger one is
+                 # allocated and faulted in at every factorisation (a fifth of the solve here)
+                 "mumps_mem_percent": 20,
+                 **self.solver_options.get("ipopt", {})}
+        casadi = {"expand": not structured, **self.solver_options.get("casadi", {})}
+        self._progress = []
+        callback = _IterationCallback(layout.size, nlp.ng, nlp.np, lambda: [f() for f in self._progress])
+        options = {**casadi, "iteration_callback": callback}
+        problem = _Problem(layout, families, nlp, nlp.solver(ipopt, options), checkpoints)
+        if self.base_fn is not None:
+            # the re-solves at sea start from the last solution and its multipliers, near the barrier's end
+            # (the base samples move with T - T0, a fraction of a percent of T)
+            warm = {"warm_start_init_point": "yes", "mu_init": 1e-6, "warm_start_bound_push": 1e-9,
+                    "warm_start_bound_frac": 1e-9, "warm_start_slack_bound_push": 1e-9,
+                    "warm_start_slack_bound_frac": 1e-9, "warm_start_mult_bound_push": 1e-9}
+            problem.warm_solver = nlp.solver({**ipopt, **warm}, options)
+        problem.callback = callback            # kept alive with the solvers
+        self._problems[key] = problem
+        return problem
 
     # --- solving ----------------------------------------------------------------------------
     def warm_start(self, t, q, v, a) -> None:
@@ -399,69 +568,65 @@ class LiftOCP:
         qs = np.stack([np.interp(nodes, t, q[:, j]) for j in range(q.shape[1])], axis=1)
         vs = np.stack([np.interp(nodes, t, v[:, j]) for j in range(v.shape[1])], axis=1)
         acc = np.diff(vs, axis=0) / (duration / self.N)
-        # (variable, value, power of the time scale in it: a stretch by k divides it by k^power)
-        if hasattr(self, "S"):
+        # (block, value, power of the time scale in it: a stretch by k divides it by k^power)
+        if self.path is not None:
             d = self.q1 - self.q0
             k = int(np.argmax(np.abs(d)))
-            guess = [(self.S, (qs[:, k] - self.q0[k]) / d[k], 0), (self.SD, vs[:, k] / d[k], 1),
-                     (self.SDD, acc[:, k] / d[k], 2)]
+            guess = [("s", (qs[:, k] - self.path[0][k]) / (self.path[1] - self.path[0])[k], 0),
+                     ("sd", vs[:, k] / (self.path[1] - self.path[0])[k], 1),
+                     ("sdd", acc[:, k] / (self.path[1] - self.path[0])[k], 2)]
         else:
-            guess = [(self.Q, qs.T, 0), (self.V, vs.T, 1), (self.A, acc.T, 2)]
+            guess = [("q", qs.T, 0), ("v", vs.T, 1), ("a", acc.T, 2)]
         h = duration / self.N
         at = {"start": (qs[:-1], vs[:-1]),
               "middle": (qs[:-1] + h / 2 * vs[:-1] + h ** 2 / 8 * acc, vs[:-1] + h / 2 * acc)}
-        for label, (ext, ret) in self.flow_split.items():
-            rates = np.stack(self.limits.rates(*at[label]), axis=0)
-            guess += [(ext, np.maximum(rates, 0), 1), (ret, np.maximum(-rates, 0), 1)]
+        for label, (qk, vk) in at.items():
+            rates = np.stack(self.limits.rates(qk, vk), axis=0)
+            guess.append((f"ext_{label}", np.maximum(rates, 0), 1))
         self._guess, self._guess_duration = guess, duration
 
-    def _problem(self, objective: str, duration: float | None, weights: dict | None, max_iter: int,
-                 print_level: int):
-        """The NLP for one objective, built (and its solver made) once and kept for later solves."""
-        key = (objective, tuple(sorted((weights or {}).items())), max_iter, print_level)
-        cached = self._problems.get(key)
-        if cached is not None:
-            return cached
-        opti = self.opti.copy()
-        T = self.T
-        peak, fixed = None, None
-        energy, slacks = None, []
-        if objective in ("energy", "weighted"):
-            energy, slacks = self._energy(opti)
-        if objective in ("peak", "weighted"):   # epigraph of the largest rod-force use
-            peak = opti.variable()
-            for use in self.force_use:
-                opti.subject_to(ca.vec(use) <= peak)
-        if objective == "time":
-            opti.minimize(T)
-        elif objective in ("energy", "peak"):
-            fixed = opti.parameter()     # the duration: a parameter, so one solver serves a whole sweep
-            opti.subject_to(T == fixed)
-            # energy and peak leave directions the objective does not see (which of two equally cheap
-            # paths): a small penalty on the accelerations, int |a|^2 dt / 10 (kJ-sized units, below
-            # 0.1 % of the objective), picks the smoother one and keeps IPOPT's steps well posed
-            smooth = ca.sumsqr(self.A) * self.h / 10 / (1.0 if objective == "energy" else 1e3)
-            opti.minimize((energy if objective == "energy" else peak) + smooth)
-        elif objective == "weighted":
-            w = {"time": 1.0, "energy": 0.0, "peak": 0.0, **(weights or {})}
-            opti.minimize(w["time"] * T + w["energy"] * energy + w["peak"] * peak)
+    def _points(self, x: np.ndarray, layout, T0: float | None = None) -> dict:
+        """q, v, a and the base inputs at every checkpoint of a solution x: label -> (q, v, a, bv, ba, bg),
+        each (dim, N)."""
+        N, n = self.N, self.crane.nq
+        T = float(x[layout.blocks["T"][0]])
+        if self.path is None:
+            Q, V, A = (x[layout.blocks[k]] for k in ("q", "v", "a"))
         else:
-            raise LiftplanError(f"unknown objective '{objective}'", key="--objective",
-                                valid="time, energy, peak, weighted")
-        # tol 1e-6 (= acceptable_tol): at 1e-8 the dual residual stalls near 1e-7 and half the iterations
-        # end "solved to acceptable level" anyway; single-variable rows (end conditions, joint ranges and
-        # speeds, slacks >= 0, T) become IPOPT's bounds (no rows, no slacks); MUMPS with AMD ordering
-        opti.solver("ipopt", {"expand": True, "print_time": False, "record_time": True,
-                              "detect_simple_bounds": True, **self.solver_options.get("casadi", {})},
-                    {"print_level": print_level, "max_iter": max_iter, "tol": 1e-6, "acceptable_tol": 1e-6,
-                     "mumps_pivot_order": 0,
-                     "mu_strategy": "adaptive", "hessian_approximation": "exact", "sb": "yes",
-                     # the NLP is well scaled already (limits as fractions of capacity): MUMPS' own
-                     # scaling only costs time (about 20 % of the solve here)
-                     "linear_solver": "mumps", "mumps_permuting_scaling": 0, "mumps_scaling": 0,
-                     **self.solver_options.get("ipopt", {})})
-        self._problems[key] = (opti, peak, fixed, slacks)
-        return opti, peak, fixed, slacks
+            qa, qb = self.path
+            d = (qb - qa)[:, None]
+            Q, V, A = qa[:, None] + d * x[layout.blocks["s"]], d * x[layout.blocks["sd"]], d * x[layout.blocks["sdd"]]
+        h = T / N
+        points = {"start": (Q[:, :-1], V[:, :-1], A), "end": (Q[:, 1:], V[:, 1:], A),
+                  "middle": (Q[:, :-1] + h / 2 * V[:, :-1] + h ** 2 / 8 * A, V[:, :-1] + h / 2 * A, A)}
+        out = {}
+        for label, (q, v, a) in points.items():
+            if self.base_fn is None:
+                base = (np.zeros((6, N)), np.zeros((6, N)), np.tile([[0.0], [0.0], [-STANDARD_GRAVITY]], (1, N)))
+            else:
+                B0, slope = self._base_sample(label, T0 if T0 is not None else T)
+                B = B0 + slope * (T - (T0 if T0 is not None else T))
+                base = (B[0:6], B[6:12], B[12:15])
+            out[label] = (q, v, a) + base
+        return out
+
+    _CENTRES = {"start": 0.0, "end": 1.0, "middle": 0.5}
+
+    def _base_sample(self, label: str, T0: float) -> tuple[np.ndarray, np.ndarray]:
+        """The base motion at the points c T0 / N of a checkpoint label and its slope in T, (c / N) B'(t):
+        B(c T / N) ~ B0 + slope (T - T0), exact at T = T0."""
+        c = np.arange(self.N) + self._CENTRES[label]
+        t = np.clip(self.start_time + c * T0 / self.N, self.start_time, self.start_time + self.T_max)
+        value, rate = self._base_slope.map(len(c))(t)
+        return np.asarray(value), np.asarray(rate) * (c / self.N)
+
+    def _set_base(self, problem: _Problem, T0: float) -> np.ndarray:
+        """p: the base motion's samples and slopes at the points c T0 / N (module docstring)."""
+        if self.base_fn is not None:
+            for label, family in problem.checkpoints.items():
+                B0, slope = self._base_sample(label, T0)
+                family.params = np.vstack([B0, slope, np.full((1, self.N), T0)])
+        return problem.nlp.parameters()
 
     def solve(self, objective: str = "time", *, duration: float | None = None, weights: dict | None = None,
               max_iter: int = 500, print_level: int = 0) -> OCPResult:
@@ -471,30 +636,42 @@ class LiftOCP:
         constraint groups, not an exception."""
         if not hasattr(self, "_guess"):
             raise LiftplanError("the OCP needs a warm start (LiftOCP.warm_start) before solving")
-        if objective in ("energy", "peak") and duration is None:
+        fixed = objective in ("energy", "peak")
+        if fixed and duration is None:
             duration = 1.5 * self._guess_duration
-        opti, peak, fixed, slacks = self._problem(objective, duration, weights, max_iter, print_level)
-        # at a fixed duration, the warm start stretched in time: speeds / k, accelerations / k^2
-        k = duration / self._guess_duration if fixed is not None else 1.0
-        for var, value, power in self._guess:
-            opti.set_initial(var, value / k ** power)
-        opti.set_initial(self.T, self._guess_duration * k)
-        if fixed is not None:
-            if not duration > 0:
-                raise LiftplanError(f"lift duration {duration}", key="duration", valid="> 0 s")
-            opti.set_value(fixed, duration)
-        for P, power in slacks:      # the epigraph slacks start on max(0, power) of the guess
-            opti.set_initial(P, np.maximum(opti.value(power, opti.initial()), 0))
-        if peak is not None:
-            opti.set_initial(peak, max(float(np.max(opti.value(u, opti.initial()))) for u in self.force_use))
+        if fixed and not (duration is not None and duration > 0):
+            raise LiftplanError(f"lift duration {duration}", key="duration", valid="> 0 s")
         from .progress import Progress, Step
 
-        # CasADi builds the NLP and its derivatives at the first solve of a problem: tens of seconds
+        # the first solve of a problem builds it and its derivatives (and compiles them, once per crane)
         preparing = Step("OCP: building the problem and its derivatives")
+        problem = self._problem(objective, weights, max_iter, print_level)
+        layout = problem.layout
+        # at a fixed duration, the warm start stretched in time: speeds / k, accelerations / k^2
+        k = duration / self._guess_duration if fixed else 1.0
+        x0 = np.zeros(layout.size)
+        for name, value, power in self._guess:
+            if name in layout.blocks:
+                x0[layout.blocks[name]] = value / k ** power
+        T_index = int(layout.blocks["T"][0])
+        x0[T_index] = self._guess_duration * k
+        lbx, ubx = layout.bounds()
+        if fixed:
+            lbx[T_index] = ubx[T_index] = duration
+        lbg, ubg = problem.nlp.bounds()
+        T0 = float(x0[T_index])
+        # the slacks start on the guess: the energy slacks on max(0, power), the peak on the largest use
+        points = self._points(x0, layout, T0)
+        for label in ("start", "end"):
+            if f"power_{label}" in layout.blocks:
+                power = np.asarray(self.node.map(self.N)(*points[label])[5])
+                x0[layout.blocks[f"power_{label}"]] = np.maximum(power / 1e3, 0)
+        if "peak" in layout.blocks:
+            x0[layout.blocks["peak"][0]] = self._peak(points)
         bar = Progress(0, "OCP: IPOPT iterations")
         interrupted = []
 
-        def each_iteration(_):
+        def each_iteration():
             try:
                 preparing.finish()
                 bar.update()
@@ -502,55 +679,73 @@ class LiftOCP:
                 interrupted.append(True)
                 raise
 
-        opti.callback(each_iteration)
+        self._progress[:] = [each_iteration]
         t0 = time.perf_counter()
-        T0, iterations, nlp_time = (duration if fixed is not None else self._guess_duration), 0, 0.0
+        iterations, nlp_time = 0, 0.0
+        lam = {}
         try:
-            for _ in range(MAX_BASE_RESOLVES):
-                self._set_base(opti, T0)
-                try:
-                    sol = opti.solve()
-                    value, success, stats = sol.value, True, sol.stats()
-                except RuntimeError:
-                    value, success, stats = opti.debug.value, False, opti.stats()
+            for attempt in range(MAX_BASE_RESOLVES):
+                p = self._set_base(problem, T0)
+                solver = problem.warm_solver if attempt else problem.solver
+                sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **lam)
+                stats = solver.stats()
+                success = bool(stats.get("success", False))
                 iterations += int(stats.get("iter_count", 0))
                 nlp_time += float(stats.get("t_wall_total", math.nan))
-                Tv = float(value(self.T))
+                x = np.asarray(sol["x"], float).ravel()
+                Tv = float(x[T_index])
                 # the base motion was sampled at T0: solved again from this solution until T0 is T
-                if not success or self.T0 is None or abs(Tv - T0) <= BASE_RESAMPLE_TOL * Tv:
+                if not success or self.base_fn is None or abs(Tv - T0) <= BASE_RESAMPLE_TOL * Tv:
                     break
-                opti.set_initial(sol.value_variables())
-                T0 = Tv
+                x0, T0 = x, Tv
+                lam = {"lam_x0": sol["lam_x"], "lam_g0": sol["lam_g"]}
             else:
                 success, stats = False, {"return_status": f"the lift's duration did not settle within "
                                                           f"{MAX_BASE_RESOLVES} solves (base motion sampled at T0)"}
         finally:
-            opti.callback()          # no callback left on the cached problem
+            self._progress[:] = []
             preparing.finish()
             bar.close()
-        if interrupted:              # IPOPT reports it as NonIpopt_Exception_Thrown: not a failed solve
+        if interrupted:              # IPOPT reports it as a failed solve: it is not one
             raise KeyboardInterrupt
         elapsed = time.perf_counter() - t0
         status = stats.get("return_status", "solver failed")
-        Q, V, A = (np.asarray(value(x)).reshape(self.crane.nq, -1) for x in (self.Q, self.V, self.A))
-        A = np.concatenate([A, A[:, -1:]], axis=1)
-        violations = [] if success else self._violations(value)
-        peak_value = max(float(np.max(value(u))) for u in self.force_use)
-        ends = [np.maximum(np.asarray(value(self.power[k])), 0).sum() for k in ("start", "end") if k in self.power]
+        points = self._points(x, layout, T0)
+        q, v = points["start"][0], points["start"][1]
+        Q = np.concatenate([q, points["end"][0][:, -1:]], axis=1)
+        V = np.concatenate([v, points["end"][1][:, -1:]], axis=1)
+        A = np.concatenate([points["start"][2], points["start"][2][:, -1:]], axis=1)
+        g = np.asarray(problem.nlp.g_function(x, p), float).ravel()
+        violations = [] if success else self._violations(problem, x, g, lbx, ubx, lbg, ubg)
+        ends = [np.maximum(np.asarray(self.node.map(self.N)(*points[k])[5]), 0).sum() for k in ("start", "end")]
         work = float(sum(ends) * Tv / self.N / len(ends))
         return OCPResult(success, status, np.linspace(0, Tv, self.N + 1), Q.T, V.T, A.T, Tv, work,
-                         peak_value, iterations, elapsed, violations, nlp_time=nlp_time)
+                         self._peak(points), iterations, elapsed, violations, nlp_time=nlp_time)
 
-    def _violations(self, value) -> list:
-        out = []
-        for name, (lo, expr, hi) in self.groups.items():
-            x = np.asarray(value(expr), dtype=float)
-            lo_v = np.asarray(value(lo) if isinstance(lo, (ca.MX, ca.SX)) else lo, dtype=float)
-            hi_v = np.asarray(value(hi) if isinstance(hi, (ca.MX, ca.SX)) else hi, dtype=float)
-            excess = float(np.max(np.maximum(lo_v - x, x - hi_v)))
-            if excess > 1e-6:
-                out.append((name, excess))
-        return sorted(out, key=lambda kv: -kv[1])
+    def _peak(self, points: dict) -> float:
+        """The largest rod-force use (push, pull, buckling) at the checkpoints the OCP holds."""
+        labels = ("start", "end", "middle") if self.check_interval_ends else ("start",)
+        out = self.node.map(self.N)
+        return max(float(np.max(np.asarray(u))) for label in labels for u in out(*points[label])[:3]
+                   if u.shape[0])
+
+    def _violations(self, problem: _Problem, x, g, lbx, ubx, lbg, ubg) -> list:
+        """(constraint group, largest violation) of a failed solve, largest first."""
+        excess: dict[str, float] = {}
+        for name, index in problem.layout.blocks.items():
+            if name in ("node", "acc"):
+                continue
+            i = index.ravel()
+            worst = float(np.max(np.maximum(lbx[i] - x[i], x[i] - ubx[i]), initial=0.0))
+            group = {"q": "joint limits", "v": "joint speeds", "sd": "joint speeds", "T": "duration"}.get(
+                name, name.replace("_", " "))
+            excess[group] = max(excess.get(group, 0.0), worst)
+        rows = np.maximum(lbg - g, g - ubg)
+        for family, offset in zip(problem.families, problem.nlp.row_offset):
+            block = rows[offset:offset + family.rows * family.copies].reshape(family.copies, family.rows)
+            for i, group in enumerate(family.groups):
+                excess[group] = max(excess.get(group, 0.0), float(np.max(block[:, i])))
+        return sorted(((k, v) for k, v in excess.items() if v > 1e-6), key=lambda kv: -kv[1])
 
 
 def pareto(ocp: LiftOCP, fastest: OCPResult, factors=(1.15, 1.3, 1.5, 1.75, 2.0)) -> list[OCPResult]:

@@ -77,12 +77,15 @@ def _rest(proc) -> str:
 
 @pytest.mark.parametrize("sig, status", [(signal.SIGTERM, 143)])
 def test_ocp_plan_interrupted(tmp_path, sig, status):
-    """A signal while IPOPT works: "interrupted", the signal's status, no plan file, no temporary file."""
+    """A signal while IPOPT works: "interrupted", the signal's status, no plan file, no temporary file. At
+    2000 intervals IPOPT takes many seconds: the signal comes at its first iteration (which ends the build's
+    announcement, "... done"), long before its last."""
     out = tmp_path / "plan.json"
-    with subprocess.Popen([*CLI, "plan", "--method", "ocp", "-o", str(out)], stdout=subprocess.PIPE,
-                          stderr=subprocess.PIPE, env={**os.environ, "LIFTPLAN_PROGRESS": "1"}) as proc:
+    with subprocess.Popen([*CLI, "plan", "--method", "ocp", "--nodes", "2000", "-o", str(out)],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                          env={**os.environ, "LIFTPLAN_PROGRESS": "1"}) as proc:
         try:
-            _wait_for(proc, "OCP: building", timeout=120)
+            _wait_for(proc, "OCP: building the problem and its derivatives done", timeout=300)
             proc.send_signal(sig)
             assert proc.wait(timeout=120) == status
         finally:
