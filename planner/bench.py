@@ -125,12 +125,12 @@ def bench_loads(repeats: int = 7) -> dict:
                       np.array([pin.exp3(rng.normal(scale=0.05, size=3)) for _ in range(count)]),
                       rng.normal(scale=0.3, size=(count, 6)), rng.normal(scale=0.3, size=(count, 6)))
     out = {
-        "loads.check_10k_s": median_time(lambda: check_trajectory(crane, t, Q, V, A, base), repeats),
+        "loads.check_10k_sea_s": median_time(lambda: check_trajectory(crane, t, Q, V, A, base), repeats),
         "loads.dynamics_10k_s": median_time(lambda: inverse_dynamics(crane, Q, V, A, base), repeats),
         "loads.check_10k_fixed_base_s": median_time(lambda: check_trajectory(crane, t, Q, V, A), repeats),
         "loads.dynamics_10k_fixed_base_s": median_time(lambda: inverse_dynamics(crane, Q, V, A), repeats),
     }
-    out["loads.check_over_dynamics"] = out["loads.check_10k_s"] / out["loads.dynamics_10k_s"]
+    out["loads.check_over_dynamics"] = out["loads.check_10k_sea_s"] / out["loads.dynamics_10k_s"]
     out["loads.check_over_dynamics_fixed_base"] = (out["loads.check_10k_fixed_base_s"]
                                                    / out["loads.dynamics_10k_fixed_base_s"])
     return out
