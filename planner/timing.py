@@ -42,6 +42,7 @@ from toppra.constraint import DiscretizationType, JointVelocityConstraint, Linea
 from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
 
 from liftplan.models.basemotion import STANDARD_GRAVITY
+from liftplan.models.compiled import compile_function
 from liftplan.models.crane import Crane
 from liftplan.models.dynamics import rnea_expression
 from liftplan.models.errors import LiftplanError
@@ -167,6 +168,39 @@ def envelope_torque_reserve(crane: Crane, q, envelope: BaseEnvelope, data=None, 
 # symbolic terms, built once per crane and mapped over the gridpoints
 # ------------------------------------------------------------------------------------------------
 
+class _Batched:
+    """A casadi.Function of one point (dense column-vector inputs) evaluated at N points, the rows of its
+    input arrays: its map over WIDTH points compiled to C (`models.compiled`; the casadi.Function itself
+    with LIFTPLAN_NO_COMPILE), WIDTH points a call, the last call padded with the previous call's points.
+    The fixed width makes one library per function whatever N (a planner's gridpoints, a check's states);
+    calling a casadi.Function from Python costs more than the RNEA of 200 points in C. Its buffers are its
+    own: one instance per thread (a `CraneData`'s)."""
+
+    WIDTH = 64
+
+    def __init__(self, f: ca.Function):
+        for i in range(f.n_in()):
+            if not (f.sparsity_in(i).is_dense() and f.size2_in(i) == 1):
+                raise ValueError(f"{f.name()}: input {f.name_in(i)} is not a dense column vector")
+        self.function = f
+        self.mapped = compile_function(f.map(self.WIDTH))
+        self._inputs = [np.zeros((self.WIDTH, f.nnz_in(i))) for i in range(f.n_in())]   # one point per row
+        self._sizes = [f.nnz_out(i) for i in range(f.n_out())]
+
+    def __call__(self, *inputs: np.ndarray) -> list[np.ndarray]:
+        """One (N, nnz) array per output for inputs of shape (N, size) each."""
+        N = inputs[0].shape[0]
+        out = [np.empty((N, size)) for size in self._sizes]
+        for start in range(0, N, self.WIDTH):
+            stop = min(start + self.WIDTH, N)
+            for buf, x in zip(self._inputs, inputs):
+                buf[:stop - start] = x[start:stop]
+            # the map's inputs are (n, WIDTH), its outputs (nnz, WIDTH) column-major: one point per row here
+            for o, r in zip(out, self.mapped(*(x.T for x in self._inputs))):
+                o[start:stop] = r.reshape(self.WIDTH, -1)[:stop - start]
+        return out
+
+
 class _PathTerms:
     """casadi Functions of (q, q', q'') giving the torque coefficients a, b, c_level and the envelope
     sensitivities the sea needs, mapped over N gridpoints at once."""
@@ -176,10 +210,9 @@ class _PathTerms:
         self.q, self.qs, self.qss = sym("q", n), sym("qs", n), sym("qss", n)
         self.model = crane.model
         self.n = n
-        self._functions: dict[tuple, ca.Function] = {}
-        self._maps: dict[tuple, ca.Function] = {}
+        self._functions: dict[tuple, _Batched] = {}
 
-    def _torque_function(self, sensitivities: tuple[int, ...]) -> ca.Function:
+    def _torque_function(self, sensitivities: tuple[int, ...]) -> _Batched:
         """Outputs a, b, c and, for each k in `sensitivities`, d tau / d(g_eff, alpha)_k (k = 0..5)."""
         f = self._functions.get(sensitivities)
         if f is None:
@@ -196,20 +229,12 @@ class _PathTerms:
             # torque per unit effective gravity (k < 3) or base angular acceleration (k >= 3)
             outputs += [rnea(zero, zero, zero6, ca.DM(unit[k, :3])) if k < 3 else
                         rnea(zero, zero, ca.DM(unit[k]), zero3) for k in sensitivities]
-            f = self._functions[sensitivities] = ca.Function("path_terms", [q, qs, qss], outputs)
+            f = self._functions[sensitivities] = _Batched(ca.Function("path_terms", [q, qs, qss], outputs))
         return f
-
-    def _mapped(self, key: tuple, function: ca.Function, N: int) -> ca.Function:
-        fmap = self._maps.get((key, N))
-        if fmap is None:
-            fmap = self._maps[(key, N)] = function.map(N)
-        return fmap
 
     def __call__(self, q: np.ndarray, qs: np.ndarray, qss: np.ndarray, sensitivities=()) -> list[np.ndarray]:
         """[a, b, c, then one (N, n) array per requested sensitivity], each (N, n)."""
-        key = ("torque", tuple(sensitivities))
-        fmap = self._mapped(key, self._torque_function(tuple(sensitivities)), q.shape[0])
-        return [np.asarray(x).T for x in fmap(q.T, qs.T, qss.T)]
+        return self._torque_function(tuple(sensitivities))(q, qs, qss)
 
 
 def path_terms(crane: Crane, data=None) -> _PathTerms:
@@ -238,14 +263,13 @@ class _RotationTerms:
         moving = rnea(qs, np.zeros(3))
         coriolis = [rnea(qs, e[i]) - moving - diag[i] for i in range(3)]
         self.function = ca.Function("rotation_terms", [q, qs], diag + pairs + coriolis)
-        self._maps: dict[int, ca.Function] = {}
+        self._batched = None
 
     def __call__(self, q: np.ndarray, qs: np.ndarray) -> list[np.ndarray]:
         """[Q_00, Q_11, Q_22, P_01, P_02, P_12, C_0, C_1, C_2], each (N, n)."""
-        fmap = self._maps.get(q.shape[0])
-        if fmap is None:
-            fmap = self._maps[q.shape[0]] = self.function.map(q.shape[0])
-        return [np.asarray(x).T for x in fmap(q.T, qs.T)]
+        if self._batched is None:       # compiled on first numeric use (the online generator's is symbolic)
+            self._batched = _Batched(self.function)
+        return self._batched(q, qs)
 
 
 def rotation_terms(crane: Crane, data=None) -> _RotationTerms:
