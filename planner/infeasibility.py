@@ -127,8 +127,7 @@ def from_toppra(crane: Crane, constraint, gridpoints, segment: str, path=None) -
     compute_constraint_params), each at its worst gridpoint; None when holding still breaks none."""
     if getattr(constraint, "last", None) is None:
         return None
-    _, a, b, c, F, g = constraint.last
-    load = np.einsum("nkm,nm->nk", F, c)
+    load, g = constraint.load(), constraint.last[-1]
     reserve = constraint.capacity - g
     excess = load - g
     out = []

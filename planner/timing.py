@@ -39,7 +39,6 @@ import casadi as ca
 import numpy as np
 import toppra as ta
 from toppra.constraint import DiscretizationType, JointVelocityConstraint, LinearConstraint
-from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
 
 from liftplan.models.basemotion import STANDARD_GRAVITY
 from liftplan.models.compiled import compile_function
@@ -317,47 +316,65 @@ class ActuatorForceConstraint(LinearConstraint):
                  limits: Limits | None = None):
         super().__init__()
         self.crane, self.envelope, self.capacity_factor = crane, envelope, capacity_factor
-        data = data if data is not None else crane.default_data()
-        self.limits = limits if limits is not None else data.limits
+        self.data = data     # None: the calling thread's own (the path terms' compiled buffers are per thread)
+        self.limits = limits if limits is not None else (data if data is not None else crane.default_data()).limits
         if not self.limits.rows:
             raise LiftplanError(f"crane '{crane.name}' has neither cylinders nor joint effort limits to plan with",
                                 file=crane.source)
-        self.terms = path_terms(crane, data)
+        self.joints = np.array([row.joint for row in self.limits.rows], int)
         # Interpolation: each interval's (u, x) must hold at both its ends, where the motion really
         # passes with that u; collocation checks the start only and overshoots between gridpoints
         self.set_discretization_type(DiscretizationType.Interpolation)
+        # toppra's F is one identity for every gridpoint: the rows' coefficients are computed here, so seidel
+        # takes them with one matrix product instead of three per gridpoint in a Python loop
+        self.identical = True
         self.names = [row.name for row in self.limits.rows]
         self.last = None
 
     def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
-        q, qs, qss = path(gridpoints), path(gridpoints, 1), path(gridpoints, 2)
+        grid = np.asarray(gridpoints)
+        q, qs, qss = path(grid), path(grid, 1), path(grid, 2)
         halfwidths = np.concatenate([self.envelope.gravity_halfwidth, self.envelope.angular_halfwidth])
         active = tuple(int(k) for k in np.flatnonzero(halfwidths > 0))
-        out = self.terms(q, qs, qss, active)
+        out = path_terms(self.crane, self.data)(q, qs, qss, active)
         a, b, c = out[0], out[1], out[2]
         sensitivities, halfwidths = out[3:], halfwidths[list(active)]
-        N, n = q.shape
         self.limits.check_leverage(q)
-        F = np.zeros((N, len(self.names), n))
-        g = np.zeros((N, len(self.names)))
-        for k, (row, (gain, cap)) in enumerate(zip(self.limits.rows, self.limits.force_rows(q))):
-            F[:, k, row.joint] = gain
+        gain, g = np.zeros((len(grid), len(self.names))), np.zeros((len(grid), len(self.names)))
+        for k, (gain_k, cap) in enumerate(self.limits.force_rows(q)):
+            gain[:, k] = gain_k
             g[:, k] = self.capacity_factor * cap
         self.capacity = g.copy()
         # worst case of the base over the envelope box, row by row
         for S, h in zip(sensitivities, halfwidths):
-            g -= np.abs(np.einsum("nkm,nm->nk", F, S)) * h
-        g -= angular_velocity_reserve(self.crane, self.envelope, q, qs, F)
-        self.last = (np.asarray(gridpoints), a, b, c, F, g)
-        return canlinear_colloc_to_interpolate(a, b, c, F, g, None, None, np.asarray(gridpoints))
+            g -= np.abs(gain * S[:, self.joints]) * h
+        if any(self.envelope.angular_velocity_halfwidth):
+            F = np.zeros(gain.shape + (self.crane.nq,))
+            F[:, np.arange(len(self.names)), self.joints] = gain
+            g -= angular_velocity_reserve(self.crane, self.envelope, q, qs, F)
+        self.last = (grid, a, b, c, gain, g)
+        # The rows gain tau_j <= g at each interval's start and end, w = (a + 2 delta b) u + b x + c at its
+        # end (toppra's canlinear_colloc_to_interpolate, the last gridpoint's end its start), F the identity
+        def ahead(x):
+            return np.concatenate([x[1:], x[-1:]])
+        delta = np.append(np.diff(grid), 0.0)[:, None]
+        gain_end, g_end = ahead(gain), ahead(g)
+        rows = np.hstack([gain * a[:, self.joints], gain_end * (ahead(a) + 2 * delta * ahead(b))[:, self.joints]])
+        b_rows = np.hstack([gain * b[:, self.joints], gain_end * ahead(b)[:, self.joints]])
+        c_rows = np.hstack([gain * c[:, self.joints] - g, gain_end * ahead(c)[:, self.joints] - g_end])
+        k = 2 * len(self.names)
+        return rows, b_rows, c_rows, np.eye(k), np.zeros(k), None, None
+
+    def load(self, u=0.0, x=0.0) -> np.ndarray:
+        """(N, k) each row's load gain * tau_j at the gridpoints of the last solve, at (u, x): holding
+        still (u = x = 0) by default."""
+        _, a, b, c, gain, _ = self.last
+        return gain * (a * np.reshape(u, (-1, 1)) + b * np.reshape(x, (-1, 1)) + c)[:, self.joints]
 
     def usage(self, u: np.ndarray, x: np.ndarray) -> np.ndarray:
         """(N, k) fraction of each row's capacity used at the solved (u, x), after the last solve."""
-        _, a, b, c, F, g = self.last
-        w = a * u[:, None] + b * x[:, None] + c
-        load = np.einsum("nkm,nm->nk", F, w)
         # share of the capacity in use, the envelope's reserve for the sea counted as used
-        return (load + self.capacity - g) / self.capacity
+        return (self.load(u, x) + self.capacity - self.last[-1]) / self.capacity
 
 
 class PumpFlowConstraint(LinearConstraint):
@@ -487,8 +504,7 @@ def _diagnose(constraints, gridpoints) -> str:
     """Where and why a path cannot be followed: the first gridpoint where holding still breaks a limit."""
     for c in constraints:
         if isinstance(c, ActuatorForceConstraint) and c.last is not None:
-            _, a, b, cc, F, g = c.last
-            load = np.einsum("nkm,nm->nk", F, cc)
+            load, g = c.load(), c.last[-1]
             excess = load - g
             i, k = np.unravel_index(np.argmax(excess / np.abs(g).clip(1e-9)), excess.shape)
             if excess[i, k] > 0:
