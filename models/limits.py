@@ -370,11 +370,12 @@ class Limits:
         lower, upper = (np.broadcast_to(xp.stack(x), Q.shape).copy() for x in (lower, upper))
         return (lower[0], upper[0]) if np.ndim(q) == 1 else (lower, upper)
 
-    def check_leverage(self, q, where: str = "") -> None:
-        """A LiftplanError naming the first cylinder without leverage at states q (N, n)."""
+    def check_leverage(self, q, where: str = "", transmissions=None) -> None:
+        """A LiftplanError naming the first cylinder without leverage at states q (N, n) (transmissions: their
+        `kinematics`, when the caller has them)."""
         if not self.geometry:
             return
-        J = np.atleast_2d(self.kinematics(np.atleast_2d(q))[1])
+        J = np.atleast_2d(transmissions if transmissions is not None else self.kinematics(np.atleast_2d(q))[1])
         bad = np.abs(J) < SINGULAR_TRANSMISSION
         if bad.any():
             i, k = (int(x) for x in np.argwhere(bad)[0])

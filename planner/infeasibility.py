@@ -130,6 +130,8 @@ def from_toppra(crane: Crane, constraint, gridpoints, segment: str, path=None) -
     load, g = constraint.load(), constraint.last[-1]
     reserve = constraint.capacity - g
     excess = load - g
+    if not np.any(excess > 0):      # the common case, a feasible segment: nothing to report
+        return None
     out = []
     seen = {}
     for k, name in enumerate(constraint.names):

@@ -289,14 +289,14 @@ def path_speed_bound(crane: Crane, q: np.ndarray, qs: np.ndarray) -> np.ndarray:
 
 
 def angular_velocity_reserve(crane: Crane, envelope: BaseEnvelope, q: np.ndarray, qs: np.ndarray,
-                             F: np.ndarray) -> np.ndarray:
+                             F: np.ndarray, data=None) -> np.ndarray:
     """(N, k) the most the base's angular velocity |w_i| <= h_i may add to each row F tau of a force
     constraint: sum_i |F Q_ii| h_i^2 + sum_{i<j} |F P_ij| h_i h_j (into c(s)) plus
     s'_max sum_i |F C_i| h_i (the Coriolis term, bounded with `path_speed_bound`); zero in calm water."""
     h = np.asarray(envelope.angular_velocity_halfwidth, dtype=float)
     if not np.any(h > 0):
         return np.zeros(F.shape[:2])
-    out = rotation_terms(crane)(q, qs)
+    out = rotation_terms(crane, data)(q, qs)
     weights = [h[0] ** 2, h[1] ** 2, h[2] ** 2, h[0] * h[1], h[0] * h[2], h[1] * h[2]]
     reserve = sum(np.abs(np.einsum("nkm,nm->nk", F, T)) * w for T, w in zip(out[:6], weights))
     sdot = path_speed_bound(crane, q, qs)
@@ -339,9 +339,10 @@ class ActuatorForceConstraint(LinearConstraint):
         out = path_terms(self.crane, self.data)(q, qs, qss, active)
         a, b, c = out[0], out[1], out[2]
         sensitivities, halfwidths = out[3:], halfwidths[list(active)]
-        self.limits.check_leverage(q)
+        lengths, transmissions = self.limits.kinematics(q)
+        self.limits.check_leverage(q, transmissions=transmissions)
         gain, g = np.zeros((len(grid), len(self.names))), np.zeros((len(grid), len(self.names)))
-        for k, (gain_k, cap) in enumerate(self.limits.force_rows(q)):
+        for k, (gain_k, cap) in enumerate(self.limits.force_rows(q, lengths=lengths, transmissions=transmissions)):
             gain[:, k] = gain_k
             g[:, k] = self.capacity_factor * cap
         self.capacity = g.copy()
@@ -351,7 +352,7 @@ class ActuatorForceConstraint(LinearConstraint):
         if any(self.envelope.angular_velocity_halfwidth):
             F = np.zeros(gain.shape + (self.crane.nq,))
             F[:, np.arange(len(self.names)), self.joints] = gain
-            g -= angular_velocity_reserve(self.crane, self.envelope, q, qs, F)
+            g -= angular_velocity_reserve(self.crane, self.envelope, q, qs, F, self.data)
         self.last = (grid, a, b, c, gain, g)
         # The rows gain tau_j <= g at each interval's start and end, w = (a + 2 delta b) u + b x + c at its
         # end (toppra's canlinear_colloc_to_interpolate, the last gridpoint's end its start), F the identity
@@ -495,9 +496,10 @@ def _active_limits(constraints, gridpoints, sd, sdd, usage_out=None) -> list:
         return [None] * len(gridpoints)
     usage = np.concatenate(usage, axis=1)
     best = np.argmax(usage, axis=1)
+    top = usage[np.arange(len(best)), best].tolist()
     if usage_out is not None:
-        usage_out.extend(float(usage[i, j]) for i, j in enumerate(best))
-    return [names[j] if usage[i, j] >= ACTIVE_TOLERANCE else None for i, j in enumerate(best)]
+        usage_out.extend(top)
+    return [names[j] if u >= ACTIVE_TOLERANCE else None for j, u in zip(best.tolist(), top)]
 
 
 def _diagnose(constraints, gridpoints) -> str:
