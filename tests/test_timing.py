@@ -12,8 +12,9 @@ from toppra.constraint import JointAccelerationConstraint, JointVelocityConstrai
 from liftplan.models.dynamics import inverse_dynamics
 from liftplan.models.errors import LiftplanError
 from liftplan.planner.path import synchronous_lift, waypoint_path
-from liftplan.planner.timing import (PLANNING_SHARE, ActuatorForceConstraint, BaseEnvelope, PumpFlowConstraint,
-                                     plan_time_optimal)
+from liftplan.planner.timing import (CALM, PLANNING_SHARE, ActuatorForceConstraint, BaseEnvelope,
+                                     PumpFlowConstraint, default_constraints, path_terms, plan_time_optimal,
+                                     rotation_terms)
 
 D = math.radians
 PICKUP = np.array([0.0, 0.0, D(45), 1.8, 1.8])
@@ -244,3 +245,82 @@ def test_telescope_modes(crane, tmp_path):
     bad.write_text(text.replace(line, 'telescope_mode = "both"'))
     with pytest.raises(LiftplanError, match="boom.telescope_mode"):
         load_crane(bad)
+
+
+SEA = BaseEnvelope(gravity_halfwidth=(0.78, 0.56, 1.13), angular_halfwidth=(0.009, 0.049, 0.018),
+                   angular_velocity_halfwidth=(0.014, 0.058, 0.022))
+
+
+def _relative_close(x, ref, rtol=1e-12):
+    np.testing.assert_allclose(x, ref, rtol=rtol, atol=rtol * np.max(np.abs(ref)))
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_path_terms_at_any_count_equal_the_casadi_functions(crane, monkeypatch, compiled):
+    """The path and rotation terms at 150 states (chunks of `_Batched.WIDTH`, the last one padded),
+    compiled to C and uncompiled (LIFTPLAN_NO_COMPILE), against the casadi.Functions mapped by CasADi."""
+    from liftplan.planner.timing import _PathTerms, _RotationTerms
+
+    if compiled:
+        monkeypatch.delenv("LIFTPLAN_NO_COMPILE", raising=False)
+    else:
+        monkeypatch.setenv("LIFTPLAN_NO_COMPILE", "1")
+    rng = np.random.default_rng(7)
+    N = 150
+    q = rng.uniform(crane.lower, crane.upper, (N, crane.nq))
+    qs, qss = rng.normal(size=(N, crane.nq)), rng.normal(size=(N, crane.nq))
+    terms, rotation = _PathTerms(crane), _RotationTerms(crane)
+    every = tuple(range(6))
+    got = terms(q, qs, qss, every) + rotation(q, qs)
+    batched = [terms._torque_function(every), rotation._batched]
+    assert [b.mapped.compiled for b in batched] == [compiled, compiled]
+    ref = [np.array(x).T for b, args in zip(batched, [(q, qs, qss), (q, qs)])
+           for x in b.function.map(N)(*(a.T for a in args))]
+    assert len(got) == len(ref) == 9 + 9
+    for x, r in zip(got, ref):
+        assert x.shape == (N, crane.nq)
+        _relative_close(x, r)
+
+
+def test_compiled_and_uncompiled_plans_agree(crane, monkeypatch):
+    """The lift in a sea envelope (every sensitivity and the rotation terms in use), planned with the terms
+    compiled and uncompiled: the same durations, samples and limit usage."""
+    path = synchronous_lift(crane, PICKUP, TRANSPORT)
+    plans = []
+    for flag in ("0", "1"):
+        monkeypatch.setenv("LIFTPLAN_NO_COMPILE", flag)
+        data = crane.make_data()        # fresh terms, compiled or not as the flag says
+        constraints = default_constraints(crane, SEA, PLANNING_SHARE, data)
+        plans.append(plan_time_optimal(crane, path, constraints, 200, SEA))
+        assert [f.mapped.compiled for f in path_terms(crane, data)._functions.values()] == [flag == "0"]
+        assert rotation_terms(crane, data)._batched.mapped.compiled == (flag == "0")
+    compiled, uncompiled = plans
+    assert compiled.feasible and compiled.limits_active == uncompiled.limits_active
+    assert compiled.duration == pytest.approx(uncompiled.duration, rel=1e-12)
+    for x, r in ((compiled.t, uncompiled.t), (compiled.v, uncompiled.v), (compiled.a, uncompiled.a),
+                 (compiled.active_usage, uncompiled.active_usage)):
+        _relative_close(np.asarray(x), np.asarray(r))
+
+
+@pytest.mark.parametrize("envelope", [CALM, SEA])
+def test_force_rows_are_toppras_interpolation_of_the_gains(crane, envelope):
+    """The force constraint's rows (identical form: F the identity) are what toppra makes of the same
+    gains as a matrix F per gridpoint (`canlinear_colloc_to_interpolate`, the product seidel takes
+    per gridpoint), to the bit: a, b, c at each interval's start and end, the envelope's reserve in g."""
+    from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
+
+    seg = synchronous_lift(crane, PICKUP, TRANSPORT).segments[-1]
+    grid = np.sort(np.r_[0.0, 1.0, np.random.default_rng(3).uniform(0, 1, 58)])      # uneven intervals
+    force = ActuatorForceConstraint(crane, envelope, PLANNING_SHARE)
+    rows, b_rows, c_rows, eye, h, ubound, xbound = force.compute_constraint_params(seg.path, grid)
+    assert force.identical and np.array_equal(eye, np.eye(rows.shape[1])) and not h.any()
+    assert ubound is None and xbound is None
+    _, a, b, c, gain, g = force.last
+    F = np.zeros(gain.shape + (crane.nq,))
+    F[:, np.arange(gain.shape[1]), force.joints] = gain
+    a_i, b_i, c_i, F_i, g_i, _, _ = canlinear_colloc_to_interpolate(a, b, c, F, g, None, None, grid)
+    assert np.array_equal(rows, np.einsum("nkm,nm->nk", F_i, a_i))
+    assert np.array_equal(b_rows, np.einsum("nkm,nm->nk", F_i, b_i))
+    assert np.array_equal(c_rows, np.einsum("nkm,nm->nk", F_i, c_i) - g_i)
+    reserve = force.capacity - g
+    assert (reserve > 0).all() if envelope is SEA else not reserve.any()
