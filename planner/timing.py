@@ -202,7 +202,7 @@ class _Batched:
 
 class _PathTerms:
     """casadi Functions of (q, q', q'') giving the torque coefficients a, b, c_level and the envelope
-    sensitivities the sea needs, mapped over N gridpoints at once."""
+    sensitivities the sea needs, evaluated at N gridpoints at once (`_Batched`, compiled)."""
 
     def __init__(self, crane: Crane):
         n, sym = crane.nq, ca.SX.sym
@@ -243,7 +243,8 @@ def path_terms(crane: Crane, data=None) -> _PathTerms:
 
 
 class _RotationTerms:
-    """casadi Functions of (q, q') for a base turning at w (base axes), mapped over gridpoints: the torque
+    """A casadi Function of (q, q') for a base turning at w (base axes), evaluated at N gridpoints at once
+    (`_Batched`, compiled): the torque
     tau_ww(w) = sum_ij w_i w_j Q_ij(q) (centrifugal and gyroscopic; Q_ii and P_ij = Q_ij + Q_ji, i < j) and
     the Coriolis torque tau_wq = s' sum_i w_i C_i(q, q'), from the symbolic Newton-Euler with base velocity
     (0, w), no base acceleration and no gravity."""
