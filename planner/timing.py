@@ -39,9 +39,9 @@ import casadi as ca
 import numpy as np
 import toppra as ta
 from toppra.constraint import DiscretizationType, JointVelocityConstraint, LinearConstraint
-from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
 
 from liftplan.models.basemotion import STANDARD_GRAVITY
+from liftplan.models.compiled import compile_function
 from liftplan.models.crane import Crane
 from liftplan.models.dynamics import rnea_expression
 from liftplan.models.errors import LiftplanError
@@ -167,19 +167,51 @@ def envelope_torque_reserve(crane: Crane, q, envelope: BaseEnvelope, data=None, 
 # symbolic terms, built once per crane and mapped over the gridpoints
 # ------------------------------------------------------------------------------------------------
 
+class _Batched:
+    """A casadi.Function of one point (dense column-vector inputs) evaluated at N points, the rows of its
+    input arrays: its map over WIDTH points compiled to C (`models.compiled`; the casadi.Function itself
+    with LIFTPLAN_NO_COMPILE), WIDTH points a call, the last call padded with the previous call's points.
+    The fixed width makes one library per function whatever N (a planner's gridpoints, a check's states);
+    calling a casadi.Function from Python costs more than the RNEA of 200 points in C. Its buffers are its
+    own: one instance per thread (a `CraneData`'s)."""
+
+    WIDTH = 64
+
+    def __init__(self, f: ca.Function):
+        for i in range(f.n_in()):
+            if not (f.sparsity_in(i).is_dense() and f.size2_in(i) == 1):
+                raise ValueError(f"{f.name()}: input {f.name_in(i)} is not a dense column vector")
+        self.function = f
+        self.mapped = compile_function(f.map(self.WIDTH))
+        self._inputs = [np.zeros((self.WIDTH, f.nnz_in(i))) for i in range(f.n_in())]   # one point per row
+        self._sizes = [f.nnz_out(i) for i in range(f.n_out())]
+
+    def __call__(self, *inputs: np.ndarray) -> list[np.ndarray]:
+        """One (N, nnz) array per output for inputs of shape (N, size) each."""
+        N = inputs[0].shape[0]
+        out = [np.empty((N, size)) for size in self._sizes]
+        for start in range(0, N, self.WIDTH):
+            stop = min(start + self.WIDTH, N)
+            for buf, x in zip(self._inputs, inputs):
+                buf[:stop - start] = x[start:stop]
+            # the map's inputs are (n, WIDTH), its outputs (nnz, WIDTH) column-major: one point per row here
+            for o, r in zip(out, self.mapped(*(x.T for x in self._inputs))):
+                o[start:stop] = r.reshape(self.WIDTH, -1)[:stop - start]
+        return out
+
+
 class _PathTerms:
     """casadi Functions of (q, q', q'') giving the torque coefficients a, b, c_level and the envelope
-    sensitivities the sea needs, mapped over N gridpoints at once."""
+    sensitivities the sea needs, evaluated at N gridpoints at once (`_Batched`, compiled)."""
 
     def __init__(self, crane: Crane):
         n, sym = crane.nq, ca.SX.sym
         self.q, self.qs, self.qss = sym("q", n), sym("qs", n), sym("qss", n)
         self.model = crane.model
         self.n = n
-        self._functions: dict[tuple, ca.Function] = {}
-        self._maps: dict[tuple, ca.Function] = {}
+        self._functions: dict[tuple, _Batched] = {}
 
-    def _torque_function(self, sensitivities: tuple[int, ...]) -> ca.Function:
+    def _torque_function(self, sensitivities: tuple[int, ...]) -> _Batched:
         """Outputs a, b, c and, for each k in `sensitivities`, d tau / d(g_eff, alpha)_k (k = 0..5)."""
         f = self._functions.get(sensitivities)
         if f is None:
@@ -196,20 +228,12 @@ class _PathTerms:
             # torque per unit effective gravity (k < 3) or base angular acceleration (k >= 3)
             outputs += [rnea(zero, zero, zero6, ca.DM(unit[k, :3])) if k < 3 else
                         rnea(zero, zero, ca.DM(unit[k]), zero3) for k in sensitivities]
-            f = self._functions[sensitivities] = ca.Function("path_terms", [q, qs, qss], outputs)
+            f = self._functions[sensitivities] = _Batched(ca.Function("path_terms", [q, qs, qss], outputs))
         return f
-
-    def _mapped(self, key: tuple, function: ca.Function, N: int) -> ca.Function:
-        fmap = self._maps.get((key, N))
-        if fmap is None:
-            fmap = self._maps[(key, N)] = function.map(N)
-        return fmap
 
     def __call__(self, q: np.ndarray, qs: np.ndarray, qss: np.ndarray, sensitivities=()) -> list[np.ndarray]:
         """[a, b, c, then one (N, n) array per requested sensitivity], each (N, n)."""
-        key = ("torque", tuple(sensitivities))
-        fmap = self._mapped(key, self._torque_function(tuple(sensitivities)), q.shape[0])
-        return [np.asarray(x).T for x in fmap(q.T, qs.T, qss.T)]
+        return self._torque_function(tuple(sensitivities))(q, qs, qss)
 
 
 def path_terms(crane: Crane, data=None) -> _PathTerms:
@@ -219,7 +243,8 @@ def path_terms(crane: Crane, data=None) -> _PathTerms:
 
 
 class _RotationTerms:
-    """casadi Functions of (q, q') for a base turning at w (base axes), mapped over gridpoints: the torque
+    """A casadi Function of (q, q') for a base turning at w (base axes), evaluated at N gridpoints at once
+    (`_Batched`, compiled): the torque
     tau_ww(w) = sum_ij w_i w_j Q_ij(q) (centrifugal and gyroscopic; Q_ii and P_ij = Q_ij + Q_ji, i < j) and
     the Coriolis torque tau_wq = s' sum_i w_i C_i(q, q'), from the symbolic Newton-Euler with base velocity
     (0, w), no base acceleration and no gravity."""
@@ -238,14 +263,13 @@ class _RotationTerms:
         moving = rnea(qs, np.zeros(3))
         coriolis = [rnea(qs, e[i]) - moving - diag[i] for i in range(3)]
         self.function = ca.Function("rotation_terms", [q, qs], diag + pairs + coriolis)
-        self._maps: dict[int, ca.Function] = {}
+        self._batched = None
 
     def __call__(self, q: np.ndarray, qs: np.ndarray) -> list[np.ndarray]:
         """[Q_00, Q_11, Q_22, P_01, P_02, P_12, C_0, C_1, C_2], each (N, n)."""
-        fmap = self._maps.get(q.shape[0])
-        if fmap is None:
-            fmap = self._maps[q.shape[0]] = self.function.map(q.shape[0])
-        return [np.asarray(x).T for x in fmap(q.T, qs.T)]
+        if self._batched is None:       # compiled on first numeric use (the online generator's is symbolic)
+            self._batched = _Batched(self.function)
+        return self._batched(q, qs)
 
 
 def rotation_terms(crane: Crane, data=None) -> _RotationTerms:
@@ -266,14 +290,14 @@ def path_speed_bound(crane: Crane, q: np.ndarray, qs: np.ndarray) -> np.ndarray:
 
 
 def angular_velocity_reserve(crane: Crane, envelope: BaseEnvelope, q: np.ndarray, qs: np.ndarray,
-                             F: np.ndarray) -> np.ndarray:
+                             F: np.ndarray, data=None) -> np.ndarray:
     """(N, k) the most the base's angular velocity |w_i| <= h_i may add to each row F tau of a force
     constraint: sum_i |F Q_ii| h_i^2 + sum_{i<j} |F P_ij| h_i h_j (into c(s)) plus
     s'_max sum_i |F C_i| h_i (the Coriolis term, bounded with `path_speed_bound`); zero in calm water."""
     h = np.asarray(envelope.angular_velocity_halfwidth, dtype=float)
     if not np.any(h > 0):
         return np.zeros(F.shape[:2])
-    out = rotation_terms(crane)(q, qs)
+    out = rotation_terms(crane, data)(q, qs)
     weights = [h[0] ** 2, h[1] ** 2, h[2] ** 2, h[0] * h[1], h[0] * h[2], h[1] * h[2]]
     reserve = sum(np.abs(np.einsum("nkm,nm->nk", F, T)) * w for T, w in zip(out[:6], weights))
     sdot = path_speed_bound(crane, q, qs)
@@ -293,47 +317,66 @@ class ActuatorForceConstraint(LinearConstraint):
                  limits: Limits | None = None):
         super().__init__()
         self.crane, self.envelope, self.capacity_factor = crane, envelope, capacity_factor
-        data = data if data is not None else crane.default_data()
-        self.limits = limits if limits is not None else data.limits
+        self.data = data     # None: the calling thread's own (the path terms' compiled buffers are per thread)
+        self.limits = limits if limits is not None else (data if data is not None else crane.default_data()).limits
         if not self.limits.rows:
             raise LiftplanError(f"crane '{crane.name}' has neither cylinders nor joint effort limits to plan with",
                                 file=crane.source)
-        self.terms = path_terms(crane, data)
+        self.joints = np.array([row.joint for row in self.limits.rows], int)
         # Interpolation: each interval's (u, x) must hold at both its ends, where the motion really
         # passes with that u; collocation checks the start only and overshoots between gridpoints
         self.set_discretization_type(DiscretizationType.Interpolation)
+        # toppra's F is one identity for every gridpoint: the rows' coefficients are computed here, so seidel
+        # takes them with one matrix product instead of three per gridpoint in a Python loop
+        self.identical = True
         self.names = [row.name for row in self.limits.rows]
         self.last = None
 
     def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
-        q, qs, qss = path(gridpoints), path(gridpoints, 1), path(gridpoints, 2)
+        grid = np.asarray(gridpoints)
+        q, qs, qss = path(grid), path(grid, 1), path(grid, 2)
         halfwidths = np.concatenate([self.envelope.gravity_halfwidth, self.envelope.angular_halfwidth])
         active = tuple(int(k) for k in np.flatnonzero(halfwidths > 0))
-        out = self.terms(q, qs, qss, active)
+        out = path_terms(self.crane, self.data)(q, qs, qss, active)
         a, b, c = out[0], out[1], out[2]
         sensitivities, halfwidths = out[3:], halfwidths[list(active)]
-        N, n = q.shape
-        self.limits.check_leverage(q)
-        F = np.zeros((N, len(self.names), n))
-        g = np.zeros((N, len(self.names)))
-        for k, (row, (gain, cap)) in enumerate(zip(self.limits.rows, self.limits.force_rows(q))):
-            F[:, k, row.joint] = gain
+        lengths, transmissions = self.limits.kinematics(q)
+        self.limits.check_leverage(q, transmissions=transmissions)
+        gain, g = np.zeros((len(grid), len(self.names))), np.zeros((len(grid), len(self.names)))
+        for k, (gain_k, cap) in enumerate(self.limits.force_rows(q, lengths=lengths, transmissions=transmissions)):
+            gain[:, k] = gain_k
             g[:, k] = self.capacity_factor * cap
         self.capacity = g.copy()
         # worst case of the base over the envelope box, row by row
         for S, h in zip(sensitivities, halfwidths):
-            g -= np.abs(np.einsum("nkm,nm->nk", F, S)) * h
-        g -= angular_velocity_reserve(self.crane, self.envelope, q, qs, F)
-        self.last = (np.asarray(gridpoints), a, b, c, F, g)
-        return canlinear_colloc_to_interpolate(a, b, c, F, g, None, None, np.asarray(gridpoints))
+            g -= np.abs(gain * S[:, self.joints]) * h
+        if any(self.envelope.angular_velocity_halfwidth):
+            F = np.zeros(gain.shape + (self.crane.nq,))
+            F[:, np.arange(len(self.names)), self.joints] = gain
+            g -= angular_velocity_reserve(self.crane, self.envelope, q, qs, F, self.data)
+        self.last = (grid, a, b, c, gain, g)
+        # The rows gain tau_j <= g at each interval's start and end, w = (a + 2 delta b) u + b x + c at its
+        # end (toppra's canlinear_colloc_to_interpolate, the last gridpoint's end its start), F the identity
+        def ahead(x):
+            return np.concatenate([x[1:], x[-1:]])
+        delta = np.append(np.diff(grid), 0.0)[:, None]
+        gain_end, g_end = ahead(gain), ahead(g)
+        rows = np.hstack([gain * a[:, self.joints], gain_end * (ahead(a) + 2 * delta * ahead(b))[:, self.joints]])
+        b_rows = np.hstack([gain * b[:, self.joints], gain_end * ahead(b)[:, self.joints]])
+        c_rows = np.hstack([gain * c[:, self.joints] - g, gain_end * ahead(c)[:, self.joints] - g_end])
+        k = 2 * len(self.names)
+        return rows, b_rows, c_rows, np.eye(k), np.zeros(k), None, None
+
+    def load(self, u=0.0, x=0.0) -> np.ndarray:
+        """(N, k) each row's load gain * tau_j at the gridpoints of the last solve, at (u, x): holding
+        still (u = x = 0) by default."""
+        _, a, b, c, gain, _ = self.last
+        return gain * (a * np.reshape(u, (-1, 1)) + b * np.reshape(x, (-1, 1)) + c)[:, self.joints]
 
     def usage(self, u: np.ndarray, x: np.ndarray) -> np.ndarray:
         """(N, k) fraction of each row's capacity used at the solved (u, x), after the last solve."""
-        _, a, b, c, F, g = self.last
-        w = a * u[:, None] + b * x[:, None] + c
-        load = np.einsum("nkm,nm->nk", F, w)
         # share of the capacity in use, the envelope's reserve for the sea counted as used
-        return (load + self.capacity - g) / self.capacity
+        return (self.load(u, x) + self.capacity - self.last[-1]) / self.capacity
 
 
 class PumpFlowConstraint(LinearConstraint):
@@ -454,17 +497,17 @@ def _active_limits(constraints, gridpoints, sd, sdd, usage_out=None) -> list:
         return [None] * len(gridpoints)
     usage = np.concatenate(usage, axis=1)
     best = np.argmax(usage, axis=1)
+    top = usage[np.arange(len(best)), best].tolist()
     if usage_out is not None:
-        usage_out.extend(float(usage[i, j]) for i, j in enumerate(best))
-    return [names[j] if usage[i, j] >= ACTIVE_TOLERANCE else None for i, j in enumerate(best)]
+        usage_out.extend(top)
+    return [names[j] if u >= ACTIVE_TOLERANCE else None for j, u in zip(best.tolist(), top)]
 
 
 def _diagnose(constraints, gridpoints) -> str:
     """Where and why a path cannot be followed: the first gridpoint where holding still breaks a limit."""
     for c in constraints:
         if isinstance(c, ActuatorForceConstraint) and c.last is not None:
-            _, a, b, cc, F, g = c.last
-            load = np.einsum("nkm,nm->nk", F, cc)
+            load, g = c.load(), c.last[-1]
             excess = load - g
             i, k = np.unravel_index(np.argmax(excess / np.abs(g).clip(1e-9)), excess.shape)
             if excess[i, k] > 0:
