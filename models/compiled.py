@@ -19,6 +19,7 @@ import shutil
 import subprocess
 import tempfile
 import threading
+from contextlib import contextmanager
 from pathlib import Path
 
 import casadi as ca
@@ -58,8 +59,10 @@ class UncompiledFunction:
         return [np.asarray(o, float).ravel(order="F") for o in out]
 
     def evaluate(self) -> list[np.ndarray]:
-        """The outputs for the inputs held in `inputs` (written there by the caller)."""
-        return self(*self.inputs)
+        """The outputs for the inputs held in `inputs` (written there by the caller; flat and column-major,
+        as the compiled function holds them)."""
+        f = self.function
+        return self(*(np.reshape(x, f.size_in(i), order="F") for i, x in enumerate(self.inputs)))
 
 
 class CompiledFunction:
@@ -122,15 +125,32 @@ def compile_function(f: ca.Function, force: bool = False):
         return UncompiledFunction(f)
 
 
+@contextmanager
+def _compile_lock(path: Path):
+    """One compiler per library among all processes of the user (Dask workers starting together): an
+    exclusive lock on a file beside it; the others wait and then find the library built. Where locks are
+    unavailable, concurrent compilers still each write a private file and rename it (same content)."""
+    try:
+        import fcntl
+    except ImportError:          # not POSIX
+        yield
+        return
+    with open(path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
 def library_for(f: ca.Function) -> Path:
     """The shared library of f (`library_of`)."""
     return library_of([f], f.name())
 
 
 def library_of(functions, name: str) -> Path:
-    """The shared library of these functions, compiled once per source text (hash) into the cache;
-    concurrent first uses each compile into a private temporary file and rename it into place (atomic,
-    same content)."""
+    """The shared library of these functions, compiled once per source text (hash) into the cache, by one
+    process at a time (`_compile_lock`), into a private temporary file renamed into place (atomic)."""
     source = ca.CodeGenerator(f"{name}.c", {"with_header": False})
     for f in functions:
         source.add(f)
@@ -143,13 +163,16 @@ def library_of(functions, name: str) -> Path:
         if library.exists():
             return library
         folder.mkdir(parents=True, exist_ok=True)
-        partial = folder / f".{library.name}.{os.getpid()}.{threading.get_ident()}.tmp"   # one per writer
-        try:
-            subprocess.run([_compiler(), "-O2", "-fPIC", "-shared", str(c_file), "-o", str(partial), "-lm"],
-                           check=True, capture_output=True, timeout=COMPILE_TIMEOUT_S)
-            os.replace(partial, library)
-        finally:
-            partial.unlink(missing_ok=True)
+        with _compile_lock(folder / f".{library.name}.lock"):
+            if library.exists():         # built by whoever held the lock before us
+                return library
+            partial = folder / f".{library.name}.{os.getpid()}.{threading.get_ident()}.tmp"   # one per writer
+            try:
+                subprocess.run([_compiler(), "-O2", "-fPIC", "-shared", str(c_file), "-o", str(partial), "-lm"],
+                               check=True, capture_output=True, timeout=COMPILE_TIMEOUT_S)
+                os.replace(partial, library)
+            finally:
+                partial.unlink(missing_ok=True)
     return library
 
 

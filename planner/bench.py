@@ -210,14 +210,21 @@ def bench_online(repeats: int = 7) -> dict:
 
 def bench_ocp(repeats: int = 7) -> dict:
     """The default minimum-time lift as an OCP, N = 100, calm and in the default sea state (the realised
-    motion known), each solved from the toppra plan of the same lift. Solve times are medians of repeated
-    solves with the NLP and its solver built once; `build_first_solve_s` is the first plan of a crane
-    (building the NLP and its derivatives, and the first solve), calm. The OCP has no compiled path yet: its
-    solves are the uncompiled ones (`solve_*_nocompile_s`, the same figures). Baseline in the same run: the
-    calm OCP with the solver settings before issue 15 (tol 1e-8, no simple bounds, MUMPS' own ordering,
-    `solve_calm_old_settings_s`). The scaling table: calm solve time (IPOPT and function evaluations, no
-    building) and iterations at N = 25, 50, 100, 200 (`scaling_N<N>_s`, `scaling_N<N>_iterations`)."""
+    motion known), each solved from the toppra plan of the same lift; solve times are medians of repeated
+    solves with the NLP and its solver built once (`planner.ocp`):
+
+    * `solve_{calm,sea}_s`: the blocks' derivatives compiled (`planner.structured_nlp`), beside
+      `solve_{calm,sea}_nocompile_s` (the same blocks through CasADi's virtual machine, as without a C
+      compiler) and the baseline `solve_calm_casadi_derivatives_s` (the same NLP, CasADi's own derivatives of
+      the expanded whole: what `planner.ocp` did before);
+    * `compile_s`: building the calm problem with its libraries compiled into an empty cache, beside
+      `build_first_solve_s`: the first plan of the crane in a process with the libraries cached (building
+      the NLP, loading them, the first solve);
+    * the scaling table: calm solve time (IPOPT and function evaluations, no building) and iterations at
+      N = 25, 50, 100, 200 (`scaling_N<N>_s`, `scaling_N<N>_iterations`)."""
     import dataclasses
+    import os
+    import tempfile
     import time as _time
 
     from liftplan.planner.lift import _sea_record, plan_lift_toppra, read_lift
@@ -226,42 +233,54 @@ def bench_ocp(repeats: int = 7) -> dict:
 
     lift = read_lift()
     out = {}
-    calm = dataclasses.replace(lift, sea=None)
-    warm_of = {}
+    cases = {"calm": dataclasses.replace(lift, sea=None), "sea": lift}
+    warm_of = {label: plan_lift_toppra(case).result for label, case in cases.items()}
 
-    def build(case, N, warm):
+    def build(label, N=100, **options):
+        case, warm = cases[label], warm_of[label]
         horizon = 3.0 * warm.duration
         ocp = LiftOCP(case.crane, case.pickup, case.transport, N=N, base=_sea_record(case, horizon),
-                      horizon=horizon, capacity_factor=PLANNING_SHARE)
+                      horizon=horizon, capacity_factor=PLANNING_SHARE, **options)
         ocp.warm_start(warm.t, warm.q, warm.v, warm.a)
         return ocp
 
-    for label, case in (("calm", calm), ("sea", lift)):
-        warm = warm_of[label] = plan_lift_toppra(case).result
-        t0 = _time.perf_counter()
-        ocp = build(case, 100, warm)
+    def solves(ocp, count):
+        return float(np.median([ocp.solve("time").solve_time for _ in range(max(1, count))]))
+
+    previous = os.environ.get("LIFTPLAN_CACHE")
+    with tempfile.TemporaryDirectory() as cache:
+        os.environ["LIFTPLAN_CACHE"] = cache
+        try:
+            t0 = _time.perf_counter()
+            build("calm", compile=True)._problem("time", None, 500, 0)
+            out["ocp.compile_s"] = _time.perf_counter() - t0
+            t0 = _time.perf_counter()
+            first = build("calm", compile=True).solve("time")
+            out["ocp.build_first_solve_s"] = _time.perf_counter() - t0
+        finally:
+            if previous is None:
+                os.environ.pop("LIFTPLAN_CACHE", None)
+            else:
+                os.environ["LIFTPLAN_CACHE"] = previous
+    out["ocp.build_first_solve_success"] = bool(first.success)
+    for label in ("calm", "sea"):
+        ocp = build(label, compile=True)
         first = ocp.solve("time")
-        out[f"ocp.build_{label}_s"] = _time.perf_counter() - t0
-        if label == "calm":
-            out["ocp.build_first_solve_s"] = out["ocp.build_calm_s"]
-        times = sorted(ocp.solve("time").solve_time for _ in range(max(1, min(repeats, 5))))
-        out[f"ocp.solve_{label}_s"] = out[f"ocp.solve_{label}_nocompile_s"] = times[len(times) // 2]
+        out[f"ocp.solve_{label}_s"] = solves(ocp, min(repeats, 5))
         out[f"ocp.iterations_{label}"] = first.iterations
         out[f"ocp.success_{label}"] = bool(first.success)
-        if label == "sea":
-            out["ocp.duration_s"], out["ocp.toppra_duration_s"] = first.duration, warm.duration
-        else:
-            out["ocp.duration_calm_s"], out["ocp.toppra_duration_calm_s"] = first.duration, warm.duration
-    old = build(calm, 100, warm_of["calm"])
-    old.solver_options = {"casadi": {"detect_simple_bounds": False}, "ipopt": {"tol": 1e-8, "mumps_pivot_order": 7}}
-    first = old.solve("time")
-    times = sorted(old.solve("time").solve_time for _ in range(max(1, min(repeats, 3))))
-    out["ocp.solve_calm_old_settings_s"] = times[len(times) // 2]
-    out["ocp.iterations_calm_old_settings"] = first.iterations
-    out["ocp.duration_calm_old_settings_s"] = first.duration
-    out["ocp.solve_calm_over_old_settings"] = out["ocp.solve_calm_s"] / out["ocp.solve_calm_old_settings_s"]
+        suffix = "" if label == "sea" else "_calm"
+        out[f"ocp.duration{suffix}_s"], out[f"ocp.toppra_duration{suffix}_s"] = first.duration, warm_of[label].duration
+        plain = build(label, compile=False)
+        plain.solve("time")
+        out[f"ocp.solve_{label}_nocompile_s"] = solves(plain, min(repeats, 3))
+    baseline = build("calm", derivatives="casadi")
+    first = baseline.solve("time")
+    out["ocp.solve_calm_casadi_derivatives_s"] = solves(baseline, min(repeats, 3))
+    out["ocp.iterations_calm_casadi_derivatives"] = first.iterations
+    out["ocp.solve_calm_over_casadi_derivatives"] = out["ocp.solve_calm_s"] / out["ocp.solve_calm_casadi_derivatives_s"]
     for N in (25, 50, 100, 200):
-        r = build(calm, N, warm_of["calm"]).solve("time")
+        r = build("calm", N=N, compile=True).solve("time")
         out[f"ocp.scaling_N{N}_s"], out[f"ocp.scaling_N{N}_iterations"] = r.nlp_time, r.iterations
         out[f"ocp.scaling_N{N}_duration_s"] = r.duration
     return out

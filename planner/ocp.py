@@ -21,11 +21,18 @@ of (q, v, a): no mass-matrix solve inside the NLP and a sparser Hessian.
 Multiple shooting with an exact integrator is chosen over collocation because
 the state equations are exactly linear; all nonlinearity sits in the limits.
 
+The NLP is built as families of small identical blocks (`planner.structured_nlp`): the integrator of one
+interval, the limits at the start, end and middle of one interval, the keep-out rows of one point. Each
+block's Jacobian and Hessian are derived once, compiled to C (cached per user, `models.compiled`; without
+a compiler or with LIFTPLAN_NO_COMPILE=1 the same blocks run uncompiled) and assembled by fixed index
+maps into IPOPT's `jac_g` and `hess_lag`. Rows of one variable (end conditions, joint ranges and speeds,
+slacks >= 0, T) are IPOPT's bounds; the two directions of a rod force or a drive torque are one
+two-sided row.
+
 The base motion enters as numbers, not as a function inside the NLP: sampled at each point's time
 c T0 / N with its time derivative, B = B(c T0 / N) + (c / N) B' (T - T0) (exact at T = T0), and the
-problem solved again from its solution with T0 = T until |T - T0| <= 1e-4 T. Rows of one variable
-(end conditions, joint ranges and speeds, slacks >= 0) are IPOPT's bounds; the two directions of a rod
-force or a drive torque are one two-sided row.
+problem solved again, warm (from the last solution and its multipliers), with T0 = T until
+|T - T0| <= 1e-4 T.
 
 Limits, at both ends and the middle of every interval (q and the flows are not linear inside an
 interval; the middle catches what a joint limit, a keep-out box or the pump would lose between nodes),
@@ -33,12 +40,12 @@ every one the symbolic path of `models.limits` (the same expressions as the chec
 
 * cylinder rod force F_i = tau_j / J_l,i(q) within [-pull, min(push, buckling(l_i(q)))];
 * drive torques (the slew) within their capacity;
-* the pump: sum_a (A_out e_a + A_in x_a) <= Q_pump over every actuator a (cylinders: A1, A2 and
-  r_a = l'_a = J_l v; the slew drive: its oil per radian D both ways and r_a = q'_slew), r_a = e_a - x_a,
-  e, x >= 0: |r| and the choice of piston or annulus area, both non-smooth,
-  become linear in two slack variables per cylinder and node (exact at the
-  solution, see `_pump_flow`), better for IPOPT than a smoothed |x|, whose
-  curvature near rest (1/eps) spoils the Hessian; each cylinder's valve flow in the same form;
+* the pump: sum_a (A_out e_a + A_in (e_a - r_a)) <= Q_pump over every actuator a (cylinders: A1, A2 and
+  r_a = l'_a = J_l v; the slew drive: its oil per radian D both ways and r_a = q'_slew) with one slack
+  e_a >= max(r_a, 0) per actuator and point: |r| and the choice of piston or annulus area, both
+  non-smooth, become linear, never weaker than the limit and exact where it binds (`_checkpoint`),
+  better for IPOPT than a smoothed |r|, whose curvature near rest (1/eps) spoils the Hessian; each
+  valve's flow in the same form;
 * joint position and speed limits; optional keep-out boxes for C and the boom tip;
 * start and end at rest relative to the deck (v = 0 at both ends).
 
@@ -541,6 +548,9 @@ class LiftOCP:
                  # MUMPS' workspace at 20 % above its estimate, not IPOPT's default 1000 %: the larger one is
                  # allocated and faulted in at every factorisation (a fifth of the solve here)
                  "mumps_mem_percent": 20,
+                 # the step from MUMPS as it comes: no residual check and no iterative refinement (the same
+                 # iterates here, 10 to 15 % faster; convergence is judged on the NLP itself)
+                 "fast_step_computation": "yes", "min_refinement_steps": 0,
                  **self.solver_options.get("ipopt", {})}
         casadi = {"expand": not structured, **self.solver_options.get("casadi", {})}
         self._progress = []
@@ -588,7 +598,7 @@ class LiftOCP:
     def _points(self, x: np.ndarray, layout, T0: float | None = None) -> dict:
         """q, v, a and the base inputs at every checkpoint of a solution x: label -> (q, v, a, bv, ba, bg),
         each (dim, N)."""
-        N, n = self.N, self.crane.nq
+        N = self.N
         T = float(x[layout.blocks["T"][0]])
         if self.path is None:
             Q, V, A = (x[layout.blocks[k]] for k in ("q", "v", "a"))

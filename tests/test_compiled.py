@@ -16,13 +16,27 @@ def _function():
 
 
 def test_concurrent_first_uses_share_one_library(tmp_path, monkeypatch):
+    """Four first uses at once: one compilation (the others wait for it), one library, right values."""
+    import subprocess
+
+    from liftplan.models import compiled
+
     monkeypatch.setenv("LIFTPLAN_CACHE", str(tmp_path))
     monkeypatch.delenv("LIFTPLAN_NO_COMPILE", raising=False)
+    calls = []
+    real_run = subprocess.run
+
+    def counting_run(*args, **kwargs):
+        calls.append(args)
+        return real_run(*args, **kwargs)
+
+    monkeypatch.setattr(compiled.subprocess, "run", counting_run)
     f = _function()
     with ThreadPoolExecutor(4) as pool:
         made = list(pool.map(lambda _: compile_function(f), range(4)))
     assert all(m.compiled for m in made)
-    files = sorted(p.name for p in (tmp_path / "compiled").iterdir())
+    assert len(calls) == 1, f"{len(calls)} compilations"
+    files = sorted(p.name for p in (tmp_path / "compiled").iterdir() if not p.name.endswith(".lock"))
     assert len(files) == 1 and files[0].startswith("cache_probe_") and files[0].endswith(".so"), files
     x, y = np.array([0.3, -1.2, 2.0]), np.array([1.5, -0.25])
     for m in made:
