@@ -110,15 +110,17 @@ def test_with_the_vessel_moving_one_sea_for_both_planners(lift, tmp_path):
 
 
 # Minimum times of the default lift (`plan_lift_ocp`, the planners' capacity share) measured on main at
-# 767aa15, before the solver settings of issue 15 (tol 1e-8, no simple bounds, the base motion a B-spline
-# inside the NLP): the faster OCP must find the same optimum. N = 200 took 237 (calm) and 36 (sea)
-# iterations there for 7.068580467334576 and 7.068529786667463 s (too slow for the suite).
+# 767aa15, before the solver settings and the structured NLP of issue 15 (tol 1e-8, no simple bounds, the
+# base motion a B-spline inside the NLP, CasADi's derivatives of the whole): the faster OCP must find the
+# same optimum. N = 200 took 237 (calm) and 36 (sea) iterations there.
 MAIN_DURATIONS = {("calm", 25): 7.296707575535509, ("calm", 50): 7.147749773113747,
-                  ("calm", 100): 7.085131007672328, ("sea", 25): 7.296707584557606,
-                  ("sea", 50): 7.147751633744421, ("sea", 100): 7.084743429343135}
+                  ("calm", 100): 7.085131007672328, ("calm", 200): 7.068580467334576,
+                  ("sea", 25): 7.296707584557606, ("sea", 50): 7.147751633744421,
+                  ("sea", 100): 7.084743429343135, ("sea", 200): 7.068529786667463}
 
 
-@pytest.mark.parametrize("case, N", [("calm", 25), ("calm", 100), ("sea", 25), ("sea", 50)])
+@pytest.mark.parametrize("case, N", [("calm", 25), ("calm", 100), ("calm", 200), ("sea", 25), ("sea", 50),
+                                     ("sea", 200)])
 def test_same_minimum_time_as_before_and_replays_within_limits(lift, calm, case, N):
     """The optimal duration equals main's within 1e-5 relative (calm and at sea, several N), and the plan,
     replayed at 10 x its resolution with the exact dynamics (at sea in the realised base motion, not the
@@ -132,6 +134,21 @@ def test_same_minimum_time_as_before_and_replays_within_limits(lift, calm, case,
     record = None if case == "calm" else (lambda t: sea_motion(lift, t))
     worst = replay_worst(which.crane, result, which.load, base_record=record)
     assert max(worst.values()) <= 1.001, worst
+
+
+def test_without_compilation_the_same_plan(calm, monkeypatch):
+    """LIFTPLAN_NO_COMPILE=1: the OCP's blocks run uncompiled (nothing is compiled) and find the same
+    minimum time as the compiled ones, to IPOPT's arithmetic."""
+    from liftplan.planner.lift import plan_lift_ocp
+
+    compiled = plan_lift_ocp(calm, "time", N=25).result
+    monkeypatch.setenv("LIFTPLAN_NO_COMPILE", "1")
+    ocp = LiftOCP(calm.crane, calm.pickup, calm.transport, N=25)
+    assert not ocp.compile
+    plain = plan_lift_ocp(calm, "time", N=25).result
+    assert plain.success, plain.status
+    assert plain.duration == pytest.approx(compiled.duration, rel=1e-9)
+    assert plain.duration == pytest.approx(MAIN_DURATIONS[("calm", 25)], rel=1e-5)
 
 
 def test_restricted_path_ends_are_on_the_path(calm):
