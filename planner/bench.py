@@ -6,11 +6,29 @@ compared with, measured in the same run on the same inputs.
 """
 from __future__ import annotations
 
+import os
 import statistics
+import tempfile
 import time
+from contextlib import contextmanager
 from typing import Callable
 
 import numpy as np
+
+
+@contextmanager
+def empty_compile_cache():
+    """LIFTPLAN_CACHE set to a new empty folder for the block (compilation timed from scratch), then back."""
+    previous = os.environ.get("LIFTPLAN_CACHE")
+    with tempfile.TemporaryDirectory() as folder:
+        os.environ["LIFTPLAN_CACHE"] = folder
+        try:
+            yield folder
+        finally:
+            if previous is None:
+                os.environ.pop("LIFTPLAN_CACHE", None)
+            else:
+                os.environ["LIFTPLAN_CACHE"] = previous
 
 
 def median_time(fn: Callable[[], object], repeats: int, inner: int = 1) -> float:
@@ -143,9 +161,6 @@ def bench_online(repeats: int = 7) -> dict:
     limits from the same states (`ruckig_update_us`); the same cycle uncompiled (LIFTPLAN_NO_COMPILE) and on
     the numeric path (Pinocchio, `cycle_limits`); the compilation of the limit function into an empty cache
     (`compile_s`) beside its load from the cache (`compile_cached_s`)."""
-    import os
-    import tempfile
-
     from ruckig import InputParameter, OutputParameter, Ruckig
 
     from liftplan.models.compiled import UncompiledFunction, compile_function
@@ -190,21 +205,13 @@ def bench_online(repeats: int = 7) -> dict:
     res["online.cycle_over_update"] = res["online.ruckig_cycle_us"] / res["online.ruckig_update_us"]
     res["online.cycle_sea_over_update"] = res["online.ruckig_cycle_sea_us"] / res["online.ruckig_update_us"]
     f = gen.limit_function()
-    with tempfile.TemporaryDirectory() as folder:
-        previous = os.environ.get("LIFTPLAN_CACHE")
-        os.environ["LIFTPLAN_CACHE"] = folder
-        try:
-            t0 = time.perf_counter()
-            compile_function(f, force=True)
-            res["online.compile_s"] = time.perf_counter() - t0
-            t0 = time.perf_counter()
-            compile_function(f, force=True)
-            res["online.compile_cached_s"] = time.perf_counter() - t0
-        finally:
-            if previous is None:
-                os.environ.pop("LIFTPLAN_CACHE", None)
-            else:
-                os.environ["LIFTPLAN_CACHE"] = previous
+    with empty_compile_cache():
+        t0 = time.perf_counter()
+        compile_function(f, force=True)
+        res["online.compile_s"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        compile_function(f, force=True)
+        res["online.compile_cached_s"] = time.perf_counter() - t0
     return res
 
 
@@ -223,8 +230,6 @@ def bench_ocp(repeats: int = 7) -> dict:
     * the scaling table: calm solve time (IPOPT and function evaluations, no building) and iterations at
       N = 25, 50, 100, 200 (`scaling_N<N>_s`, `scaling_N<N>_iterations`)."""
     import dataclasses
-    import os
-    import tempfile
     import time as _time
 
     from liftplan.planner.lift import _sea_record, plan_lift_toppra, read_lift
@@ -247,21 +252,13 @@ def bench_ocp(repeats: int = 7) -> dict:
     def solves(ocp, count):
         return float(np.median([ocp.solve("time").solve_time for _ in range(max(1, count))]))
 
-    previous = os.environ.get("LIFTPLAN_CACHE")
-    with tempfile.TemporaryDirectory() as cache:
-        os.environ["LIFTPLAN_CACHE"] = cache
-        try:
-            t0 = _time.perf_counter()
-            build("calm", compile=True)._problem("time", None, 500, 0)
-            out["ocp.compile_s"] = _time.perf_counter() - t0
-            t0 = _time.perf_counter()
-            first = build("calm", compile=True).solve("time")
-            out["ocp.build_first_solve_s"] = _time.perf_counter() - t0
-        finally:
-            if previous is None:
-                os.environ.pop("LIFTPLAN_CACHE", None)
-            else:
-                os.environ["LIFTPLAN_CACHE"] = previous
+    with empty_compile_cache():
+        t0 = _time.perf_counter()
+        build("calm", compile=True)._problem("time", None, 500, 0)
+        out["ocp.compile_s"] = _time.perf_counter() - t0
+        t0 = _time.perf_counter()
+        first = build("calm", compile=True).solve("time")
+        out["ocp.build_first_solve_s"] = _time.perf_counter() - t0
     out["ocp.build_first_solve_success"] = bool(first.success)
     for label in ("calm", "sea"):
         ocp = build(label, compile=True)
@@ -302,7 +299,6 @@ def bench_operability(repeats: int = 7) -> dict:
     `task_overhead_ms`; one at a time: `task_roundtrip_ms`) beside one cell (`cell_ms`); and one OCP cell.
     A sweep is one run (it is 200 plans), not a median."""
     import dataclasses
-    import os
     import time as _time
 
     from distributed import Client
@@ -359,7 +355,6 @@ def bench_io(repeats: int = 7) -> dict:
     (target: within 3 x); `load_crane` of the built-in parameter file (checks, URDF, Pinocchio model,
     stroke sweeps) beside a plain `tomllib.load` of it."""
     import json
-    import tempfile
     import tomllib
     from pathlib import Path
 
@@ -393,7 +388,6 @@ def bench_io(repeats: int = 7) -> dict:
 def bench_check(repeats: int = 7) -> dict:
     """`liftplan check --monte-carlo 100` of the default plan (100 windows of other seeds' records, each
     checked with the exact dynamics), beside 100 plain checks of the same plan in its own stored window."""
-    import tempfile
     from pathlib import Path
 
     from liftplan.planner.lift import plan_lift_toppra, read_lift

@@ -164,12 +164,13 @@ class _Layout:
 
 
 class _Problem:
-    """One objective's NLP, built once: its layout, families, structured NLP and IPOPT solver."""
+    """One objective's NLP, built once: its layout, families, structured NLP, IPOPT solver (and at sea the
+    solver of the warm re-solves), the iteration callback they call."""
 
-    def __init__(self, layout, families, nlp, solver, checkpoints):
+    def __init__(self, layout, families, nlp, solver, checkpoints, callback, warm_solver=None):
         self.layout, self.families, self.nlp, self.solver = layout, families, nlp, solver
-        self.warm_solver = None
         self.checkpoints = checkpoints       # label -> its Family
+        self.callback, self.warm_solver = callback, warm_solver     # the callback kept alive with the solvers
 
 
 class _IterationCallback(ca.Callback):
@@ -240,6 +241,7 @@ class LiftOCP:
             t = ca.MX.sym("t")
             self._base_slope = ca.Function("base_slope", [t], [self.base_fn(t), ca.jacobian(self.base_fn(t), t)])
         self._problems: dict = {}
+        self._progress: list = []       # what each IPOPT iteration calls (the progress bar of the running solve)
         # overrides of the solver settings {"casadi": {...}, "ipopt": {...}} (the bench's baseline), set
         # before the first solve
         self.solver_options: dict = {}
@@ -553,10 +555,9 @@ class LiftOCP:
                  "fast_step_computation": "yes", "min_refinement_steps": 0,
                  **self.solver_options.get("ipopt", {})}
         casadi = {"expand": not structured, **self.solver_options.get("casadi", {})}
-        self._progress = []
         callback = _IterationCallback(layout.size, nlp.ng, nlp.np, lambda: [f() for f in self._progress])
         options = {**casadi, "iteration_callback": callback}
-        problem = _Problem(layout, families, nlp, nlp.solver(ipopt, options), checkpoints)
+        problem = _Problem(layout, families, nlp, nlp.solver(ipopt, options), checkpoints, callback)
         if self.base_fn is not None:
             # the re-solves at sea start from the last solution and its multipliers, near the barrier's end
             # (the base samples move with T - T0, a fraction of a percent of T)
@@ -564,7 +565,6 @@ class LiftOCP:
                     "warm_start_bound_frac": 1e-9, "warm_start_slack_bound_push": 1e-9,
                     "warm_start_slack_bound_frac": 1e-9, "warm_start_mult_bound_push": 1e-9}
             problem.warm_solver = nlp.solver({**ipopt, **warm}, options)
-        problem.callback = callback            # kept alive with the solvers
         self._problems[key] = problem
         return problem
 

@@ -69,71 +69,74 @@ class StructuredNLP:
 
     def __init__(self, nx: int, families: list[Family], objective, *, compile: bool = True, name: str = "nlp",
                  assemble: bool = True):
-        self.nx, self.families = nx, families
+        self.nx, self.families, self.assembled = nx, families, assemble
         x = ca.MX.sym("x", nx)
         sizes = [f.function.size1_in(1) * f.copies for f in families]
-        self.np = int(sum(sizes))
+        self.np, self.ng = int(sum(sizes)), int(sum(f.rows * f.copies for f in families))
         p = ca.MX.sym("p", self.np)
-        self.ng = int(sum(f.rows * f.copies for f in families))
-        rows_out, jac_nz, hess_nz = [], [], []
-        jac_rows, jac_cols, hess_rows, hess_cols = [], [], [], []
-        self.row_offset, p_offset, row = [], 0, 0
-        self.compiled = bool(families) and compile
-        for f, size in zip(families, sizes):
-            K, m, nw = f.copies, f.rows, f.index.shape[0]
-            triple, jsp, hsp = block_derivatives(f.function)
-            F, J, H = external_functions(triple, f"{name}_{f.name}") if compile else triple
-            self.compiled = self.compiled and F.class_name() == "External"
-            W = ca.reshape(x[f.index.ravel(order="F").tolist()], nw, K)
-            P = ca.reshape(p[p_offset:p_offset + size], f.function.size1_in(1), K)
-            rows_out.append(ca.vec(F.map(K)(W, P)))
-            jac_nz.append(ca.vec(J.map(K)(W, P)))
-            # the blocks' Jacobian entries in x: (row offset + k m + i, index[j, k])
-            ji, jj = jsp.get_triplet()
-            ji, jj = np.asarray(ji, int), np.asarray(jj, int)
-            k = np.arange(K)
-            jac_rows.append((row + k[:, None] * m + ji[None, :]).ravel())
-            jac_cols.append(f.index[jj, :].T.ravel())
-            hi, hj = hsp.get_triplet()
-            hi, hj = np.asarray(hi, int), np.asarray(hj, int)
-            a, b = f.index[hi, :].T, f.index[hj, :].T          # (K, nnz)
-            hess_rows.append(np.minimum(a, b).ravel())
-            hess_cols.append(np.maximum(a, b).ravel())
-            self.row_offset.append(row)
-            hess_nz.append((f, H, W, P, row, K, m))
-            row += K * m
-            p_offset += size
-        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", self.ng)
-        # the objective, CasADi's derivatives of a cheap expression
+        self.row_offset = list(np.cumsum([0] + [f.rows * f.copies for f in families[:-1]]))
+        p_offset = np.cumsum([0] + sizes[:-1])
+        # each family's local variables and parameters, (nw, K) and (np, K)
+        local = [(ca.reshape(x[f.index.ravel(order="F").tolist()], f.index.shape[0], f.copies),
+                  ca.reshape(p[int(o):int(o) + size], f.function.size1_in(1), f.copies))
+                 for f, o, size in zip(families, p_offset, sizes)]
         xs = ca.SX.sym("x", nx)
         fx = objective(xs)
         objective_fn = ca.Function("objective", [xs], [fx])
-        hess_obj = ca.Function("objective_hess", [xs], [ca.triu(ca.hessian(fx, xs)[0])])
-        g = ca.vertcat(*rows_out)
-        # Jacobian: each block entry has its own place (no two blocks share a row)
-        jr, jc = np.concatenate(jac_rows), np.concatenate(jac_cols)
-        order = np.lexsort((jr, jc))                      # column-major: by column, then row
-        jsp_all = ca.Sparsity.triplet(self.ng, nx, jr[order].tolist(), jc[order].tolist())
-        if jsp_all.nnz() != len(jr):
-            raise ValueError("two blocks write the same Jacobian entry")
-        jac = ca.MX(jsp_all, ca.vertcat(*jac_nz)[order.tolist()])
-        # Hessian: entries of blocks sharing variables sum, by a 0/1 matrix onto the global nonzeros
-        hr, hc = np.concatenate(hess_rows), np.concatenate(hess_cols)
-        hsp_all = ca.Sparsity.triplet(nx, nx, hr.tolist(), hc.tolist())
-        place = _nonzero_places(hsp_all, hr, hc)
-        summation = ca.DM(ca.Sparsity(hsp_all.nnz(), len(hr), np.arange(len(hr) + 1).tolist(), place.tolist()),
-                          np.ones(len(hr)))
-        blocks = []
-        for f, H, W, P, offset, K, m in hess_nz:
-            L = ca.reshape(lam_g[offset:offset + K * m], m, K)
-            blocks.append(ca.vec(H.map(K)(W, P, L)))
-        hess = ca.MX(hsp_all, ca.mtimes(summation, ca.vertcat(*blocks))) + lam_f * hess_obj(x)
-        self.assembled = assemble
-        self.jac_g = ca.Function("nlp_jac_g", [x, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
-        self.hess_lag = ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [ca.triu(hess)],
-                                    ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"])
+        self.compiled = False
+        if not assemble:
+            g = ca.vertcat(*[ca.vec(f.function.map(f.copies)(W, P)) for f, (W, P) in zip(families, local)])
+        else:
+            blocks = [block_derivatives(f.function) for f in families]
+            functions = [external_functions(triple, f"{name}_{f.name}") if compile else triple
+                         for f, (triple, _, _) in zip(families, blocks)]
+            self.compiled = compile and all(F.class_name() == "External" for F, _, _ in functions)
+            g = ca.vertcat(*[ca.vec(F.map(f.copies)(W, P)) for f, (F, _, _), (W, P) in zip(families, functions, local)])
+            jac = self._jacobian(x, blocks, functions, local)
+            lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", self.ng)
+            # the objective keeps CasADi's derivatives: a cheap expression of x
+            hess_obj = ca.Function("objective_hess", [xs], [ca.triu(ca.hessian(fx, xs)[0])])
+            hess = self._hessian(lam_g, blocks, functions, local) + lam_f * hess_obj(x)
+            self.jac_g = ca.Function("nlp_jac_g", [x, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
+            self.hess_lag = ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [hess],
+                                        ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"])
         self.g_function = ca.Function("nlp_g", [x, p], [g])
         self.nlp = {"x": x, "p": p, "f": objective_fn(x), "g": g}
+
+    def _jacobian(self, x, blocks, functions, local) -> ca.MX:
+        """J: every block entry dF_i/dw_j at (row offset + k m + i, index[j, k]); no two blocks share a row,
+        so the blocks' nonzeros are a permutation of J's."""
+        rows, cols, values = [], [], []
+        for f, offset, (_, jsp, _), (_, J, _), (W, P) in zip(self.families, self.row_offset, blocks, functions, local):
+            i, j = (np.asarray(v, int) for v in jsp.get_triplet())
+            k = np.arange(f.copies)[:, None]
+            rows.append((offset + k * f.rows + i[None, :]).ravel())       # (K, nnz), as J.map's columns
+            cols.append(f.index[j, :].T.ravel())
+            values.append(ca.vec(J.map(f.copies)(W, P)))
+        rows, cols = np.concatenate(rows), np.concatenate(cols)
+        order = np.lexsort((rows, cols))                                  # column-major: by column, then row
+        sparsity = ca.Sparsity.triplet(self.ng, self.nx, rows[order].tolist(), cols[order].tolist())
+        if sparsity.nnz() != len(rows):
+            raise ValueError("two blocks write the same Jacobian entry")
+        return ca.MX(sparsity, ca.vertcat(*values)[order.tolist()])
+
+    def _hessian(self, lam_g, blocks, functions, local) -> ca.MX:
+        """The upper triangle of sum_k d2(lam_k^T F)/dw2: each block entry (i, j) of the upper triangle at
+        (min, max) of its variables' places; entries of blocks sharing variables (T, a node between two
+        intervals) summed by a 0/1 matrix onto the global nonzeros."""
+        rows, cols, values = [], [], []
+        for f, offset, (_, _, hsp), (_, _, H), (W, P) in zip(self.families, self.row_offset, blocks, functions, local):
+            i, j = (np.asarray(v, int) for v in hsp.get_triplet())
+            a, b = f.index[i, :].T, f.index[j, :].T                       # (K, nnz)
+            rows.append(np.minimum(a, b).ravel())
+            cols.append(np.maximum(a, b).ravel())
+            L = ca.reshape(lam_g[int(offset):int(offset) + f.copies * f.rows], f.rows, f.copies)
+            values.append(ca.vec(H.map(f.copies)(W, P, L)))
+        rows, cols = np.concatenate(rows), np.concatenate(cols)
+        sparsity = ca.Sparsity.triplet(self.nx, self.nx, rows.tolist(), cols.tolist())
+        summation = ca.DM(ca.Sparsity(sparsity.nnz(), len(rows), np.arange(len(rows) + 1).tolist(),
+                                      _nonzero_places(sparsity, rows, cols).tolist()), np.ones(len(rows)))
+        return ca.MX(sparsity, ca.mtimes(summation, ca.vertcat(*values)))
 
     def solver(self, ipopt: dict, casadi: dict | None = None) -> ca.Function:
         """IPOPT on this NLP with its assembled derivatives."""
@@ -156,13 +159,6 @@ class StructuredNLP:
         lo = [np.asarray(f.lower, float).ravel(order="F") for f in self.families]
         hi = [np.asarray(f.upper, float).ravel(order="F") for f in self.families]
         return np.concatenate(lo), np.concatenate(hi)
-
-    def rows_of(self, g: np.ndarray, family: Family) -> np.ndarray:
-        """The family's rows (m, K) out of a g vector."""
-        i = self.families.index(family)
-        off = self.row_offset[i]
-        return np.asarray(g, float).ravel()[off:off + family.rows * family.copies].reshape(family.copies,
-                                                                                            family.rows).T
 
 
 def _nonzero_places(sp: ca.Sparsity, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
