@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 import pinocchio as pin
-from ruckig import InputParameter, OutputParameter, Result, Ruckig, Synchronization
+from ruckig import InputParameter, OutputParameter, Result, Ruckig, RuckigError, Synchronization
 
 from liftplan.models.basemotion import BaseMotion, BaseState
 from liftplan.models.compiled import compile_function
@@ -222,21 +222,31 @@ class OnlineGenerator:
             target_velocity, -lim.max_velocity, lim.max_velocity).tolist()
         inp.max_velocity = lim.max_velocity.tolist()
         inp.max_acceleration = lim.max_acceleration.tolist()
-        result = self.otg.update(inp, self.out)
-        if result in (Result.ErrorSynchronizationCalculation, Result.ErrorExecutionTimeCalculation):
+        result = self._update(inp)
+        if result in (None, Result.ErrorSynchronizationCalculation, Result.ErrorExecutionTimeCalculation):
             # near the target, limits that change by 1e-15 from the last cycle can leave ruckig's time
             # synchronisation without a profile ("error in step 2"): this cycle without synchronisation
             inp.synchronization = Synchronization.No
             try:
-                result = self.otg.update(inp, self.out)
+                result = self._update(inp)
             finally:
                 inp.synchronization = Synchronization.Time
         if result not in (Result.Working, Result.Finished):
-            raise LiftplanError(f"ruckig could not compute the next cycle ({result}) from q = "
+            why = self._ruckig_message if result is None else result
+            raise LiftplanError(f"ruckig could not compute the next cycle ({why}) from q = "
                                 f"{np.round(q, 4).tolist()}, v = {np.round(v, 4).tolist()}")
         out = self.out
         return (np.array(out.new_position), np.array(out.new_velocity), np.array(out.new_acceleration), lim,
                 result == Result.Finished)
+
+    def _update(self, inp):
+        """ruckig's update: its Result, or None for a calculation error its Python binding raises as
+        RuckigError rather than returning (the message is kept in `_ruckig_message`)."""
+        try:
+            return self.otg.update(inp, self.out)
+        except RuckigError as error:
+            self._ruckig_message = str(error).strip().splitlines()[0]
+            return None
 
     def run(self, q0, target, v0=None, a0=None, base: BaseMotion | None = None, t_max: float = 60.0,
             t0: float = 0.0) -> OnlineRecord:

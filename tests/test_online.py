@@ -31,6 +31,19 @@ def test_reaches_target_from_a_moving_state_within_every_limit(crane):
     assert max(worst.values()) <= 1.001, worst
 
 
+def test_default_lift_reaches_its_transport_pose():
+    """The built-in lift, pickup to transport, calm, 10 ms cycles: near the target ruckig's time
+    synchronisation finds no profile in one cycle ("error in step 2", raised by its Python binding as
+    RuckigError); that cycle runs unsynchronised and the motion ends on the target."""
+    from liftplan.planner.lift import read_lift
+
+    lift = read_lift()
+    rec = OnlineGenerator(lift.crane, cycle=0.01).run(lift.pickup, lift.transport)
+    assert rec.finished
+    r = rec.arrays()
+    assert np.allclose(r["q"][-1], lift.transport, atol=1e-8) and np.allclose(r["v"][-1], 0, atol=1e-8)
+
+
 def test_compensation_keeps_the_clearance_in_one_wave_field(crane):
     """The supply vessel's deck and the crane's vessel in one wave field (the same seed's components, the
     deck vessel 40 m down-wave of it): the compensated load keeps the clearance asked for (a clearance 1 m
