@@ -368,12 +368,17 @@ def connect(scheduler: str | None = None, workers: int = 2):
 def local_cluster(workers: int):
     """A LocalCluster of `workers` single-threaded worker processes, every server on 127.0.0.1: the
     scheduler, the workers and the scheduler's HTTP endpoint (no dashboard; a free port, not 8787, so two
-    clusters on one machine do not collide)."""
+    clusters on one machine do not collide). The workers start without Dask's MALLOC_TRIM_THRESHOLD_=65536:
+    set, it fixes glibc's mmap threshold, and every numpy temporary above 128 KiB (the RAO tables, the sea
+    records of a cell) is mapped and unmapped afresh, which made a cell 1.7 x slower in a worker than in
+    this process (docs/operability.md)."""
+    import dask
     from distributed import LocalCluster
 
-    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                        dashboard_address=None, silence_logs=40,
-                        scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
+    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                            dashboard_address=None, silence_logs=40,
+                            scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
 
 
 def chunk_size(cells: int, workers: int) -> int:

@@ -154,6 +154,8 @@ def test_local_cluster_equals_serial_bit_for_bit(serial, client, tmp_path):
     xr.testing.assert_identical(dask_ds, ds)
     assert out.read_bytes() == path.read_bytes()
     assert len(set(client.run(os.getpid).values())) == 2
+    # the workers without Dask's MALLOC_TRIM_THRESHOLD_ (a cell 1.7 x slower with it: `local_cluster`)
+    assert set(client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_")).values()) == {None}
     # the same through --scheduler: a client of our own on the running cluster's address
     out2 = tmp_path / "scheduler.nc"
     op.sweep(None, GRID, out2, scheduler=client.scheduler.address, timeout_s=300)
