@@ -85,3 +85,31 @@ def test_compiled_blocks_equal_uncompiled(lift, sea):
             np.testing.assert_allclose(np.asarray(ca.densify(b)), np.asarray(ca.densify(a)), rtol=1e-12, atol=1e-13)
         np.testing.assert_allclose(np.asarray(ca.densify(fast.nlp.hess_lag(x, p, lf, lg))),
                                    np.asarray(ca.densify(plain.nlp.hess_lag(x, p, lf, lg))), rtol=1e-12, atol=1e-13)
+
+
+@pytest.mark.skipif(compilation_disabled(), reason="needs a C compiler and compilation enabled")
+@pytest.mark.parametrize("sea", [False, True])
+def test_every_compiled_block_equals_its_casadi_function_at_1000_states(lift, sea, tmp_path, monkeypatch):
+    """Each block's rows, Jacobian and Hessian, compiled (into an empty cache) and as CasADi evaluates it,
+    at 1000 random local states, parameters and multipliers: equal to 1e-12 relative."""
+    from liftplan.models.compiled import external_functions
+    from liftplan.planner.structured_nlp import block_derivatives
+
+    monkeypatch.setenv("LIFTPLAN_CACHE", str(tmp_path))
+    problem = _ocp(lift, sea, compile=False)._problem("weighted", {"energy": 0.1, "peak": 0.1}, 10, 0)
+    rng = np.random.default_rng(11)
+    count = 1000
+    for family in problem.families:
+        triple, _, _ = block_derivatives(family.function)
+        compiled = external_functions(triple, f"test_{family.name}", force=True)
+        assert all(f.class_name() == "External" for f in compiled)
+        nw, n_p = family.function.size1_in(0), family.function.size1_in(1)
+        W = rng.uniform(-0.5, 0.5, (nw, count))
+        W[np.where(family.index[:, 0] == problem.layout.blocks["T"][0])[0], :] = rng.uniform(5, 10, count)
+        P = rng.normal(size=(n_p, count))
+        L = rng.normal(size=(family.rows, count))
+        for plain, fast, args in zip(triple, compiled, ((W, P), (W, P), (W, P, L))):
+            a = np.asarray(plain.map(count)(*args))
+            b = np.asarray(fast.map(count)(*args))
+            assert np.all(np.isfinite(a)), family.name
+            np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12 * max(1.0, float(np.max(np.abs(a)))))
