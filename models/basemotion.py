@@ -41,8 +41,8 @@ class BaseState:
     position: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     def gravity_in_base(self, g: float = STANDARD_GRAVITY) -> np.ndarray:
-        """Gravity acceleration (3,) expressed in the base frame: R^T (0, 0, -g)."""
-        return np.asarray(self.rotation).T @ np.array([0.0, 0.0, -g])
+        """Gravity acceleration (3,) expressed in the base frame: R^T (0, 0, -g) = -g (R_20, R_21, R_22)."""
+        return -g * np.asarray(self.rotation, float)[2]
 
 
 FIXED_BASE = BaseState()
@@ -124,8 +124,8 @@ class BaseMotion:
                          position=s.position[0])
 
     def gravity_in_base(self, g: float = STANDARD_GRAVITY) -> np.ndarray:
-        """Gravity (M, 3) in the base frame at each sample."""
-        return np.einsum("mji,j->mi", self.rotation, np.array([0.0, 0.0, -g]))
+        """Gravity (M, 3) in the base frame at each sample: R^T (0, 0, -g), the third rows of R times -g."""
+        return -g * np.asarray(self.rotation, float)[:, 2, :]
 
     def to_dict(self) -> dict:
         """The `base_motion` block of plan.json (SI units, quaternions as x, y, z, w)."""
