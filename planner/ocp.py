@@ -130,6 +130,7 @@ def _base_functions(base: BaseMotion | None, start_time: float, horizon: float):
     return ca.interpolant("base_motion", "bspline", [grid], values.ravel(order="C"))
 
 
+MIN_INTERVALS, MAX_INTERVALS = 2, 5000     # N: the transcription's intervals
 MAX_BASE_RESOLVES = 12         # solves of one OCP at sea, T0 moved to the last T each time
 BASE_RESAMPLE_TOL = 1e-4       # |T - T0| <= tol T ends them
 
@@ -216,6 +217,8 @@ class LiftOCP:
                                 file=crane.source)
         if derivatives not in ("structured", "casadi"):
             raise LiftplanError(f"derivatives '{derivatives}'", key="derivatives", valid="structured, casadi")
+        if not (isinstance(N, (int, np.integer)) and MIN_INTERVALS <= N <= MAX_INTERVALS):
+            raise LiftplanError(f"N = {N!r}", key="N", valid=f"an integer {MIN_INTERVALS} to {MAX_INTERVALS} (intervals)")
         self.crane, self.N, self.capacity_factor = crane, int(N), capacity_factor
         self.limits = crane.default_data().limits
         self.q0, self.q1 = np.asarray(pickup, float), np.asarray(transport, float)

@@ -311,6 +311,8 @@ def test_sizing_work_bounded(tmp_path, capfd):
 
 @pytest.mark.parametrize("args, pattern", [
     (["plan", "--method", "ocp", "--duration", "1e300"], r"key '--duration': --duration 1e\+300"),
+    (["plan", "--method", "ocp", "--nodes", "100000"], r"key '--nodes': --nodes 100000 \(valid: 10 to 2000 intervals\)"),
+    (["plan", "--method", "ocp", "--nodes", "1"], r"key '--nodes': --nodes 1 \(valid: 10 to 2000 intervals\)"),
     (["bench", "--repeats", "1000000000"], r"key '--repeats': --repeats 1000000000 \(valid: 1 \.\. 1000\)"),
     (["sea", "--hs", "2", "--tp", "1e-300"], r"key '--tp': --tp 1e-300 \(valid: 1 \.\. 50\)"),
 ])

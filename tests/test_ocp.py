@@ -151,6 +151,14 @@ def test_without_compilation_the_same_plan(calm, monkeypatch):
     assert plain.duration == pytest.approx(MAIN_DURATIONS[("calm", 25)], rel=1e-5)
 
 
+@pytest.mark.parametrize("N", [0, 1, 5001, 2.5])
+def test_interval_count_is_bounded(calm, N):
+    from liftplan.models.errors import LiftplanError
+
+    with pytest.raises(LiftplanError, match="intervals"):
+        LiftOCP(calm.crane, calm.pickup, calm.transport, N=N)
+
+
 def test_restricted_path_ends_are_on_the_path(calm):
     """Path mode writes its end conditions on s: an end pose off the path is an error naming it."""
     from liftplan.models.errors import LiftplanError
