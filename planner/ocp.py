@@ -130,6 +130,7 @@ def _base_functions(base: BaseMotion | None, start_time: float, horizon: float):
     return ca.interpolant("base_motion", "bspline", [grid], values.ravel(order="C"))
 
 
+CHECKPOINTS = ("start", "end", "middle")    # where in every interval the limits are held
 MIN_INTERVALS, MAX_INTERVALS = 2, 5000     # N: the transcription's intervals
 MAX_BASE_RESOLVES = 12         # solves of one OCP at sea, T0 moved to the last T each time
 BASE_RESAMPLE_TOL = 1e-4       # |T - T0| <= tol T ends them
@@ -143,6 +144,12 @@ def _path_parameter(qa, qb, q, key: str) -> float:
         raise LiftplanError(f"the {key} pose is not on the restricted path", key=key,
                             valid="a pose qa + s (qb - qa), 0 <= s <= 1")
     return s
+
+
+def _per_interval(N: int, rows: np.ndarray | None = None) -> np.ndarray:
+    """A family's parameters: `rows` (np, K) and then 1/N in every copy."""
+    rows = np.zeros((0, N)) if rows is None else rows
+    return np.vstack([rows, np.full((1, rows.shape[1]), 1.0 / N)])
 
 
 class _Layout:
@@ -210,7 +217,7 @@ class LiftOCP:
 
     def __init__(self, crane: Crane, pickup, transport, *, N: int = 100, base: BaseMotion | None = None,
                  start_time: float = 0.0, horizon: float | None = None, keep_out: tuple[KeepOutBox, ...] = (),
-                 path: tuple | None = None, capacity_factor: float = 1.0, check_interval_ends: bool = True,
+                 path: tuple | None = None, capacity_factor: float = 1.0,
                  compile: bool | None = None, derivatives: str = "structured"):
         if crane.system is None or not crane.cylinders:
             raise LiftplanError(f"crane '{crane.name}' has no cylinder data: the OCP needs a parameter file",
@@ -223,11 +230,18 @@ class LiftOCP:
         self.limits = crane.default_data().limits
         self.q0, self.q1 = np.asarray(pickup, float), np.asarray(transport, float)
         self.base, self.start_time, self.horizon = base, start_time, horizon
-        self.keep_out, self.check_interval_ends = tuple(keep_out), check_interval_ends
+        self.keep_out = tuple(keep_out)
         self.compile = (not compilation_disabled()) if compile is None else bool(compile)
         self.derivatives = derivatives
+        for pose, key in ((self.q0, "pickup"), (self.q1, "transport")):
+            if not (pose.shape == (crane.nq,) and np.all(np.isfinite(pose))
+                    and np.all(pose >= crane.lower - 1e-9) and np.all(pose <= crane.upper + 1e-9)):
+                raise LiftplanError(f"the {key} pose {np.round(pose, 4).tolist()} is outside the joint ranges",
+                                    key=key, valid=f"{crane.nq} joint values within the URDF's limits")
         if path is not None:
             qa, qb = (np.asarray(x, float) for x in path)
+            if not np.any(np.abs(qb - qa) > 1e-12):
+                raise LiftplanError("the restricted path has no length (both ends the same pose)", key="path")
             # the end conditions on s itself: written on q, each joint would give s its own bound, equal only
             # to the last bit (lower > upper)
             self.path = (qa, qb)
@@ -328,10 +342,12 @@ class LiftOCP:
         local, at = {}, 0
         for name, k in parts:
             local[name], at = w[at:at + k], at + k
-        p = ca.SX.sym("p", base_params)
+        # p: the base sample (B0, slope, T0) at sea, then 1/N (a parameter, not a constant of the compiled
+        # code: one library serves every N)
+        p = ca.SX.sym("p", base_params + 1)
         q, v, a = self._kinematics(local["node"], local["acc"])
         T = local["T"]
-        h = T / N
+        h = T * p[-1]
         if label == "middle":
             q, v = q + h / 2 * v + h ** 2 / 8 * a, v + h / 2 * a
         if base_params:
@@ -373,7 +389,7 @@ class LiftOCP:
             # wherever a flow limit binds, and linear (a smoothed |r| has curvature 1/eps near rest, which
             # spoils the Hessian)
             ext = local["ext"]
-            add(ext - rates, 0.0, np.inf, f"flow split ({where})")
+            add(ext - rates, 0.0, np.inf, f"oil flow ({where})")
             a_out = np.array([act.area_out for act in limits.actuators])
             a_in = np.array([act.area_in for act in limits.actuators])
             oil = ca.DM(a_out) * ext + ca.DM(a_in) * (ext - rates)
@@ -382,9 +398,9 @@ class LiftOCP:
                 if math.isfinite(act.valve_flow):
                     add(oil[k] / (self.capacity_factor * act.valve_flow), -np.inf, 1.0, f"{act.name} valve ({where})")
         if energy:      # the epigraph of max(0, F l'), in kW so that these rows are scaled like the others
-            add(local["power"] - power / 1e3, 0.0, np.inf, "cylinder power")
+            add(local["power"] - power / 1e3, 0.0, np.inf, "energy bound (objective)")
         if peak:        # the epigraph of the largest rod-force use
-            add(ca.vertcat(push, pull, buck) - local["peak"], -np.inf, 0.0, "peak use")
+            add(ca.vertcat(push, pull, buck) - local["peak"], -np.inf, 0.0, "peak bound (objective)")
         function = ca.Function(f"limits_{label}", [w, p], [ca.vertcat(*rows)])
         K = N
         node_of = {"start": np.arange(N), "end": np.arange(1, N + 1), "middle": np.arange(N)}[label]
@@ -399,21 +415,21 @@ class LiftOCP:
         index = np.vstack([blocks[name] for name, _ in parts])
         lo, hi = np.concatenate(lower), np.concatenate(upper)
         return Family(f"limits_{label}", function, index, np.tile(lo[:, None], (1, K)),
-                      np.tile(hi[:, None], (1, K)), groups, np.zeros((base_params, K)))
+                      np.tile(hi[:, None], (1, K)), groups, _per_interval(N, np.zeros((base_params, K))))
 
     def _dynamics(self, layout) -> Family:
         """q'' = a integrated exactly on every interval: w = (node k, a_k, node k + 1, T)."""
         width, acc_width, N = layout.blocks["node"].shape[0], layout.blocks["acc"].shape[0], self.N
         half = width // 2
-        w = ca.SX.sym("w", 2 * width + acc_width + 1)
+        w, inv_N = ca.SX.sym("w", 2 * width + acc_width + 1), ca.SX.sym("inv_N")
         x0, acc, x1, T = w[:width], w[width:width + acc_width], w[width + acc_width:-1], w[-1]
-        h = T / N
+        h = T * inv_N
         rows = ca.vertcat(x1[:half] - (x0[:half] + h * x0[half:] + h ** 2 / 2 * acc), x1[half:] - (x0[half:] + h * acc))
         node = layout.blocks["node"]
         index = np.vstack([node[:, :-1], layout.blocks["acc"], node[:, 1:], np.full((1, N), layout.blocks["T"][0])])
         zero = np.zeros((width, N))
-        return Family("dynamics", ca.Function("dynamics", [w, ca.SX.sym("p", 0)], [rows]), index, zero, zero,
-                      ["dynamics"] * width, np.zeros((0, N)))
+        return Family("dynamics", ca.Function("dynamics", [w, inv_N], [rows]), index, zero, zero,
+                      ["dynamics"] * width, _per_interval(N))
 
     def _keep_out_family(self, layout, middle: bool) -> Family | None:
         """C and the boom tip outside every box at every node (or the middle of every interval): the smooth
@@ -424,10 +440,10 @@ class LiftOCP:
         crane, N, kappa = self.crane, self.N, 20.0
         frames = [crane.frames[f] for f in ("C", "boom_inner") if f in crane.frames]
         width, acc_width = layout.blocks["node"].shape[0], layout.blocks["acc"].shape[0]
-        w = ca.SX.sym("w", width + (acc_width + 1 if middle else 0))
+        w, inv_N = ca.SX.sym("w", width + (acc_width + 1 if middle else 0)), ca.SX.sym("inv_N")
         if middle:
             q, v, a = self._kinematics(w[:width], w[width:width + acc_width])
-            h = w[-1] / N
+            h = w[-1] * inv_N
             q = q + h / 2 * v + h ** 2 / 8 * a
         else:
             q = self._kinematics(w[:width], ca.SX.zeros(acc_width))[0]
@@ -445,8 +461,8 @@ class LiftOCP:
             index = node
         K, m = index.shape[1], len(exprs)
         return Family("keep_out_middle" if middle else "keep_out_nodes",
-                      ca.Function("keep_out", [w, ca.SX.sym("p", 0)], [ca.vertcat(*exprs)]), index,
-                      np.zeros((m, K)), np.full((m, K), np.inf), groups, np.zeros((0, K)))
+                      ca.Function("keep_out", [w, inv_N], [ca.vertcat(*exprs)]), index,
+                      np.zeros((m, K)), np.full((m, K), np.inf), groups, _per_interval(N, np.zeros((0, K))))
 
     def _layout(self, objective: str) -> _Layout:
         """x for one objective: T, the states and accelerations (or s, s', s''), the pump slacks, the energy
@@ -482,8 +498,7 @@ class LiftOCP:
             layout.blocks["node"] = np.vstack([S, SD])
             layout.blocks["acc"] = layout.add("sdd", (1, N))
         m, ncyl = len(self.limits.actuators), len(self.limits.joints)
-        labels = ("start", "end", "middle") if self.check_interval_ends else ("start",)
-        for label in labels:
+        for label in CHECKPOINTS:
             if label != "end":
                 layout.add(f"ext_{label}", (m, N), 0.0)
             if objective in ("energy", "weighted") and label != "middle":
@@ -535,19 +550,20 @@ class LiftOCP:
         layout = self._layout(objective)
         objective_fn = self._objective(objective, layout, weights)
         base_params = 31 if self.base_fn is not None else 0
-        labels = ("start", "end", "middle") if self.check_interval_ends else ("start",)
-        checkpoints = {label: self._checkpoint(label, objective, layout, base_params) for label in labels}
+        checkpoints = {label: self._checkpoint(label, objective, layout, base_params) for label in CHECKPOINTS}
         families = [self._dynamics(layout), *checkpoints.values()]
         families += [f for f in (self._keep_out_family(layout, False), self._keep_out_family(layout, True)) if f]
         structured = self.derivatives == "structured"
         nlp = StructuredNLP(layout.size, families, objective_fn, compile=self.compile and structured,
                             name=f"ocp_{self.crane.name}", assemble=structured)
         # tol 1e-6 (= acceptable_tol): at 1e-8 the dual residual stalls near 1e-7 and half the iterations
-        # end "solved to acceptable level" anyway; the barrier's globalisation by the KKT error (20 iterations
-        # where the filter takes 35); MUMPS with AMD ordering and no scaling of its own (the rows are
-        # fractions of capacities already)
+        # end "solved to acceptable level" anyway; for minimum time the barrier's globalisation by the KKT
+        # error (22 iterations where the filter takes 35, the same T to 1e-9); not for energy and peak at a
+        # fixed duration, where it ends in a worse local optimum (+0.02 % energy) than the filter; MUMPS with
+        # AMD ordering and no scaling of its own (the rows are fractions of capacities already)
+        globalisation = "kkt-error" if objective in ("time", "weighted") else "obj-constr-filter"
         ipopt = {"print_level": print_level, "max_iter": max_iter, "tol": 1e-6, "acceptable_tol": 1e-6,
-                 "mu_strategy": "adaptive", "adaptive_mu_globalization": "kkt-error",
+                 "mu_strategy": "adaptive", "adaptive_mu_globalization": globalisation,
                  "hessian_approximation": "exact", "sb": "yes", "linear_solver": "mumps",
                  "mumps_pivot_order": 0, "mumps_permuting_scaling": 0, "mumps_scaling": 0,
                  # MUMPS' workspace at 20 % above its estimate, not IPOPT's default 1000 %: the larger one is
@@ -582,12 +598,11 @@ class LiftOCP:
         vs = np.stack([np.interp(nodes, t, v[:, j]) for j in range(v.shape[1])], axis=1)
         acc = np.diff(vs, axis=0) / (duration / self.N)
         # (block, value, power of the time scale in it: a stretch by k divides it by k^power)
-        if self.path is not None:
-            d = self.q1 - self.q0
-            k = int(np.argmax(np.abs(d)))
-            guess = [("s", (qs[:, k] - self.path[0][k]) / (self.path[1] - self.path[0])[k], 0),
-                     ("sd", vs[:, k] / (self.path[1] - self.path[0])[k], 1),
-                     ("sdd", acc[:, k] / (self.path[1] - self.path[0])[k], 2)]
+        if self.path is not None:       # s from the joint that moves most along the path
+            qa, qb = self.path
+            k = int(np.argmax(np.abs(qb - qa)))
+            d = (qb - qa)[k]
+            guess = [("s", (qs[:, k] - qa[k]) / d, 0), ("sd", vs[:, k] / d, 1), ("sdd", acc[:, k] / d, 2)]
         else:
             guess = [("q", qs.T, 0), ("v", vs.T, 1), ("a", acc.T, 2)]
         h = duration / self.N
@@ -638,7 +653,7 @@ class LiftOCP:
         if self.base_fn is not None:
             for label, family in problem.checkpoints.items():
                 B0, slope = self._base_sample(label, T0)
-                family.params = np.vstack([B0, slope, np.full((1, self.N), T0)])
+                family.params[:31] = np.vstack([B0, slope, np.full((1, self.N), T0)])
         return problem.nlp.parameters()
 
     def solve(self, objective: str = "time", *, duration: float | None = None, weights: dict | None = None,
@@ -737,23 +752,34 @@ class LiftOCP:
 
     def _peak(self, points: dict) -> float:
         """The largest rod-force use (push, pull, buckling) at the checkpoints the OCP holds."""
-        labels = ("start", "end", "middle") if self.check_interval_ends else ("start",)
         out = self.node.map(self.N)
-        return max(float(np.max(np.asarray(u))) for label in labels for u in out(*points[label])[:3]
+        return max(float(np.max(np.asarray(u))) for label in CHECKPOINTS for u in out(*points[label])[:3]
                    if u.shape[0])
 
+    # the variables' bounds by what they hold, for a failed solve's report
+    _BOUND_GROUPS = {"q": "joint limits and end poses", "v": "joint speeds and rest at the ends",
+                     "s": "path parameter and end poses", "sd": "joint speeds and rest at the ends", "T": "duration",
+                     "ext_start": "oil flow (nodes)", "ext_middle": "oil flow (middle of intervals)",
+                     "power_start": "energy bound (objective)", "power_end": "energy bound (objective)"}
+
     def _violations(self, problem: _Problem, x, g, lbx, ubx, lbg, ubg) -> list:
-        """(constraint group, largest violation) of a failed solve, largest first."""
+        """(constraint group, largest violation) of a failed solve, largest first; a row or variable that is
+        not a number counts as violated without bound (inf)."""
         excess: dict[str, float] = {}
+
+        def worst(value, lower, upper) -> np.ndarray:
+            with np.errstate(invalid="ignore"):
+                below = np.where(np.isfinite(lower), lower - value, -np.inf)
+                above = np.where(np.isfinite(upper), value - upper, -np.inf)
+            return np.where(np.isnan(value), np.inf, np.maximum(np.maximum(below, above), 0.0))
+
         for name, index in problem.layout.blocks.items():
-            if name in ("node", "acc"):
+            if name in ("node", "acc"):        # aliases of q, v (or s, s') and a (or s'')
                 continue
             i = index.ravel()
-            worst = float(np.max(np.maximum(lbx[i] - x[i], x[i] - ubx[i]), initial=0.0))
-            group = {"q": "joint limits", "v": "joint speeds", "sd": "joint speeds", "T": "duration"}.get(
-                name, name.replace("_", " "))
-            excess[group] = max(excess.get(group, 0.0), worst)
-        rows = np.maximum(lbg - g, g - ubg)
+            group = self._BOUND_GROUPS.get(name, name)
+            excess[group] = max(excess.get(group, 0.0), float(np.max(worst(x[i], lbx[i], ubx[i]), initial=0.0)))
+        rows = worst(g, lbg, ubg)
         for family, offset in zip(problem.families, problem.nlp.row_offset):
             block = rows[offset:offset + family.rows * family.copies].reshape(family.copies, family.rows)
             for i, group in enumerate(family.groups):

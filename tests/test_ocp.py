@@ -151,6 +151,26 @@ def test_without_compilation_the_same_plan(calm, monkeypatch):
     assert plain.duration == pytest.approx(MAIN_DURATIONS[("calm", 25)], rel=1e-5)
 
 
+# The minimum pump energy of the calm lift at N = 20 in 10 s from a cosine pose-to-pose warm start, measured
+# with main at 821c66c (casadi.Opti, CasADi's derivatives of the whole, IPOPT's filter): the structured NLP
+# must find the same optimum (with the KKT-error globalisation it found one 0.02 % higher)
+MAIN_ENERGY_N20_10S_J = 100957.304320
+
+
+def test_minimum_energy_as_before(calm):
+    from liftplan.planner.timing import PLANNING_SHARE
+
+    ocp = LiftOCP(calm.crane, calm.pickup, calm.transport, N=20, capacity_factor=PLANNING_SHARE)
+    t = np.linspace(0, 8.0, 80)
+    s = (1 - np.cos(np.pi * t / 8.0)) / 2
+    q = calm.pickup + s[:, None] * (calm.transport - calm.pickup)
+    v = np.gradient(q, t, axis=0)
+    ocp.warm_start(t, q, v, np.gradient(v, t, axis=0))
+    result = ocp.solve("energy", duration=10.0)
+    assert result.success, result.status
+    assert result.energy == pytest.approx(MAIN_ENERGY_N20_10S_J, rel=1e-5)
+
+
 @pytest.mark.parametrize("N", [0, 1, 5001, 2.5])
 def test_interval_count_is_bounded(calm, N):
     from liftplan.models.errors import LiftplanError

@@ -107,9 +107,21 @@ def test_every_compiled_block_equals_its_casadi_function_at_1000_states(lift, se
         W = rng.uniform(-0.5, 0.5, (nw, count))
         W[np.where(family.index[:, 0] == problem.layout.blocks["T"][0])[0], :] = rng.uniform(5, 10, count)
         P = rng.normal(size=(n_p, count))
+        P[-1] = family.params[-1, 0]             # 1/N, the last parameter of every block
         L = rng.normal(size=(family.rows, count))
         for plain, fast, args in zip(triple, compiled, ((W, P), (W, P), (W, P, L))):
             a = np.asarray(plain.map(count)(*args))
             b = np.asarray(fast.map(count)(*args))
             assert np.all(np.isfinite(a)), family.name
             np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12 * max(1.0, float(np.max(np.abs(a)))))
+
+
+@pytest.mark.skipif(compilation_disabled(), reason="needs a C compiler and compilation enabled")
+def test_one_library_serves_every_interval_count(lift, tmp_path, monkeypatch):
+    """1/N is a parameter of the blocks, not a constant of their code: another N compiles nothing new."""
+    monkeypatch.setenv("LIFTPLAN_CACHE", str(tmp_path))
+    libraries = []
+    for N in (6, 9):
+        _ocp(lift, True, compile=True, N=N)._problem("time", None, 10, 0)
+        libraries.append(sorted(p.name for p in (tmp_path / "compiled").glob("*.so")))
+    assert libraries[0] == libraries[1] and len(libraries[0]) >= 4, libraries
