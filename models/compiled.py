@@ -13,12 +13,17 @@ Without a C compiler, or with LIFTPLAN_NO_COMPILE=1, the same casadi.Function is
 from __future__ import annotations
 
 import ctypes
+import functools
 import hashlib
 import os
+import platform
+import re
 import shutil
 import subprocess
 import tempfile
 import threading
+import time
+import warnings
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -124,26 +129,67 @@ def compile_function(f: ca.Function, force: bool = False):
         return UncompiledFunction(f)
     try:
         return CompiledFunction(f, library_for(f))
-    except (OSError, subprocess.SubprocessError):      # a broken compiler or cache: the same function, slower
+    except (OSError, subprocess.SubprocessError) as error:      # a broken compiler or cache
+        warnings.warn(f"compiling {f.name()} failed ({type(error).__name__}); running it uncompiled (the same "
+                      "results, slower)", RuntimeWarning, stacklevel=2)
         return UncompiledFunction(f)
 
 
 @contextmanager
 def _compile_lock(path: Path):
     """One compiler per library among all processes of the user (Dask workers starting together): an
-    exclusive lock on a file beside it; the others wait and then find the library built. Where locks are
-    unavailable, concurrent compilers still each write a private file and rename it (same content)."""
+    exclusive lock on a file beside it; the others wait (at most a compile's timeout, then go ahead) and
+    find the library built. Without the lock, concurrent compilers still each write a private file and
+    rename it (the same content), so waiting longer is never needed for correctness."""
     try:
         import fcntl
     except ImportError:          # not POSIX
         yield
         return
     with open(path, "a") as handle:
-        fcntl.flock(handle, fcntl.LOCK_EX)
+        deadline = time.monotonic() + COMPILE_TIMEOUT_S + 10.0
+        locked = False
+        while not locked:
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                locked = True
+            except BlockingIOError:
+                if time.monotonic() > deadline:
+                    break
+                time.sleep(0.05)
         try:
             yield
         finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
+            if locked:
+                fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+@functools.lru_cache(maxsize=None)
+def _toolchain(compiler: str) -> bytes:
+    """What else a library depends on besides its source: CasADi's version, the compiler and its version,
+    the flags, the machine (a home directory shared by x86 and ARM machines keeps one library of each)."""
+    try:
+        version = subprocess.run([compiler, "--version"], capture_output=True, timeout=30).stdout
+    except (OSError, subprocess.SubprocessError):
+        version = b""
+    return b"\n".join([ca.__version__.encode(), compiler.encode(), version, " ".join(COMPILE_FLAGS).encode(),
+                       platform.machine().encode(), platform.system().encode()])
+
+
+def _file_name(name: str) -> str:
+    """A function or crane name as a file name (letters, digits, _ and -)."""
+    return re.sub(r"[^A-Za-z0-9_-]", "_", name)[:80] or "f"
+
+
+def _remove_stale_partials(folder: Path, older_than_s: float = 3600.0) -> None:
+    """Temporary files of compilers that were killed (an hour old: no compile takes that long)."""
+    now = time.time()
+    for partial in folder.glob(".*.tmp"):
+        try:
+            if now - partial.stat().st_mtime > older_than_s:
+                partial.unlink()
+        except OSError:
+            pass
 
 
 def library_for(f: ca.Function) -> Path:
@@ -160,15 +206,16 @@ def library_of(functions, name: str) -> Path:
     with tempfile.TemporaryDirectory() as tmp:
         c_file = Path(source.generate(tmp + os.sep))
         text = c_file.read_bytes()
-        digest = hashlib.sha256(text + ca.__version__.encode() + " ".join(COMPILE_FLAGS).encode()).hexdigest()[:20]
+        digest = hashlib.sha256(text + _toolchain(_compiler() or "")).hexdigest()[:20]
         folder = cache_dir()
-        library = folder / f"{name}_{digest}.so"
+        library = folder / f"{_file_name(name)}_{digest}.so"
         if library.exists():
             return library
         folder.mkdir(parents=True, exist_ok=True)
         with _compile_lock(folder / f".{library.name}.lock"):
             if library.exists():         # built by whoever held the lock before us
                 return library
+            _remove_stale_partials(folder)
             partial = folder / f".{library.name}.{os.getpid()}.{threading.get_ident()}.tmp"   # one per writer
             try:
                 subprocess.run([_compiler(), *COMPILE_FLAGS, str(c_file), "-o", str(partial), "-lm"],
@@ -189,5 +236,7 @@ def external_functions(functions, name: str, force: bool = False) -> list:
     try:
         library = library_of(functions, name)
         return [ca.external(f.name(), str(library)) for f in functions]
-    except (OSError, RuntimeError, subprocess.SubprocessError):   # a broken compiler or cache: slower, same
+    except (OSError, RuntimeError, subprocess.SubprocessError) as error:   # a broken compiler or cache
+        warnings.warn(f"compiling {name} failed ({type(error).__name__}: {str(error).splitlines()[0][:200]}); "
+                      "running it uncompiled (the same results, slower)", RuntimeWarning, stacklevel=2)
         return functions

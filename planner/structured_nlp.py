@@ -47,7 +47,7 @@ class Family:
         return self.function.size1_out(0)
 
 
-def block_derivatives(function: ca.Function) -> list[ca.Function]:
+def block_derivatives(function: ca.Function) -> tuple[list, ca.Sparsity, ca.Sparsity]:
     """The triple of one block: F(w, p) -> rows, its Jacobian's nonzeros J(w, p), and the upper triangle's
     nonzeros of the Hessian of lam^T F, H(w, p, lam); with the two sparsity patterns."""
     w, p = ca.SX.sym("w", function.size1_in(0)), ca.SX.sym("p", function.size1_in(1))

@@ -26,9 +26,10 @@ def test_concurrent_first_uses_share_one_library(tmp_path, monkeypatch):
     calls = []
     real_run = subprocess.run
 
-    def counting_run(*args, **kwargs):
-        calls.append(args)
-        return real_run(*args, **kwargs)
+    def counting_run(command, *args, **kwargs):
+        if "-o" in command:              # a compilation (not the compiler's --version)
+            calls.append(command)
+        return real_run(command, *args, **kwargs)
 
     monkeypatch.setattr(compiled.subprocess, "run", counting_run)
     f = _function()
@@ -51,4 +52,20 @@ def test_disabled_gives_the_same_function_uncompiled(tmp_path, monkeypatch):
     m = compile_function(_function())
     assert not m.compiled and not (tmp_path / "compiled").exists()
     a, b = m(np.array([0.3, -1.2, 2.0]), np.array([1.5, -0.25]))
+    np.testing.assert_allclose(a, np.sin([0.3, -1.2, 2.0]) * 1.5, rtol=1e-15)
+
+
+def test_a_broken_compiler_warns_and_runs_uncompiled(tmp_path, monkeypatch):
+    """A compiler that fails: one warning, and the same function evaluated by CasADi, with the same values."""
+    import warnings
+
+    monkeypatch.setenv("LIFTPLAN_CACHE", str(tmp_path))
+    monkeypatch.delenv("LIFTPLAN_NO_COMPILE", raising=False)
+    monkeypatch.setenv("CC", "false")              # /bin/false: exits 1 whatever it is given
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        m = compile_function(_function())
+    assert not m.compiled
+    assert [str(w.message) for w in caught if "compiling cache_probe failed" in str(w.message)], caught
+    a, _ = m(np.array([0.3, -1.2, 2.0]), np.array([1.5, -0.25]))
     np.testing.assert_allclose(a, np.sin([0.3, -1.2, 2.0]) * 1.5, rtol=1e-15)
