@@ -689,13 +689,14 @@ class LiftOCP:
         lbg, ubg = problem.nlp.bounds()
         T0 = float(x0[T_index])
         # the slacks start on the guess: the energy slacks on max(0, power), the peak on the largest use
-        points = self._points(x0, layout, T0)
-        for label in ("start", "end"):
-            if f"power_{label}" in layout.blocks:
-                power = np.asarray(self.node.map(self.N)(*points[label])[5])
-                x0[layout.blocks[f"power_{label}"]] = np.maximum(power / 1e3, 0)
-        if "peak" in layout.blocks:
-            x0[layout.blocks["peak"][0]] = self._peak(points)
+        if objective != "time":
+            points = self._points(x0, layout, T0)
+            for label in ("start", "end"):
+                if f"power_{label}" in layout.blocks:
+                    power = np.asarray(self.node.map(self.N)(*points[label])[5])
+                    x0[layout.blocks[f"power_{label}"]] = np.maximum(power / 1e3, 0)
+            if "peak" in layout.blocks:
+                x0[layout.blocks["peak"][0]] = self._peak(points)
         bar = Progress(0, "OCP: IPOPT iterations")
         interrupted = []
 
@@ -743,8 +744,8 @@ class LiftOCP:
         Q = np.concatenate([q, points["end"][0][:, -1:]], axis=1)
         V = np.concatenate([v, points["end"][1][:, -1:]], axis=1)
         A = np.concatenate([points["start"][2], points["start"][2][:, -1:]], axis=1)
-        g = np.asarray(problem.nlp.g_function(x, p), float).ravel()
-        violations = [] if success else self._violations(problem, x, g, lbx, ubx, lbg, ubg)
+        violations = [] if success else self._violations(
+            problem, x, np.asarray(problem.nlp.g_function(x, p), float).ravel(), lbx, ubx, lbg, ubg)
         ends = [np.maximum(np.asarray(self.node.map(self.N)(*points[k])[5]), 0).sum() for k in ("start", "end")]
         work = float(sum(ends) * Tv / self.N / len(ends))
         return OCPResult(success, status, np.linspace(0, Tv, self.N + 1), Q.T, V.T, A.T, Tv, work,
