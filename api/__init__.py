@@ -19,6 +19,5 @@ except PackageNotFoundError:  # a checkout that was never installed
 
 from liftplan.models.crane import load_crane
 from liftplan.planner.lift import plan_lift, read_lift
-from liftplan.planner.loads import check_plan
-
+from liftplan.planner.check import check_plan
 __all__ = ["__version__", "load_crane", "read_lift", "plan_lift", "check_plan"]

@@ -6,22 +6,25 @@
 The lift cases and factors come from examples/size_cases.toml; the sea states are set here: calm water,
 a moderate head sea and a rougher bow-quartering sea at the crane pedestal. For every cylinder the
 smallest ISO 3320 bore/rod that carries every case in every sea both ways and does not buckle, then the
-pump flow (planner.loads.size_cylinders; the same as `liftplan size`).
+pump flow (planner.sizing.size_cylinders; the same as `liftplan size`).
 """
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 from pathlib import Path
 
 from liftplan.models.crane import load_crane
-from liftplan.planner.loads import SeaState, read_cases, size_cylinders
+from liftplan.planner.sea import SeaState
+from liftplan.planner.sizing import NamedSea, read_cases, size_cylinders
 
 CASES = Path(__file__).resolve().parent / "size_cases.toml"
 PEDESTAL = (20.0, 5.0, 5.0)          # m from the vessel's G (x forward, y port, z up)
-SEAS = (SeaState("calm"),
-        SeaState("Hs 1.5 m Tp 6.5 s head sea", hs=1.5, tp=6.5, heading_deg=180.0, seed=1, pedestal=PEDESTAL),
-        SeaState("Hs 2.5 m Tp 8 s bow-quartering", hs=2.5, tp=8.0, heading_deg=150.0, seed=2, pedestal=PEDESTAL))
+SEAS = (NamedSea("calm"),
+        NamedSea("Hs 1.5 m Tp 6.5 s head sea", SeaState(hs=1.5, tp=6.5, heading=math.pi, seed=1, pedestal=PEDESTAL)),
+        NamedSea("Hs 2.5 m Tp 8 s bow-quartering",
+                 SeaState(hs=2.5, tp=8.0, heading=math.radians(150.0), seed=2, pedestal=PEDESTAL)))
 
 
 def main(argv=None) -> None:

@@ -34,6 +34,7 @@ import numpy as np
 from .errors import LiftplanError
 
 SINGULAR_TRANSMISSION = 1e-3   # |dl/dq| below this (m/rad or m/m): no leverage, the rod force is undefined
+BINDING = 0.98                 # a limit used to this share or more binds (plan.json's limits_active, reports)
 
 
 class _Numpy:

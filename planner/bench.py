@@ -131,8 +131,7 @@ def bench_loads(repeats: int = 7) -> dict:
     from liftplan.models.basemotion import BaseMotion
     from liftplan.models.crane import load_crane
     from liftplan.models.dynamics import inverse_dynamics
-    from liftplan.planner.loads import check_trajectory
-
+    from liftplan.planner.check import check_trajectory
     crane = load_crane()
     count, n = 10_000, crane.nq
     rng = np.random.default_rng(2)
@@ -360,7 +359,7 @@ def bench_io(repeats: int = 7) -> dict:
 
     from liftplan.models.crane import default_crane_path, load_crane
     from liftplan.planner.lift import plan_lift_toppra, read_lift
-    from liftplan.planner.loads import read_plan
+    from liftplan.planner.planfile import read_plan
     from liftplan.planner.planfile import write_plan
 
     lift = read_lift()
@@ -391,7 +390,8 @@ def bench_check(repeats: int = 7) -> dict:
     from pathlib import Path
 
     from liftplan.planner.lift import plan_lift_toppra, read_lift
-    from liftplan.planner.loads import check_plan, read_plan
+    from liftplan.planner.check import check_plan
+    from liftplan.planner.planfile import read_plan
     from liftplan.planner.montecarlo import monte_carlo
     from liftplan.planner.planfile import write_plan
 

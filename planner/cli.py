@@ -178,7 +178,7 @@ def cmd_plan(args) -> int:
     if args.start_time is not None:
         if lift.sea is None:
             raise LiftplanError("--start-time needs a sea state in the lift file", key="--start-time")
-        from liftplan.planner.lift import check_start_time
+        from liftplan.planner.sea import check_start_time
 
         start = check_start_time(args.start_time, key="--start-time")
         lift = dataclasses.replace(lift, sea=dataclasses.replace(lift.sea, start_time=start))
@@ -233,7 +233,7 @@ def cmd_sea(args) -> int:
     from liftplan.models.seakeeping.report import format_sea_report, sea_report
 
     _sea_defaults(args)
-    from liftplan.planner.lift import SEA_RANGES
+    from liftplan.planner.sea import SEA_RANGES
 
     if not (args.hs > 0 and args.tp > 0):
         raise LiftplanError(f"Hs = {args.hs} m, Tp = {args.tp} s", key="--hs/--tp", valid="both > 0")
@@ -299,7 +299,7 @@ def cmd_demo(args) -> int:
 def cmd_view(args) -> int:
     """`liftplan view PLAN.json [--html FILE | --open]`: the animated meshcat scene of a plan, as a
     self-contained HTML file or on a live meshcat server."""
-    from liftplan.planner.loads import read_plan
+    from liftplan.planner.planfile import read_plan
     from liftplan.planner.visual import export_html, serve
 
     if args.html:
@@ -311,6 +311,62 @@ def cmd_view(args) -> int:
         return 0
     serve(plan, open_browser=args.open)
     return 0
+
+
+def cmd_check(args) -> int:
+    """`liftplan check PLAN.json [--crane FILE] [--json] [--daf X] [--load-factor X] [--end-factor X]
+    [--safety-factor X] [--monte-carlo N [--seed S]]`: 0 when every limit holds (with --monte-carlo: when the
+    exceeded fraction is within the plan's stated probability, `planner.montecarlo`), 1 when not
+    (LiftplanError -> 2 in the CLI)."""
+    from liftplan.models.crane import load_crane
+    from liftplan.models.hydraulics import Buckling, buckling_options
+    from liftplan.planner.check import CHECK_OPTION_RANGES, check_plan
+    from liftplan.planner.planfile import read_plan
+
+    for option, value, (lo, hi) in (("--daf", args.daf, CHECK_OPTION_RANGES["daf"]),
+                                    ("--load-factor", args.load_factor, CHECK_OPTION_RANGES["load_factor"]),
+                                    ("--end-factor", args.end_factor, CHECK_OPTION_RANGES["end_factor"]),
+                                    ("--safety-factor", args.safety_factor, CHECK_OPTION_RANGES["safety_factor"])):
+        if value is not None and not (math.isfinite(value) and lo <= value <= hi):
+            raise LiftplanError(f"{option} {value:g}", key=option, valid=f"{lo:g} .. {hi:g}")
+    plan = read_plan(args.plan, load_crane(args.crane) if getattr(args, "crane", None) else None)
+    for note in plan.notes:
+        print(f"liftplan: note: {note}", file=sys.stderr)
+    buckling = None
+    if args.end_factor is not None or args.safety_factor is not None:
+        own = buckling_options(plan.crane)
+        buckling = {n: Buckling(end_factor=args.end_factor if args.end_factor is not None else b.end_factor,
+                                safety_factor=args.safety_factor if args.safety_factor is not None else b.safety_factor)
+                    for n, b in own.items()}
+    if getattr(args, "monte_carlo", None) is not None:
+        from liftplan.planner.montecarlo import run_monte_carlo
+
+        return run_monte_carlo(args, plan, daf=args.daf, load_factor=args.load_factor, buckling=buckling)
+    report = check_plan(plan, daf=args.daf, load_factor=args.load_factor, buckling=buckling)
+    if args.json:
+        _print_json(report.to_dict())
+    else:
+        print(report.format_table())
+    return 0 if report.ok else 1
+
+
+def cmd_size(args) -> int:
+    """`liftplan size --crane CRANE.toml --cases CASES.toml [--json]`: 0 when every cylinder has a size, else 1."""
+    from liftplan.models.crane import load_crane
+    from liftplan.planner.sizing import read_cases, size_cylinders
+
+    crane = load_crane(args.crane)
+    if crane.system is None:
+        raise LiftplanError("sizing needs a crane parameter file with hydraulic data", file=crane.source,
+                            valid="a .toml crane parameter file")
+    report = size_cylinders(crane, read_cases(args.cases, crane))
+    if args.json:
+        _print_json({**report.to_dict(), "toml": report.toml_snippet()})
+    else:
+        print(report.format_table())
+        print()
+        print(report.toml_snippet())
+    return 0 if report.ok else 1
 
 
 COMMANDS = {
@@ -330,7 +386,7 @@ COMMANDS = {
     "urdf": (cmd_urdf, "generate the URDF of a crane parameter file",
              "liftplan urdf urdf/default_crane.toml -o urdf/default_crane.urdf"),
     "bench": (cmd_bench, "speed figures (medians of repeats, each beside its baseline)", "liftplan bench --json"),
-    "check": (lambda args: _loads().run_check(args), "cylinder, pump and slew loads of a plan.json: exit 0 when every "
+    "check": (cmd_check, "cylinder, pump and slew loads of a plan.json: exit 0 when every "
               "limit holds, 1 when one is exceeded", "liftplan check plan.json --json"),
     "operability": (lambda args: _module("operability").run_cli(args), "plan the lift over a grid of sea states, "
                     "wave directions and loads on Dask: the operational limit Hs (NetCDF)",
@@ -338,15 +394,9 @@ COMMANDS = {
     "windows": (lambda args: _module("windows").run_cli(args), "weather windows of a hindcast against an "
                 "operability result: operable share per month, windows, waiting times",
                 "liftplan windows op.nc --hindcast examples/data/nora3_north_sea_2022q4.csv --best-heading"),
-    "size": (lambda args: _loads().run_size(args), "choose ISO 3320 cylinder bores and rods and the pump flow for "
+    "size": (cmd_size, "choose ISO 3320 cylinder bores and rods and the pump flow for "
              "lift cases in sea states", "liftplan size --crane urdf/default_crane.toml --cases examples/size_cases.toml"),
 }
-
-
-def _loads():
-    from liftplan.planner import loads
-
-    return loads
 
 
 def _module(name: str):
@@ -438,7 +488,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vessel", default=None, help="vessel: default (analytic barge), default-bem, or an RAO table; none: the built-in lift's")
     p.add_argument("--plot", default=None, metavar="FILE", help="also draw the wave and response spectra (PNG); none: no plot")
     p.add_argument("--json", action="store_true", help="machine-readable output (SI units)")
-    # check: the logic is in planner/loads.py
+    # check: the logic is in planner/check.py and planner/montecarlo.py
     p = parsers["check"]
     p.add_argument("plan", help="plan.json (format: docs/formats.md)")
     p.add_argument("--crane", default=None, metavar="FILE",
@@ -455,7 +505,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="replay the plan in N windows of other seeds of its sea state (1..10000): the fraction "
                         "in which a limit is exceeded, against the plan's stated probability; none: the plan's own window only")
     p.add_argument("--seed", type=int, default=0, help="--monte-carlo: seed of the windows' seeds and start times")
-    # size: the logic is in planner/loads.py
+    # size: the logic is in planner/sizing.py
     p = parsers["size"]
     p.add_argument("--crane", default=None, help="crane parameter file (.toml); none: the built-in crane")
     p.add_argument("--cases", required=True, help="lift cases and sea states (TOML, see examples/size_cases.toml)")

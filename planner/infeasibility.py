@@ -161,7 +161,7 @@ def from_toppra(crane: Crane, constraint, gridpoints, segment: str, path=None) -
 
 
 def from_check(crane: Crane, report, method: str, summary: str) -> Infeasibility:
-    """Every failed limit of a `planner.loads.CheckReport` (the OCP's last iterate, say)."""
+    """Every failed limit of a `planner.check.CheckReport` (the OCP's last iterate, say)."""
     out = []
     for r in sorted(report.failed, key=lambda r: -r.utilisation_max):
         unit, f = _unit(r.name)

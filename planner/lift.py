@@ -34,60 +34,23 @@ from liftplan.models.crane import Crane, load_crane
 from liftplan.models.errors import LiftplanError
 from liftplan.models.files import read_toml
 from liftplan.models.params import UNITS, split_unit
-from liftplan.models.seakeeping.record import MAX_RECORD_PERIOD
 
-from .path import KeepOutBox, LiftPath, solve_ik, synchronous_lift, telescope_joints
-from .planfile import motion_rows
+from .check import check_trajectory
+from .infeasibility import ExceededLimit, Infeasibility, from_check, keep_out_violations, suggestion
+from .ocp import LiftOCP
+from .path import KeepOutBox, LiftPath, pose_to_pose, solve_ik, synchronous_lift, telescope_joints
+from .planfile import motion_rows, plan_document
+from .sea import SeaState, number, read_sea, vector
+from .timing import PLANNING_SHARE, BaseEnvelope, TimedLift, default_constraints, plan_time_optimal
 
 TOPPRA_ROWS_PER_INTERVAL = 2     # plan rows per toppra gridpoint interval (both ends and the midpoint)
 OCP_ROWS_PER_INTERVAL = 4        # plan rows per OCP interval
 
 TOP_KEYS = {"crane", "load_kg", "description", "pickup", "transport", "sea", "limits", "keep_out", "method"}
-SEA_KEYS = {"hs_m": (0.0, None), "tp_s": (0.0, None), "gamma": (1.0, 3.3), "heading_deg": (None, 180.0),
-            "speed_m_s": (None, 0.0), "pedestal_mm": (None, [0.0, 0.0, 0.0]), "exposure_s": (0.0, None),
-            "seed": (None, 0), "start_time_s": (None, 0.0), "vessel": (None, None), "probability": (0.0, 0.99)}
 LIMIT_KEYS = {"gridpoints": 200, "capacity_factor": 1.0}
-# Stated ranges (inclusive) of the sea keys in the file's units: physical sea states, and bounds on every size
-# a user gives so that no value can ask for unbounded memory or time (the record reaches start_time_s +
-# the lift at 0.05 s steps; toppra's work grows with the gridpoints).
-SEA_RANGES = {"hs_m": (0.0, 30.0), "tp_s": (1.0, 50.0), "gamma": (1.0, 20.0), "heading_deg": (-360.0, 360.0),
-              "speed_m_s": (-30.0, 30.0), "exposure_s": (1.0, MAX_RECORD_PERIOD), "start_time_s": (0.0, 10800.0),
-              "seed": (0, 2 ** 63 - 1)}
-MAX_PEDESTAL_MM = 1e6          # the pedestal lies within 1 km of G
 MAX_GRIDPOINTS = 5000
 MAX_LOAD_KG = 1e6
 MAX_KEEP_OUT = 100
-
-
-@dataclass(frozen=True)
-class SeaState:
-    """A design sea state at the crane (SI): significant wave height, peak period, JONSWAP gamma, wave
-    direction mu (Journee & Massie: 0 = following waves), ship speed, the pedestal relative to G."""
-
-    hs: float
-    tp: float
-    gamma: float = 3.3
-    heading: float = math.pi
-    speed: float = 0.0
-    pedestal: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    exposure: float | None = None      # s the envelope holds over; None: the lift's own duration
-    seed: int = 0
-    start_time: float = 0.0            # s into the realisation where the lift starts
-    vessel: str | None = None          # a vessel RAO table; None: the built-in barge
-    probability: float = 0.99          # non-exceedance probability of the envelope over the exposure
-
-    @property
-    def record_period(self) -> float:
-        """The period of this sea's one record (models.seakeeping.record.record_period)."""
-        from liftplan.models.seakeeping.record import record_period
-
-        return record_period(self.exposure)
-
-    def to_dict(self) -> dict:
-        return {"hs_m": self.hs, "tp_s": self.tp, "gamma": self.gamma, "heading_deg": math.degrees(self.heading),
-                "speed_m_s": self.speed, "pedestal_m": [float(x) for x in self.pedestal], "exposure_s": self.exposure,
-                "seed": self.seed, "start_time_s": self.start_time, "vessel": self.vessel,
-                "probability": self.probability, "record_period_s": self.record_period}
 
 
 @dataclass(frozen=True)
@@ -105,32 +68,6 @@ class Lift:
 
     def path(self) -> LiftPath:
         return synchronous_lift(self.crane, self.pickup, self.transport)
-
-
-def _number(value, file, key, lo=None, integer=False, hi=None, lo_inclusive=None):
-    """A finite number from a file: lo < value (or lo_inclusive <= value) and value <= hi when given."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise LiftplanError(f"must be a finite number, got {value!r}", file=file, key=key)
-    if integer and int(value) != value:
-        raise LiftplanError(f"must be a whole number, got {value!r}", file=file, key=key)
-    low = f"> {lo:g}" if lo is not None else f">= {lo_inclusive:g}" if lo_inclusive is not None else None
-    valid = " and ".join(x for x in (low, f"<= {hi:g}" if hi is not None else None) if x)
-    if (lo is not None and value <= lo) or (lo_inclusive is not None and value < lo_inclusive) \
-            or (hi is not None and value > hi):
-        raise LiftplanError(f"out of range, got {value!r}", file=file, key=key, valid=valid)
-    return int(value) if integer else float(value)
-
-
-def _vector(value, file, key, scale, bound=MAX_PEDESTAL_MM):
-    if not isinstance(value, list) or len(value) != 3:
-        raise LiftplanError("must be a list of three numbers", file=file, key=key, valid="[x, y, z]")
-    return np.array([_number(x, file, key, lo_inclusive=-bound, hi=bound) * scale for x in value])
-
-
-def check_start_time(value, file=None, key="sea.start_time_s") -> float:
-    """The lift's start in the sea realisation (s), within its stated range SEA_RANGES["start_time_s"]."""
-    lo, hi = SEA_RANGES["start_time_s"]
-    return _number(value, file, key, lo_inclusive=lo, hi=hi)
 
 
 def _unknown(table: dict, allowed, file: str, prefix: str = "") -> None:
@@ -157,7 +94,7 @@ def _pose(crane: Crane, table, file: str, name: str) -> np.ndarray | None:
     for key, i in keys.items():
         if key in table:
             unit = split_unit(key)[1]
-            q[i] = _number(table[key], file, f"{name}.{key}", lo_inclusive=-1e6, hi=1e6) * UNITS[unit]
+            q[i] = number(table[key], file, f"{name}.{key}", lo_inclusive=-1e6, hi=1e6) * UNITS[unit]
     for i, joint in enumerate(crane.joint_names):
         if not crane.lower[i] - 1e-9 <= q[i] <= crane.upper[i] + 1e-9:
             scale = 1e3 if i in prismatic else 180 / math.pi
@@ -195,66 +132,33 @@ def read_lift(path: str | Path | None = None) -> Lift:
         raise LiftplanError("must be a file name or \"default\"", file=file, key="crane")
     crane_path = None if crane_key == "default" else (path.parent / crane_key)
     crane = load_crane(crane_path)
-    load = _number(raw.get("load_kg", crane.load_mass), file, "load_kg", lo_inclusive=0.0, hi=MAX_LOAD_KG)
+    load = number(raw.get("load_kg", crane.load_mass), file, "load_kg", lo_inclusive=0.0, hi=MAX_LOAD_KG)
     crane = crane.with_load(load)
     pickup = _pose(crane, raw["pickup"], file, "pickup")
     if pickup is None:
         raise LiftplanError("the pick-up pose must be given as joint values", file=file, key="pickup")
     transport = _pose(crane, raw["transport"], file, "transport")
     if transport is None:
-        target = _vector(raw["transport"]["load_position_mm"], file, "transport.load_position_mm", 1e-3, bound=1e6)
+        target = vector(raw["transport"]["load_position_mm"], file, "transport.load_position_mm", 1e-3, bound=1e6)
         tele = telescope_joints(crane)
         # the paper's transport position: sections retracted, found by IK on the other joints
         locked = {i: float(crane.lower[i]) for i in tele}
         seed = pickup.copy()
         seed[tele] = crane.lower[tele]
         transport = solve_ik(crane, target, seed, locked=locked)
-    sea = None
-    if "sea" in raw:
-        table = raw["sea"]
-        _unknown(table, set(SEA_KEYS), file, "sea.")
-        for key in ("hs_m", "tp_s"):
-            if key not in table:
-                raise LiftplanError("missing key", file=file, key=f"sea.{key}")
-        values = {}
-        for key, (lo, default) in SEA_KEYS.items():
-            value = table.get(key, default)
-            if key == "pedestal_mm":
-                values[key] = tuple(_vector(value, file, "sea.pedestal_mm", 1e-3))
-            elif key == "vessel":
-                if value is not None and (not isinstance(value, str) or not value or "\x00" in value):
-                    raise LiftplanError(f"must be a file name, got {value!r}", file=file, key="sea.vessel",
-                                        valid="an RAO table (.csv) relative to the lift file")
-                values[key] = None if value is None else str(path.parent / value)
-            elif key == "seed":
-                values[key] = _number(value, file, "sea.seed", integer=True, lo_inclusive=SEA_RANGES["seed"][0],
-                                      hi=SEA_RANGES["seed"][1])
-            elif key == "exposure_s" and value is None:
-                values[key] = None           # the lift's own duration
-            elif key == "probability":
-                from liftplan.models.seakeeping.report import check_probability
-
-                values[key] = check_probability(_number(value, file, "sea.probability"), file, "sea.probability")
-            else:
-                low, high = SEA_RANGES.get(key, (None, None))
-                inclusive = low is not None and (lo is None or low > lo)
-                values[key] = _number(value, file, f"sea.{key}", lo=None if inclusive else lo,
-                                      lo_inclusive=low if inclusive else None, hi=high)
-        sea = SeaState(values["hs_m"], values["tp_s"], values["gamma"], math.radians(values["heading_deg"]),
-                       values["speed_m_s"], values["pedestal_mm"], values["exposure_s"], values["seed"],
-                       values["start_time_s"], values["vessel"], values["probability"])
+    sea = read_sea(raw["sea"], file, "sea.", path.parent) if "sea" in raw else None
     limits = raw.get("limits", {})
     _unknown(limits, set(LIMIT_KEYS), file, "limits.")
-    gridpoints = _number(limits.get("gridpoints", LIMIT_KEYS["gridpoints"]), file, "limits.gridpoints", lo=9,
+    gridpoints = number(limits.get("gridpoints", LIMIT_KEYS["gridpoints"]), file, "limits.gridpoints", lo=9,
                          integer=True, hi=MAX_GRIDPOINTS)
-    capacity_factor = _number(limits.get("capacity_factor", 1.0), file, "limits.capacity_factor", lo=0.0)
+    capacity_factor = number(limits.get("capacity_factor", 1.0), file, "limits.capacity_factor", lo=0.0)
     if capacity_factor > 1.0:
         raise LiftplanError("must lie in (0, 1]", file=file, key="limits.capacity_factor")
     boxes = []
     for k, box in enumerate(raw.get("keep_out", [])):
         _unknown(box, {"name", "lower_mm", "upper_mm"}, file, f"keep_out[{k}].")
-        lower = _vector(box.get("lower_mm"), file, f"keep_out[{k}].lower_mm", 1e-3)
-        upper = _vector(box.get("upper_mm"), file, f"keep_out[{k}].upper_mm", 1e-3)
+        lower = vector(box.get("lower_mm"), file, f"keep_out[{k}].lower_mm", 1e-3)
+        upper = vector(box.get("upper_mm"), file, f"keep_out[{k}].upper_mm", 1e-3)
         if np.any(upper <= lower):
             raise LiftplanError("upper corner must lie above the lower in x, y and z", file=file,
                                 key=f"keep_out[{k}].upper_mm")
@@ -273,7 +177,7 @@ class PlannedLift:
     `feasible` and `message`, and `check` is None."""
 
     doc: dict
-    check: object            # planner.loads.CheckReport, None when the lift is infeasible
+    check: object            # planner.check.CheckReport, None when the lift is infeasible
     result: object           # the planner's result (planner.timing.TimedLift, planner.ocp.OCPResult)
 
     @classmethod
@@ -294,36 +198,15 @@ class PlannedLift:
         return self.feasible and self.check.ok
 
 
-def sea_record(lift: Lift):
-    """The one record of the lift's sea (`models.seakeeping.record.sea_record`): its sea state, vessel,
-    pedestal and seed, over the record period its exposure asks for; cached."""
-    from liftplan.models.seakeeping.record import sea_record as record
-
-    sea = lift.sea
-    return record(sea.hs, sea.tp, sea.gamma, math.degrees(sea.heading), sea.speed, sea.pedestal, sea.seed,
-                  sea.vessel, sea.record_period)
-
-
 def sea_motion(lift: Lift, times: np.ndarray):
-    """The realised base motion of the lift's sea state at the plan's times (t = 0 at the lift's start,
-    `sea.start_time` into the seeded record): the window every consumer takes."""
-    return sea_record(lift).window(lift.sea.start_time, np.asarray(times, dtype=float))
+    """The realised base motion of the lift's sea state at the plan's times (`SeaState.window`)."""
+    return lift.sea.window(times)
 
 
 def sea_envelope(lift: Lift, exposure: float | None = None):
-    """The toppra envelope of the lift's sea state: the extremes over ``exposure`` (s; default the lift
-    file's exposure_s) at the lift's non-exceedance probability, and the seakeeping envelope behind it."""
-    from liftplan.models.seakeeping.report import design_envelope
-
-    from .timing import CALM, BaseEnvelope
-
-    if lift.sea is None:
-        return CALM
-    sea = lift.sea
-    exposure = exposure if exposure is not None else sea.exposure
-    return BaseEnvelope.from_design(design_envelope(sea.hs, sea.tp, sea.gamma, math.degrees(sea.heading), sea.speed,
-                                                    sea.pedestal, duration=exposure, vessel=sea.vessel,
-                                                    probability=sea.probability))
+    """The toppra envelope of the lift's sea state (`timing.BaseEnvelope.of_sea`): the extremes over
+    ``exposure`` (s; default the lift file's exposure_s) at the lift's non-exceedance probability."""
+    return BaseEnvelope.of_sea(lift.sea, exposure)
 
 
 def sea_state_block(lift: Lift, exposure: float, envelope) -> dict | None:
@@ -354,8 +237,6 @@ def _plan_in_envelope(lift: Lift, path):
     envelope and the envelope on the duration, so plan, widen the exposure to the duration (x
     EXPOSURE_MARGIN) and re-plan until the plan is no longer than the exposure it was planned for (the
     envelope grows with the exposure, the duration with the envelope: a monotone iteration)."""
-    from .timing import PLANNING_SHARE, default_constraints, plan_time_optimal
-
     sea = lift.sea
     exposure = None if sea is None else sea.exposure
     if sea is not None and exposure is None:
@@ -375,14 +256,9 @@ def _plan_in_envelope(lift: Lift, path):
 def plan_lift_toppra(lift: Lift) -> PlannedLift:
     """The time-optimal lift along the paper's path with toppra, the sea as its envelope; the plan checked
     against the realised sea. An infeasible lift raises nothing: `result.feasible` is False."""
-    from .infeasibility import keep_out_violations
-    from .planfile import plan_document
-
     path = lift.path()
     entered = keep_out_violations(lift.crane, path, list(lift.keep_out))
     if entered is not None:     # an infeasible lift, reported like every other limit
-        from .timing import TimedLift
-
         empty = np.zeros((0, lift.crane.nq))
         return PlannedLift.infeasible("toppra", TimedLift(lift.crane, path, np.array([]), empty, empty, empty, [], [],
                                                           feasible=False, message=entered.text(),
@@ -398,14 +274,14 @@ def plan_lift_toppra(lift: Lift) -> PlannedLift:
     # toppra's acceleration is constant in s'' between gridpoints and jumps at them: both sides of every
     # gridpoint and the midpoint of every interval go into the plan (planfile.motion_rows)
     t, q, v, a, interval = motion_rows(result.sample, result.t, TOPPRA_ROWS_PER_INTERVAL)
-    base = sea_motion(lift, t) if lift.sea is not None else None
-    doc, check = plan_document(lift.crane, "toppra", t, q, v, a, load_kg=lift.load,
-                               sea_state=sea_state_block(lift, exposure, envelope), base=base,
-                               limits_active=[result.limits_active[k] for k in interval],
-                               extra={"lift": lift.source, "segments": [
-                                   {"name": name, "t_start_s": float(t0), "t_end_s": float(t1)}
-                                   for t0, t1, name in result.segment_times]},
-                               run={"solve_time_s": solve_time})
+    base = lift.sea.window(t) if lift.sea is not None else None
+    check = check_trajectory(lift.crane, t, q, v, a, base, load_kg=lift.load)
+    doc = plan_document(check, "toppra", v, a, sea_state=sea_state_block(lift, exposure, envelope), base=base,
+                        limits_active=[result.limits_active[k] for k in interval],
+                        extra={"lift": lift.source, "segments": [
+                            {"name": name, "t_start_s": float(t0), "t_end_s": float(t1)}
+                            for t0, t1, name in result.segment_times]},
+                        run={"solve_time_s": solve_time})
     return PlannedLift(doc, check, result)
 
 
@@ -415,7 +291,7 @@ def _sea_record(lift: Lift, horizon: float):
         return None
     # every 0.05 s or a little less, ending on the horizon itself: the OCP's free final time may reach it
     # (an arange would stop short of a horizon that is no multiple of 0.05 s)
-    return sea_motion(lift, np.linspace(0.0, horizon, int(math.ceil(horizon / 0.05)) + 1))
+    return lift.sea.window(np.linspace(0.0, horizon, int(math.ceil(horizon / 0.05)) + 1))
 
 
 def plan_lift_ocp(lift: Lift, objective: str = "time", duration: float | None = None, N: int = 100,
@@ -423,11 +299,6 @@ def plan_lift_ocp(lift: Lift, objective: str = "time", duration: float | None = 
     """The lift as an optimal control problem over the free path, the vessel's realised motion known in
     time, warm-started from the toppra plan of the same lift. A failed solve is a result (`result.success`
     False, its status and violated constraints), not an exception."""
-    from .loads import pose_to_pose
-    from .ocp import LiftOCP
-    from .planfile import plan_document
-    from .timing import PLANNING_SHARE
-
     warm = warm or plan_lift_toppra(lift)
     if warm.result.feasible:
         r = warm.result
@@ -453,13 +324,13 @@ def plan_lift_ocp(lift: Lift, objective: str = "time", duration: float | None = 
     t, q, v, a, _ = motion_rows(result.sample, result.t, OCP_ROWS_PER_INTERVAL)
     # IPOPT holds the joint ranges to its tolerance (1e-8): a pose on a joint limit may lie that far beyond
     q = np.clip(q, lift.crane.lower, lift.crane.upper)
-    base = None if record is None else sea_motion(lift, t)   # the record's own window, as toppra's plan has it
-    doc, check = plan_document(lift.crane, "ocp", t, q, v, a, load_kg=lift.load,
-                               sea_state=_ocp_sea_state(lift), base=base,
-                               extra={"lift": lift.source, "objective": objective,
-                                      "ocp": {"intervals": N, "iterations": result.iterations,
-                                              "status": result.status, "cylinder_work_J": result.energy}},
-                               run={"solve_time_s": result.solve_time})
+    base = None if record is None else lift.sea.window(t)   # the record's own window, as toppra's plan has it
+    check = check_trajectory(lift.crane, t, q, v, a, base, load_kg=lift.load)
+    doc = plan_document(check, "ocp", v, a, sea_state=_ocp_sea_state(lift), base=base,
+                        extra={"lift": lift.source, "objective": objective,
+                               "ocp": {"intervals": N, "iterations": result.iterations,
+                                       "status": result.status, "cylinder_work_J": result.energy}},
+                        run={"solve_time_s": result.solve_time})
     return PlannedLift(doc, check, result)
 
 
@@ -473,8 +344,6 @@ def _slow_duration(lift: Lift) -> float:
 def _ocp_infeasibility(lift: Lift, result, record):
     """The failed OCP's last iterate checked with the exact dynamics in the realised sea: every limit it
     exceeds (`planner.infeasibility.from_check`), IPOPT's status as the summary."""
-    from .infeasibility import ExceededLimit, Infeasibility, from_check, suggestion
-    from .loads import check_trajectory
 
     summary = f"IPOPT: {result.status}"
     try:

@@ -2,7 +2,7 @@
 
 Each window is the plan's own sea state (`sea_state` of plan.json: the same JONSWAP, wave direction,
 vessel and pedestal) in another seeded record (`models.seakeeping.record.sea_record`) at a random start
-time in it; the plan's trajectory is checked there with the exact dynamics (`planner.loads.check_trajectory`,
+time in it; the plan's trajectory is checked there with the exact dynamics (`planner.check.check_trajectory`,
 every limit). Reported: the fraction of windows in which any limit is exceeded with its Clopper-Pearson
 interval (scipy.stats.binomtest), the binding limit of each exceeded window and where along the lift, the
 distribution of every cylinder's peak utilisation, and whether the fraction is within the plan's stated
@@ -117,13 +117,14 @@ def _check_count(windows, seed) -> tuple[int, int]:
 
 
 def monte_carlo(plan, windows: int, seed: int = 0, **options) -> MonteCarloReport:
-    """Replay a plan (`planner.loads.Plan` or the path of a plan.json) in ``windows`` other seas; options
-    as `planner.loads.check_trajectory` (daf, load_factor, buckling). The same (plan, windows, seed) gives
+    """Replay a plan (`planner.planfile.Plan` or the path of a plan.json) in ``windows`` other seas; options
+    as `planner.check.check_trajectory` (daf, load_factor, buckling). The same (plan, windows, seed) gives
     the same report bit for bit."""
     from liftplan.models.seakeeping.record import record_period, sea_record
 
-    from .loads import check_trajectory, read_plan
+    from .check import check_trajectory
 
+    from .planfile import read_plan
     windows, seed = _check_count(windows, seed)
     if not hasattr(plan, "raw"):
         plan = read_plan(plan)

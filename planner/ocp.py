@@ -53,7 +53,7 @@ Objectives: `time` (T); `energy`, the hydraulic energy delivered to the
 cylinders, E = int sum_i max(0, F_i l'_i) dt: an ideal load-sensing supply gives
 each cylinder its flow at the pressure it needs, and an overrunning load
 (F l' < 0, held by its counterbalance valve) takes none (a real single
-load-sensing pump, checked in `planner.loads`, works at the highest of those
+load-sensing pump, checked in `planner.check`, works at the highest of those
 pressures and spends more, but what lowers one lowers the other); `peak`, the largest rod-force
 utilisation; weighted sums of the three; and a time-energy Pareto sweep
 (`pareto`), minimum energy at fixed durations from the minimum time upwards.

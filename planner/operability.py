@@ -223,7 +223,7 @@ def exceeded_fraction(lift, planned, windows: int) -> tuple[float, float]:
     """The plan replayed in `windows` other seas of the cell's sea state (`planner.montecarlo.monte_carlo`,
     as `liftplan check --monte-carlo`, seeded by the lift file's seed so every cell meets the same
     windows): the exceeded fraction and the upper end of its 95 % Clopper-Pearson interval."""
-    from .loads import Plan
+    from .planfile import Plan
     from .montecarlo import monte_carlo
 
     doc = planned.doc

@@ -9,6 +9,7 @@ once, to the transport position.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -186,3 +187,17 @@ def straight_load_path(crane: Crane, start, target, samples: int = 25) -> LiftPa
         qs.append(seed)
     return LiftPath((_segment("straight load path", np.array(qs)),), crane.joint_names)
 
+
+def pose_to_pose(q0, q1, duration: float, samples: int = 201):
+    """A rest-to-rest motion of all joints together (quintic, minimum jerk): q = q0 + (q1 - q0) p(s),
+    p = 10 s^3 - 15 s^4 + 6 s^5, s = t / duration. Returns t, q, v, a."""
+    q0, q1 = np.asarray(q0, float), np.asarray(q1, float)
+    if not (math.isfinite(duration) and duration > 0):
+        raise LiftplanError(f"lift time {duration}", key="lift_time_s", valid="> 0 s")
+    t = np.linspace(0.0, duration, samples)
+    s = (t / duration)[:, None]
+    p = 10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5
+    dp = (30 * s ** 2 - 60 * s ** 3 + 30 * s ** 4) / duration
+    ddp = (60 * s - 180 * s ** 2 + 120 * s ** 3) / duration ** 2
+    d = q1 - q0
+    return t, q0 + d * p, d * dp, d * ddp

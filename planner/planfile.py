@@ -2,9 +2,9 @@
 
 Every planner ends here: the trajectory, the crane it is for (named and embedded, so the plan can be
 checked on any machine), the load, the sea state and the realised base motion it was checked against,
-and the load blocks of `planner.loads` (per-cylinder force, flow and utilisation, the pump), with the
+and the load blocks of `planner.check` (per-cylinder force, flow and utilisation, the pump), with the
 planner's own record of which limit binds at each sample. Files are written atomically;
-`planner.loads.read_plan` reads both format versions back.
+`read_plan` reads both format versions back.
 
 Samples and interpolation (`INTERPOLATION`): the motion is smooth between consecutive samples; where
 its acceleration jumps (toppra's gridpoints, the OCP's nodes) the sample is stored twice at the same
@@ -17,6 +17,7 @@ import hashlib
 import json
 import math
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -25,9 +26,10 @@ from liftplan.models.basemotion import BaseMotion
 from liftplan.models.crane import (Crane, crane_from_text, default_crane_path, is_prismatic, load_crane,
                                    write_atomic)
 from liftplan.models.errors import LiftplanError
+from liftplan.models.files import number_array, read_json
 
-from .loads import PLAN_FORMAT, check_trajectory, plan_blocks_from_report
-
+PLAN_FORMAT = "liftplan.plan/2"     # written; read: PLAN_FORMATS
+PLAN_FORMATS = ("liftplan.plan/1", PLAN_FORMAT)
 INTERPOLATION = "smooth-between-samples; a repeated time stores an acceleration jump (before, then after)"
 BUILTIN_CRANE = "default"
 MAX_CRANE_TEXT = 10_000_000     # characters of an embedded crane file
@@ -62,18 +64,19 @@ def motion_rows(sample, breakpoints, per_interval: int):
     return t, q, v, a, interval
 
 
-def plan_document(crane: Crane, method: str, t, q, v, a, *, load_kg: float, sea_state: dict | None = None,
-                  base: BaseMotion | None = None, limits_active: list | None = None, extra: dict | None = None,
-                  run: dict | None = None):
-    """The plan.json object and the load check behind it (`planner.loads.CheckReport`).
+def plan_document(report, method: str, v, a, *, sea_state: dict | None = None, base: BaseMotion | None = None,
+                  limits_active: list | None = None, extra: dict | None = None, run: dict | None = None) -> dict:
+    """The plan.json object of a checked trajectory: `report` is its load check (`planner.check.CheckReport`
+    of t, q, v, a with `base`), which gives the crane, the times, positions, the load and the load blocks.
 
-    `base`, when given, is the base motion sampled at the plan's times (the same time axis); the loads are
-    checked with it. `limits_active` is the planner's own binding limit per sample (None: the check's).
+    `base`, when given, is the base motion sampled at the plan's times (the same time axis) the loads were
+    checked with. `limits_active` is the planner's own binding limit per sample (None: the check's).
     `run` holds facts of this run that differ between runs of the same inputs (solve times); everything
     else in the document is a function of the inputs alone."""
-    t, q, v, a = (np.asarray(x, dtype=float) for x in (t, q, v, a))
-    report = check_trajectory(crane, t, q, v, a, base, load_kg=load_kg)
-    blocks = plan_blocks_from_report(report)
+    crane, t, q = report.crane, report.t, report.q
+    v, a = (np.asarray(x, dtype=float) for x in (v, a))
+    load_kg = report.options["load_kg"]
+    blocks = report.plan_blocks()
     if limits_active is not None:
         blocks["limits_active"] = list(limits_active)
     joint_units = ["m" if is_prismatic(crane, j) else "rad" for j in range(crane.nq)]
@@ -86,7 +89,7 @@ def plan_document(crane: Crane, method: str, t, q, v, a, *, load_kg: float, sea_
     if extra:
         doc.update(extra)
     doc["run"] = dict(run or {})
-    return doc, report
+    return doc
 
 
 def crane_reference(crane: Crane) -> dict:
@@ -108,6 +111,114 @@ def write_plan(path: str | Path, doc: dict) -> Path:
         doc = {**doc, "crane": Path(name).as_posix()}
     write_atomic(path, json.dumps(doc, allow_nan=False) + "\n")
     return path
+
+
+def validate_trajectory(crane: Crane, t, q, v, a, source: str | None = None):
+    """t (N,), q, v, a (N, n) as float arrays, or a LiftplanError naming the key: shapes against the crane's
+    joints, finite values, times that never decrease (a time repeated once where the acceleration jumps)."""
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or t.size < 1:
+        raise LiftplanError(f"t has shape {t.shape}", file=source, key="t", valid="a list of N >= 1 times (s)")
+    arrays = []
+    for key, x in (("q", q), ("v", v), ("a", a)):
+        x = np.asarray(x, dtype=float)
+        if x.ndim == 1 and t.size == 1:
+            x = x[None, :]
+        if x.shape != (t.size, crane.nq):
+            raise LiftplanError(f"{key} has shape {list(x.shape)}, expected [{t.size}, {crane.nq}] (one row per time, "
+                                f"joints {', '.join(crane.joint_names)})", file=source, key=key)
+        arrays.append(x)
+    for key, x in (("t", t), ("q", arrays[0]), ("v", arrays[1]), ("a", arrays[2])):
+        bad = ~np.isfinite(x)
+        if bad.any():
+            row = int(np.argwhere(bad)[0][0])
+            raise LiftplanError(f"contains NaN or infinite values (first in row {row})", file=source, key=key,
+                                valid="finite numbers")
+    dt = np.diff(t)
+    if t.size > 1 and np.any(dt < 0):
+        i = int(np.argmax(dt < 0))
+        raise LiftplanError(f"times must not decrease; t[{i + 1}] = {t[i + 1]:g} s after t[{i}] = {t[i]:g} s",
+                            file=source, key="t", valid="increasing times (one repeat where the acceleration jumps)")
+    repeated = dt == 0
+    if repeated.any():
+        # a repeated time stores an acceleration jump: the position and speed are one there
+        q, v = arrays[0], arrays[1]
+        jumps = np.flatnonzero(repeated)
+        moved = ~(np.isclose(q[jumps], q[jumps + 1], rtol=0, atol=1e-12).all(axis=1)
+                  & np.isclose(v[jumps], v[jumps + 1], rtol=0, atol=1e-12).all(axis=1))
+        if np.any(repeated[1:] & repeated[:-1]) or moved.any():
+            i = int(jumps[np.argmax(moved)] if moved.any() else np.flatnonzero(repeated[1:] & repeated[:-1])[0])
+            raise LiftplanError(f"t[{i + 1}] = t[{i}] = {t[i]:g} s with a different q or v (or a third time)",
+                                file=source, key="t", valid="a time repeated once, at an acceleration jump, "
+                                                            "with the same q and v")
+    return t, arrays[0], arrays[1], arrays[2]
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A validated plan.json: the crane it names, the trajectory, the payload, the base motion."""
+
+    path: str
+    crane: Crane
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    load_kg: float | None
+    base: BaseMotion | None
+    raw: dict
+    notes: tuple[str, ...] = ()     # what the reader noticed (a crane file changed since planning, ...)
+
+    @property
+    def interpolation(self) -> str | None:
+        """How the samples are to be interpolated (`INTERPOLATION`); None: not stated."""
+        value = self.raw.get("interpolation")
+        return value if isinstance(value, str) else None
+
+
+MAX_PLAN_SAMPLES = 1_000_000     # samples of a plan.json (a lift of hours at 100 Hz)
+
+
+def read_plan(path, crane: Crane | None = None) -> Plan:
+    """Read and validate a plan.json: format, joint names against the crane it names (or `crane`), shapes,
+    NaN, strictly increasing times, payload, base motion. Every problem is a LiftplanError."""
+    path = Path(path)
+    src = str(path)
+    raw = read_json(path, "plan")
+    if not isinstance(raw, dict):
+        raise LiftplanError("the plan must be a JSON object", file=src, valid=f'{{"format": "{PLAN_FORMAT}", ...}}')
+    if raw.get("format") not in PLAN_FORMATS:
+        raise LiftplanError(f"format {raw.get('format')!r}", file=src, key="format",
+                            valid=" or ".join(f'"{f}"' for f in PLAN_FORMATS))
+    for key in ("joint_names", "t", "q", "v", "a"):
+        if key not in raw:
+            raise LiftplanError("missing key", file=src, key=key, valid="joint_names, t, q, v, a (docs/formats.md)")
+    notes: list[str] = []
+    if crane is None:
+        crane, notes = crane_of_plan(raw, path)
+    names = raw["joint_names"]
+    if not isinstance(names, list) or list(names) != list(crane.joint_names):
+        theirs = names if isinstance(names, list) else [names]
+        missing = [n for n in crane.joint_names if n not in theirs]
+        extra = [n for n in theirs if n not in crane.joint_names]
+        detail = (f"; not in the crane: {', '.join(map(str, extra))}" if extra else "") + \
+                 (f"; missing: {', '.join(missing)}" if missing else "") + ("" if extra or missing else "; order differs")
+        raise LiftplanError(f"joint names {theirs} are not those of crane '{crane.name}'{detail} (a trajectory from "
+                            f"another crane?)", file=src, key="joint_names", valid=", ".join(crane.joint_names))
+    arrays = [number_array(raw[k], src, k) for k in ("t", "q", "v", "a")]
+    if arrays[0].size > MAX_PLAN_SAMPLES:
+        raise LiftplanError(f"{arrays[0].size} samples", file=src, key="t", valid=f"at most {MAX_PLAN_SAMPLES}")
+    t, q, v, a = validate_trajectory(crane, *arrays, source=src)
+    load = raw.get("load_kg")
+    if load is not None and (isinstance(load, bool) or not isinstance(load, (int, float)) or not math.isfinite(load)
+                             or load < 0):
+        raise LiftplanError(f"load_kg = {load!r}", file=src, key="load_kg", valid="a finite mass >= 0 (kg) or null")
+    base = None
+    if raw.get("base_motion") is not None:
+        if not isinstance(raw["base_motion"], dict):
+            raise LiftplanError("must be an object or null", file=src, key="base_motion")
+        base = BaseMotion.from_dict(raw["base_motion"], source=f"{src}: base_motion")
+    return Plan(src, crane, t, q, v, a, None if load is None else float(load), base, raw, tuple(notes))
 
 
 def _embedded(raw: dict, src: str) -> tuple[str, str, str]:

@@ -45,11 +45,11 @@ from liftplan.models.compiled import compile_function
 from liftplan.models.crane import Crane
 from liftplan.models.dynamics import rnea_expression
 from liftplan.models.errors import LiftplanError
-from liftplan.models.limits import Limits
+from liftplan.models.limits import BINDING, Limits
+from liftplan.models.seakeeping.report import design_envelope
 
 from .path import LiftPath
 
-ACTIVE_TOLERANCE = 0.995   # a limit is reported active where it is used to 99.5 % or more
 # The planners keep this share of every capacity (force, buckling, pump and valve flow) for themselves and
 # leave the rest in reserve: they see the motion only at their check points (toppra's gridpoints, the OCP's
 # interval ends), and between those it may use a little more. The tests replay plans at 10 x finer
@@ -90,6 +90,17 @@ class BaseEnvelope:
         return cls(tuple(float(x) for x in f),
                    tuple(float(x) for x in np.abs(np.asarray(envelope.angular_acceleration, dtype=float))),
                    tuple(float(x) for x in np.abs(np.asarray(envelope.angular_velocity, dtype=float))))
+
+    @classmethod
+    def of_sea(cls, sea, exposure: float | None = None) -> "BaseEnvelope":
+        """The envelope of a `planner.sea.SeaState` (calm for None): the design envelope over ``exposure``
+        (s; default the sea's own exposure, else 3 hours) at the sea's non-exceedance probability."""
+        if sea is None:
+            return cls()
+        exposure = exposure if exposure is not None else sea.exposure
+        return cls.from_design(design_envelope(sea.hs, sea.tp, sea.gamma, sea.heading_deg, sea.speed, sea.pedestal,
+                                               **({} if exposure is None else {"duration": exposure}),
+                                               vessel=sea.vessel, probability=sea.probability))
 
     @property
     def is_calm(self) -> bool:
@@ -500,7 +511,7 @@ def _active_limits(constraints, gridpoints, sd, sdd, usage_out=None) -> list:
     top = usage[np.arange(len(best)), best].tolist()
     if usage_out is not None:
         usage_out.extend(top)
-    return [names[j] if u >= ACTIVE_TOLERANCE else None for j, u in zip(best.tolist(), top)]
+    return [names[j] if u >= BINDING else None for j, u in zip(best.tolist(), top)]
 
 
 def _diagnose(constraints, gridpoints) -> str:

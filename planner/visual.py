@@ -72,14 +72,13 @@ UTILISATION_STOPS = ((0.0, (0.10, 0.65, 0.20)), (0.5, (0.95, 0.85, 0.10)), (0.85
 # ----------------------------------------------------------------------------------------------
 
 def as_plan(plan):
-    """A `planner.loads.Plan` from a Plan or the path of a plan.json (validated by `read_plan`)."""
-    from .loads import Plan, read_plan
-
+    """A `planner.planfile.Plan` from a Plan or the path of a plan.json (validated by `read_plan`)."""
+    from .planfile import Plan, read_plan
     if isinstance(plan, Plan):
         return plan
     if isinstance(plan, (str, os.PathLike)):
         return read_plan(plan)
-    raise LiftplanError(f"cannot show a {type(plan).__name__}", valid="a plan.json path or a planner.loads.Plan")
+    raise LiftplanError(f"cannot show a {type(plan).__name__}", valid="a plan.json path or a planner.planfile.Plan")
 
 
 def _sea_state(plan) -> dict | None:
@@ -325,7 +324,7 @@ def buckling_allowance(plan) -> dict[str, np.ndarray]:
 
 def cylinder_buckling_utilisation(plan, times) -> dict[str, np.ndarray]:
     """Buckling utilisation (F,) of each cylinder at `times`: push force (plan.json `force_N`, pulling
-    counts 0) over `buckling_allowance`, the `<cylinder>.buckling` limit of `planner.loads`."""
+    counts 0) over `buckling_allowance`, the `<cylinder>.buckling` limit of `planner.check`."""
     series = cylinder_series(plan)
     allowance = buckling_allowance(plan) if series else {}
     return {name: np.interp(times, plan.t, np.maximum(c.force, 0.0) / allowance[name])

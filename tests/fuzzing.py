@@ -39,7 +39,8 @@ def small_plan_text(crane) -> str:
     """A valid plan.json of a short rest-to-rest motion of the built-in crane, with a base motion (format 2:
     the crane's parameter file embedded)."""
     from liftplan.models.basemotion import BaseMotion
-    from liftplan.planner.loads import pose_to_pose
+    from liftplan.planner.check import check_trajectory
+    from liftplan.planner.path import pose_to_pose
     from liftplan.planner.planfile import plan_document
 
     q0 = crane.neutral()
@@ -49,7 +50,7 @@ def small_plan_text(crane) -> str:
     m = t.size
     rot = np.repeat(np.eye(3)[None], m, axis=0)
     base = BaseMotion(t, np.zeros((m, 3)), rot, np.zeros((m, 6)), np.zeros((m, 6)))
-    doc, _ = plan_document(crane, "test", t, q, v, a, load_kg=500.0, base=base)
+    doc = plan_document(check_trajectory(crane, t, q, v, a, base, load_kg=500.0), "test", v, a, base=base)
     return json.dumps(doc)
 
 
@@ -99,8 +100,8 @@ def reader(kind: str, crane):
     """The in-process reader of one file kind (what the CLI runs first on such a file)."""
     from liftplan.models.seakeeping.io import read_rao_csv
     from liftplan.planner.lift import read_lift
-    from liftplan.planner.loads import read_cases, read_plan
-
+    from liftplan.planner.planfile import read_plan
+    from liftplan.planner.sizing import read_cases
     return {"crane": load_crane, "urdf": load_crane, "lift": read_lift,
             "cases": lambda p: read_cases(p, crane), "rao": read_rao_csv,
             "plan": read_plan}[kind]      # the plan's own (embedded) crane: that reader too

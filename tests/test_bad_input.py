@@ -208,8 +208,7 @@ def test_urdfdom_message_is_one_line(tmp_path, capfd):
 # ----------------------------------------------------------------------------------------------
 
 def test_nan_never_passes_a_limit():
-    from liftplan.planner.loads import LimitResult
-
+    from liftplan.planner.check import LimitResult
     r = LimitResult("boom.buckling", float("nan"), 0, 0.0, (0.0,), float("nan"), 1.0, "N")
     assert not r.passed
     assert json.loads(json.dumps(r.to_dict(), allow_nan=True))["passed"] is False

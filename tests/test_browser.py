@@ -152,8 +152,7 @@ def test_overlay_shows_the_time_and_utilisation_as_the_animation_runs(pages):
     import html
     import json
 
-    from liftplan.planner.loads import check_plan
-
+    from liftplan.planner.check import check_plan
     fps, frame = visual.DEFAULT_FPS, 150
     text = (pages / "plan.html").read_text()
     probed = pages / "overlay.html"

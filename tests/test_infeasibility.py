@@ -12,7 +12,8 @@ from liftplan.models.hydraulics import CylinderSizes
 from liftplan.models.limits import Limits
 from liftplan.planner.infeasibility import from_check
 from liftplan.planner.lift import plan_lift_toppra, read_lift
-from liftplan.planner.loads import check_trajectory, pose_to_pose
+from liftplan.planner.check import check_trajectory
+from liftplan.planner.path import pose_to_pose
 from liftplan.planner.path import KeepOutBox
 from liftplan.planner.timing import (ActuatorForceConstraint, BaseEnvelope, JointSpeedConstraint, PumpFlowConstraint,
                                      plan_time_optimal)

@@ -13,7 +13,7 @@ import pytest
 from liftplan.models.dynamics import inverse_dynamics
 from liftplan.models.hydraulics import joint_torque_bounds, transmission_matrix
 from liftplan.models.limits import SINGULAR_TRANSMISSION
-from liftplan.planner.loads import check_trajectory
+from liftplan.planner.check import check_trajectory
 from liftplan.planner.ocp import LiftOCP
 from liftplan.planner.timing import ActuatorForceConstraint, PumpFlowConstraint, default_constraints, plan_time_optimal
 

@@ -1,4 +1,4 @@
-"""planner.loads: the trajectory check against independent computations, plan.json blocks, bad input, the CLI."""
+"""planner.check: the trajectory check against independent computations, plan.json blocks, bad input, the CLI."""
 from __future__ import annotations
 
 import json
@@ -13,8 +13,9 @@ from liftplan.models.dynamics import inverse_dynamics
 from liftplan.models.errors import LiftplanError
 from liftplan.models.hydraulics import Buckling, SingularTransmission, lengths_and_transmissions, transmission_matrix
 from liftplan.planner.cli import main
-from liftplan.planner.loads import check_plan, check_trajectory, plan_load_blocks, pose_to_pose, read_plan
-
+from liftplan.planner.check import check_plan, check_trajectory
+from liftplan.planner.path import pose_to_pose
+from liftplan.planner.planfile import read_plan
 Q0 = np.array([0.0, math.radians(5), math.radians(20), 0.0, 0.0])
 Q1 = np.array([math.radians(60), math.radians(20), math.radians(45), 0.3, 0.3])
 
@@ -122,7 +123,7 @@ def test_buckling_option_per_cylinder(crane):
 
 def test_plan_blocks(crane):
     t, q, v, a = lift(5.85)
-    blocks = plan_load_blocks(crane, t, q, v, a)
+    blocks = check_trajectory(crane, t, q, v, a).plan_blocks()
     assert set(blocks) == {"cylinders", "pump", "limits_active"}
     assert list(blocks["cylinders"]) == [c.name for c in crane.cylinders]
     for cyl in crane.cylinders:
@@ -286,8 +287,7 @@ transport = { slew_deg = 60, alpha_deg = 20, phi_deg = 45, tele_middle_mm = 300,
     out = json.loads(capsys.readouterr().out)
     assert out["ok"] and "[cylinders.boom_cylinder]" in out["toml"]
     from liftplan.models.crane import load_crane
-    from liftplan.planner.loads import read_cases, size_cylinders
-
+    from liftplan.planner.sizing import read_cases, size_cylinders
     crane = load_crane(crane_path)
     report = size_cylinders(crane, read_cases(cases, crane))
     # each chosen size carries the check's own maximum forces of the same lift
@@ -327,10 +327,9 @@ transport = { slew_deg = 60, alpha_deg = 20, phi_deg = 45, tele_middle_mm = 300,
 def test_example_cases_file_reads(crane):
     from pathlib import Path
 
-    from liftplan.planner.loads import read_cases
-
+    from liftplan.planner.sizing import read_cases
     inputs = read_cases(Path(__file__).parent.parent / "examples" / "size_cases.toml", crane)
-    assert len(inputs.cases) == 2 and inputs.sea_states[1].hs == 1.5
+    assert len(inputs.cases) == 2 and inputs.sea_states[1].sea.hs == 1.5
 
 
 def test_size_fails_a_slew_drive_too_small_naming_it(tmp_path, crane_path, capsys):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from liftplan.planner.lift import read_lift, sea_motion
-from liftplan.planner.loads import check_trajectory
+from liftplan.planner.check import check_trajectory
 from liftplan.planner.ocp import LiftOCP, pareto
 from liftplan.planner.path import synchronous_lift
 from liftplan.planner.timing import plan_time_optimal
@@ -76,7 +76,7 @@ def test_with_the_vessel_moving_one_sea_for_both_planners(lift, tmp_path):
     its plan holds under that motion. Both plans, and plan.html's vessel, carry the same record's window:
     bit-identical base motion wherever they are asked for the same time."""
     from liftplan.planner.lift import plan_lift_ocp, plan_lift_toppra
-    from liftplan.planner.loads import read_plan
+    from liftplan.planner.planfile import read_plan
     from liftplan.planner.planfile import write_plan
     from liftplan.planner.visual import vessel_poses
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from liftplan.models.errors import LiftplanError
-from liftplan.planner.loads import check_trajectory
+from liftplan.planner.check import check_trajectory
 from liftplan.planner.online import OnlineGenerator, compensate_deck_motion
 
 D = math.radians

@@ -14,7 +14,8 @@ import pytest
 
 from liftplan.models.crane import load_crane
 from liftplan.planner.lift import plan_lift_ocp, plan_lift_toppra, read_lift, sea_motion
-from liftplan.planner.loads import check_plan, check_trajectory, read_plan
+from liftplan.planner.check import check_plan, check_trajectory
+from liftplan.planner.planfile import read_plan
 from liftplan.planner.planfile import motion_rows, write_plan
 
 

@@ -7,8 +7,7 @@ import tomllib
 
 from liftplan.models.crane import default_crane_path, load_crane
 from liftplan.planner.lift import plan_lift_toppra, read_lift
-from liftplan.planner.loads import read_cases, size_cylinders
-
+from liftplan.planner.sizing import read_cases, size_cylinders
 CASES = """
 pressure_bar = 230.0
 samples = 51

@@ -16,9 +16,7 @@ from hypothesis import strategies as st
 
 from liftplan.models.errors import LiftplanError
 from liftplan.planner import visual
-from liftplan.planner.loads import Plan, read_plan
-
-
+from liftplan.planner.planfile import Plan, read_plan
 @pytest.fixture(scope="module")
 def plan_path(tmp_path_factory):
     """The default lift (moderate sea) planned with toppra and written as plan.json."""
@@ -177,8 +175,7 @@ def test_plots(plan, tmp_path):
 @pytest.fixture(scope="module")
 def report(plan_path):
     """The load check of the plan (`liftplan check`): the limits the plots must show."""
-    from liftplan.planner.loads import check_plan
-
+    from liftplan.planner.check import check_plan
     return check_plan(plan_path)
 
 
@@ -261,7 +258,7 @@ def test_segment_names_sit_on_the_segment_boundaries(plan, figures):
 
 def test_cylinder_forces_show_push_pull_and_buckling_limits(figures, report):
     """Every panel draws the rod force, the push and pull capacity and the buckling limit at the rod's
-    actual length, all as the load check (`planner.loads.check_plan`) has them; + is push."""
+    actual length, all as the load check (`planner.check.check_plan`) has them; + is push."""
     fig = figures["forces"]
     ld = report.loads
     assert len(fig.axes) - sum(ax.get_gid() == "segment-names" for ax in fig.axes) == len(ld.names) == 4

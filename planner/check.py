@@ -1,0 +1,326 @@
+"""The load check of any trajectory: every cylinder's force, buckling, stroke and valve, the pump, the slew
+drive, joint speeds and positions, at each limit's worst instant (`check_trajectory`, `check_plan`), the
+plan.json load blocks, and the report text.
+
+The physics is in `models.dynamics` (joint torques with the vessel moving the base) and `models.limits`
+(every limit, defined once); `models.hydraulics.loads_from_torques` runs them along the states; this
+module finds each limit's worst instant and says whether it holds.
+
+Dynamic factors (user options, offshore-lift practice): `daf`, a dynamic amplification factor on the
+payload (DNV-ST-N001 / Noble Denton style: the payload is taken as daf x its mass, so its weight and
+inertia grow by daf; choose the factor from the table the lift is designed to), and `load_factor`, a
+factor on every actuator load (rod forces and the slew torque) before it is compared with its capacity.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from liftplan.models.basemotion import BaseMotion, BaseState
+from liftplan.models.crane import Crane, is_prismatic
+from liftplan.models.dynamics import inverse_dynamics
+from liftplan.models.errors import LiftplanError
+from liftplan.models.hydraulics import (Buckling, CylinderLoads, CylinderSizes, SingularTransmission, allowed_push,
+                                        buckling_options, loads_from_torques)
+from liftplan.models.limits import BINDING, Limits
+
+from .planfile import Plan, read_plan, validate_trajectory
+
+TOLERANCE = 1e-9       # utilisation above 1 + TOLERANCE fails
+# stated ranges of the check's options: beyond them a value is a typo (a factor of 1e300 overflows the physics)
+CHECK_OPTION_RANGES = {"daf": (1.0, 10.0), "load_factor": (1.0, 10.0), "end_factor": (0.1, 10.0),
+                       "safety_factor": (1.0, 100.0)}
+
+
+def _base_for(base, t: np.ndarray):
+    """None / BaseState as they are; a BaseMotion sampled at the trajectory's times."""
+    if base is None or isinstance(base, BaseState):
+        return base
+    if isinstance(base, BaseMotion):
+        if len(base.t) == len(t) and np.array_equal(base.t, t):
+            return base
+        return base.sample(t)
+    raise TypeError(f"base must be None, a BaseState or a BaseMotion, not {type(base).__name__}")
+
+
+def _raise_singular(crane: Crane, loads: CylinderLoads, t: np.ndarray, Q: np.ndarray, source: str | None):
+    i, k = (int(x) for x in np.argwhere(loads.singular)[0])
+    cyl = crane.cylinders[k]
+    raise SingularTransmission(cyl.name, cyl.joint, float(loads.transmission[i, k]), Q[i], i, float(t[i]),
+                               crane.joint_names, file=source)
+
+
+@dataclass(frozen=True)
+class LimitResult:
+    """One limit over the trajectory: its largest utilisation, where (sample, time, configuration), what
+    was asked of it there (`value`) against what it allows (`limit`), in `unit`."""
+
+    name: str            # "<cylinder>.force", "<cylinder>.buckling", "<cylinder>.stroke", "<cylinder>.valve",
+    #                      "pump.flow", "<joint>.torque", "<joint>.speed", "<joint>.position" (models.limits)
+    utilisation_max: float
+    index: int
+    t: float
+    q: tuple[float, ...]
+    value: float
+    limit: float
+    unit: str
+
+    @property
+    def passed(self) -> bool:
+        return self.utilisation_max <= 1.0 + TOLERANCE
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "utilisation_max": self.utilisation_max, "passed": self.passed,
+                "t": self.t, "index": self.index, "q": list(self.q), "value": self.value, "limit": self.limit,
+                "unit": self.unit}
+
+
+@dataclass(frozen=True)
+class CheckReport:
+    """The load check of one trajectory: every limit's worst instant, pass/fail, and the loads themselves."""
+
+    crane: Crane
+    t: np.ndarray
+    q: np.ndarray
+    loads: CylinderLoads
+    sizes: CylinderSizes
+    limits: tuple[LimitResult, ...]
+    pump_capacity: float
+    options: dict = field(default_factory=dict)
+    source: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        return all(r.passed for r in self.limits)
+
+    @property
+    def failed(self) -> list[LimitResult]:
+        return [r for r in self.limits if not r.passed]
+
+    @property
+    def worst(self) -> LimitResult:
+        """The most utilised limit; stroke ends and joint positions (the joint limits) only when one is exceeded."""
+        ranked = [r for r in self.limits if not r.name.endswith((".stroke", ".position")) or not r.passed]
+        return max(ranked or self.limits, key=lambda r: r.utilisation_max)
+
+    def limit(self, name: str) -> LimitResult:
+        for r in self.limits:
+            if r.name == name:
+                return r
+        raise KeyError(name)
+
+    def active_limits(self, threshold: float = BINDING) -> list[str | None]:
+        """Per sample, the name of the binding limit (the most utilised one at or above threshold) or None;
+        stroke ends are the joint position limits, a planner's own, and are not named here."""
+        names, table = self._utilisation_table()
+        k = np.argmax(table, axis=1)
+        top = table[np.arange(table.shape[0]), k]
+        return [names[j] if u >= threshold else None for j, u in zip(k, top)]
+
+    def _utilisation_table(self) -> tuple[list[str], np.ndarray]:
+        """Every limit of `models.limits` but the stroke ends and joint positions, per sample."""
+        ld = self.loads
+        keep = [k for k, n in enumerate(ld.limit_names) if not n.endswith((".stroke", ".position"))]
+        return [ld.limit_names[k] for k in keep], ld.limit_utilisation[:, keep]
+
+    def cylinder_summary(self) -> list[dict]:
+        """Per cylinder: max push and pull force, capacities, utilisations, where, flow."""
+        ld, out = self.loads, []
+        for k, name in enumerate(ld.names):
+            F = ld.force[:, k]
+            out.append({"name": name, "force_push_max_N": float(max(F.max(), 0.0)),
+                        "force_pull_max_N": float(max(-F.min(), 0.0)),
+                        "capacity_push_N": float(self.sizes.push_capacity[k]),
+                        "capacity_pull_N": float(self.sizes.pull_capacity[k]),
+                        "pressure_max_Pa": float(ld.pressure[:, k].max()),
+                        "flow_max_m3s": float(ld.flow[:, k].max()),
+                        "speed_range_m_s": [float(ld.speed[:, k].min()), float(ld.speed[:, k].max())],
+                        "length_range_m": [float(ld.length[:, k].min()), float(ld.length[:, k].max())],
+                        "force": self.limit(f"{name}.force").to_dict(),
+                        "buckling": self.limit(f"{name}.buckling").to_dict(),
+                        "stroke": self.limit(f"{name}.stroke").to_dict()})
+        return out
+
+    def to_dict(self) -> dict:
+        pump = self.limit("pump.flow")
+        return {"format": "liftplan.check/1", "crane": self.crane.source, "source": self.source, "ok": self.ok,
+                "options": self.options, "samples": int(self.t.size), "duration_s": float(self.t[-1] - self.t[0]),
+                "worst": self.worst.to_dict(), "failed": [r.name for r in self.failed],
+                "cylinders": self.cylinder_summary(),
+                "pump": {"flow_max_m3s": pump.value, "capacity_m3s": self.pump_capacity,
+                         "utilisation_max": pump.utilisation_max, "t": pump.t,
+                         "power_max_W": float(self.loads.pump_power.max()),
+                         "pressure_max_Pa": float(self.loads.pump_pressure.max())},
+                "limits": [r.to_dict() for r in self.limits]}
+
+    def format_table(self) -> str:
+        return format_report(self)
+
+    def plan_blocks(self) -> dict:
+        """plan.json's `cylinders`, `pump` and `limits_active` blocks (docs/formats.md): per cylinder force_N
+        [N], capacity_push_N, capacity_pull_N, flow_m3s [N], utilisation_max (force, in its direction) and
+        buckling_utilisation_max; pump: flow_m3s [N], capacity_m3s; the binding limit per sample."""
+        ld, sizes = self.loads, self.sizes
+        cylinders = {}
+        for k, name in enumerate(ld.names):
+            cylinders[name] = {"force_N": ld.force[:, k].tolist(), "capacity_push_N": float(sizes.push_capacity[k]),
+                               "capacity_pull_N": float(sizes.pull_capacity[k]), "flow_m3s": ld.flow[:, k].tolist(),
+                               "utilisation_max": float(ld.utilisation[:, k].max()),
+                               "buckling_utilisation_max": float(ld.buckling_utilisation[:, k].max())}
+        return {"cylinders": cylinders,
+                "pump": {"flow_m3s": ld.pump_flow.tolist(), "capacity_m3s": self.pump_capacity},
+                "limits_active": self.active_limits()}
+
+
+def _torque_joints(crane: Crane) -> list[int]:
+    """The joints driven by a drive with a torque limit (the slew), as `models.limits` finds them."""
+    return list(crane.default_data().limits.drive_capacity)
+
+
+def _limit(name, util, value_limit, unit, t, Q) -> LimitResult:
+    """The worst sample of one utilisation column; value_limit(i) gives (asked, allowed) there."""
+    i = int(np.argmax(util))
+    value, limit = value_limit(i)
+    return LimitResult(name, float(util[i]), i, float(t[i]), tuple(float(x) for x in Q[i]), float(value), float(limit),
+                       unit)
+
+
+def check_trajectory(crane: Crane, t, q, v, a, base=None, *, load_kg: float | None = None, daf: float = 1.0,
+                     load_factor: float = 1.0, buckling: Buckling | dict | None = None, sizes: CylinderSizes | None = None,
+                     pressure: float | None = None, pump_flow: float | None = None,
+                     source: str | None = None) -> CheckReport:
+    """Check every cylinder, the pump and the torque-limited joints (the slew drive) along a trajectory.
+
+    t (N,), q, v, a (N, n); base None (fixed level base), a `BaseState` or a `BaseMotion` (sampled at t);
+    load_kg: payload at C (None: the crane's own); buckling: see `models.hydraulics.buckling_options`; daf, load_factor: see the module docstring; sizes /
+    pressure / pump_flow: other cylinders or system figures than the crane's. A configuration where a
+    cylinder has no leverage raises `SingularTransmission` naming it.
+    """
+    t, Q, V, A = validate_trajectory(crane, t, q, v, a, source)
+    own_limits = sizes is None and buckling is None and pressure is None and pump_flow is None and load_factor == 1.0
+    buckling = buckling_options(crane, buckling)
+    for key, x in (("daf", daf), ("load_factor", load_factor)):
+        if not (math.isfinite(x) and x >= 1.0):
+            raise LiftplanError(f"{key} = {x}", key=key, valid=">= 1 (1 = no amplification)")
+    if pump_flow is not None and not pump_flow > 0:
+        raise LiftplanError(f"pump flow {pump_flow}", key="pump_flow_lpm", valid="> 0")
+    mass = crane.load_mass if load_kg is None else load_kg
+    loaded = crane.with_load(mass * daf) if (mass * daf != crane.load_mass) else crane
+    if own_limits and crane.system is not None:    # the crane's own limits, built once into its work buffer
+        lim = crane.default_data().limits
+        sizes = lim.sizes
+    else:
+        sizes = sizes or CylinderSizes.from_crane(crane, pressure=pressure)
+        lim = Limits.of(crane, sizes=sizes, buckling=buckling, pressure=pressure, pump_flow=pump_flow,
+                        load_factor=load_factor)
+    tau = np.atleast_2d(inverse_dynamics(loaded, Q, V, A, _base_for(base, t)))
+    ld = loads_from_torques(crane, Q, V, tau, limits=lim)
+    if ld.singular.any():
+        _raise_singular(crane, ld, t, Q, source)
+    pump_cap = lim.pump_flow
+    col = {n: k for k, n in enumerate(ld.limit_names)}
+    U = ld.limit_utilisation
+    limits = []
+    for k, name in enumerate(ld.names):
+        F, L, pos = ld.force[:, k], ld.length[:, k], ld.stroke_position[:, k]
+        bk = buckling[name]
+        limits.append(_limit(f"{name}.force", U[:, col[f"{name}.force"]],
+                             lambda i: (F[i], ld.capacity[i, k] if F[i] >= 0 else -ld.capacity[i, k]), "N", t, Q))
+        limits.append(_limit(f"{name}.buckling", U[:, col[f"{name}.buckling"]],
+                             lambda i: (max(F[i], 0.0), allowed_push(sizes.rod[k], L[i], bk)), "N", t, Q))
+        limits.append(_limit(f"{name}.stroke", U[:, col[f"{name}.stroke"]],
+                             lambda i: (L[i], sizes.retracted[k] + (sizes.stroke[k] if pos[i] >= 0.5 else 0.0)), "m",
+                             t, Q))
+        if f"{name}.valve" in col:
+            limits.append(_limit(f"{name}.valve", U[:, col[f"{name}.valve"]],
+                                 lambda i: (ld.flow[i, k], sizes.valve_flow[k]), "m3/s", t, Q))
+    limits.append(_limit("pump.flow", U[:, col["pump.flow"]], lambda i: (ld.pump_flow[i], pump_cap), "m3/s", t, Q))
+    for j, capacity in lim.drive_capacity.items():
+        joint = crane.joint_names[j]
+        limits.append(_limit(f"{joint}.torque", U[:, col[f"{joint}.torque"]],
+                             lambda i: (load_factor * ld.tau[i, j], capacity), "N m", t, Q))
+    for j, joint in enumerate(crane.joint_names):
+        vmax, lo, hi = lim.speed_limit[j], crane.lower[j], crane.upper[j]
+        limits.append(_limit(f"{joint}.speed", U[:, col[f"{joint}.speed"]],
+                             lambda i: (V[i, j], math.copysign(vmax, V[i, j])), "rad/s or m/s", t, Q))
+        limits.append(_limit(f"{joint}.position", U[:, col[f"{joint}.position"]],
+                             lambda i: (Q[i, j], hi if Q[i, j] >= (lo + hi) / 2 else lo), "rad or m", t, Q))
+    options = {"load_kg": float(mass), "daf": daf, "load_factor": load_factor, "pressure_Pa": sizes.pressure,
+               "buckling_end_factor": {n: b.end_factor for n, b in buckling.items()},
+               "buckling_safety_factor": {n: b.safety_factor for n, b in buckling.items()},
+               "base": "fixed" if base is None else "moving"}
+    return CheckReport(crane, t, Q, ld, sizes, tuple(limits), float(pump_cap), options, source)
+
+
+def _with_midpoints(t, q, v, a, base):
+    """A trajectory whose interpolation is not stated, with a sample added halfway between each pair:
+    q and v by cubic Hermite interpolation, a linear (what a check can do without knowing the motion)."""
+    h = np.diff(t)[:, None]
+    q_mid = 0.5 * (q[:-1] + q[1:]) + h / 8 * (v[:-1] - v[1:])
+    v_mid = 1.5 * (q[1:] - q[:-1]) / np.where(h > 0, h, 1.0) - 0.25 * (v[:-1] + v[1:])
+    v_mid = np.where(h > 0, v_mid, v[:-1])
+    mid = 0.5 * (t[:-1] + t[1:])
+    order = np.argsort(np.r_[t, mid], kind="stable")
+    stack = lambda x, xm: np.r_[x, xm][order]
+    tt = np.r_[t, mid][order]
+    base = base.sample(tt) if isinstance(base, BaseMotion) else base
+    return tt, stack(q, q_mid), stack(v, v_mid), stack(a, 0.5 * (a[:-1] + a[1:])), base
+
+
+def check_plan(path, *, crane: Crane | None = None, **options) -> CheckReport:
+    """`liftplan check PLAN.json`: read and validate the plan, check it (options as `check_trajectory`).
+
+    A plan that states its interpolation (format 2: both sides of every acceleration jump stored) is
+    checked at its samples; one that does not (format 1, other tools) also halfway between them."""
+    plan = read_plan(path, crane) if not isinstance(path, Plan) else path
+    options.setdefault("load_kg", plan.load_kg)
+    t, q, v, a, base = plan.t, plan.q, plan.v, plan.a, plan.base
+    if plan.interpolation is None and t.size > 1:
+        t, q, v, a, base = _with_midpoints(t, q, v, a, base)
+    return check_trajectory(plan.crane, t, q, v, a, base, source=plan.path, **options)
+
+
+# ----------------------------------------------------------------------------------------------
+# Report text
+# ----------------------------------------------------------------------------------------------
+
+def _config_text(crane: Crane, q) -> str:
+    parts = []
+    for j, x in enumerate(q):
+        prismatic = is_prismatic(crane, j)
+        parts.append(f"{crane.joint_names[j]} {x * 1e3:.0f} mm" if prismatic else
+                     f"{crane.joint_names[j]} {math.degrees(x):.1f} deg")
+    return ", ".join(parts)
+
+
+def format_report(r: CheckReport) -> str:
+    o = r.options
+    lines = [f"load check of {r.source or 'a trajectory'}: crane {r.crane.name}, {r.t.size} samples over "
+             f"{r.t[-1] - r.t[0]:.2f} s, load {o['load_kg']:.0f} kg, DAF {o['daf']:g}, load factor {o['load_factor']:g}, "
+             f"{r.sizes.pressure / 1e5:.0f} bar" + (", moving base" if o.get("base") == "moving" else ", fixed base"),
+             f"  {'cylinder':<18} {'push max':>9} {'of':>9} {'pull max':>9} {'of':>9} {'util':>6} {'at t':>8} "
+             f"{'buckling':>9} {'flow max':>10}  where (max utilisation)"]
+    for c in r.cylinder_summary():
+        f = c["force"]
+        lines.append(f"  {c['name']:<18} {c['force_push_max_N'] / 1e3:7.1f}kN {c['capacity_push_N'] / 1e3:7.1f}kN "
+                     f"{c['force_pull_max_N'] / 1e3:7.1f}kN {c['capacity_pull_N'] / 1e3:7.1f}kN "
+                     f"{100 * f['utilisation_max']:5.0f}% {f['t']:7.2f}s {100 * c['buckling']['utilisation_max']:8.0f}% "
+                     f"{c['flow_max_m3s'] * 6e4:6.1f} l/min  {_config_text(r.crane, f['q'])}")
+    pump = r.limit("pump.flow")
+    lines.append(f"  pump: max {pump.value * 6e4:.1f} of {r.pump_capacity * 6e4:.1f} l/min ({100 * pump.utilisation_max:.0f} %) "
+                 f"at t = {pump.t:.2f} s; max power {r.loads.pump_power.max() / 1e3:.1f} kW")
+    for j in _torque_joints(r.crane):
+        lim = r.limit(f"{r.crane.joint_names[j]}.torque")
+        lines.append(f"  {r.crane.joint_names[j]} drive: max {abs(lim.value) / 1e3:.1f} of {lim.limit / 1e3:.1f} kN m "
+                     f"({100 * lim.utilisation_max:.0f} %) at t = {lim.t:.2f} s")
+    if r.ok:
+        w = r.worst
+        lines.append(f"PASS: every limit holds; the most utilised is {w.name} at {100 * w.utilisation_max:.0f} % "
+                     f"(t = {w.t:.2f} s)")
+    else:
+        for f in r.failed:
+            lines.append(f"FAIL: {f.name} at {100 * f.utilisation_max:.0f} % (exceeded by "
+                         f"{100 * (f.utilisation_max - 1):.0f} %) at t = {f.t:.2f} s, {_config_text(r.crane, f.q)}")
+    return "\n".join(lines)
