@@ -30,8 +30,10 @@ import numpy as np
 import pinocchio as pin
 
 from .basemotion import STANDARD_GRAVITY
+from .cylinder import annulus_area, joint_motion_axis, piston_area
 from .errors import LiftplanError
 from .files import read_text, write_atomic  # noqa: F401  (write_atomic re-exported: planners write through it)
+from .limits import Limits, drive_torque_capacity, pull_capacity, push_capacity
 from .params import parameters_from_text, read_parameters
 
 ACTUATED_JOINT_TYPES = ("revolute", "continuous", "prismatic")
@@ -187,26 +189,22 @@ class Cylinder:
 
     @property
     def piston_area(self) -> float:
-        """A1 = pi D^2 / 4 (`models.hydraulics.piston_area`)."""
-        from .hydraulics import piston_area
+        """A1 = pi D^2 / 4 (`models.cylinder.piston_area`)."""
         return float(piston_area(self.bore))
 
     @property
     def annulus_area(self) -> float:
-        """A2 = pi (D^2 - d^2) / 4."""
-        from .hydraulics import annulus_area
+        """A2 = pi (D^2 - d^2) / 4 (`models.cylinder.annulus_area`)."""
         return float(annulus_area(self.bore, self.rod))
 
     @property
     def push_capacity(self) -> float:
-        """Largest rod force extending: efficiency * p * A1 (N)."""
-        from .hydraulics import push_capacity
+        """Largest rod force extending: efficiency * p * A1 (N, `models.limits.push_capacity`)."""
         return float(push_capacity(self.bore, self.pressure, self.efficiency))
 
     @property
     def pull_capacity(self) -> float:
-        """Largest rod force retracting: efficiency * p * A2 (N)."""
-        from .hydraulics import pull_capacity
+        """Largest rod force retracting: efficiency * p * A2 (N, `models.limits.pull_capacity`)."""
         return float(pull_capacity(self.bore, self.rod, self.pressure, self.efficiency))
 
     def length(self, crane: "Crane", data: "CraneData", q: np.ndarray) -> float:
@@ -268,8 +266,8 @@ class SlewDrive:
 
     @property
     def torque_capacity(self) -> float:
-        """eta p D (N m)."""
-        return self.efficiency * self.pressure * self.displacement
+        """eta p D (N m, `models.limits.drive_torque_capacity`)."""
+        return drive_torque_capacity(self.efficiency, self.pressure, self.displacement)
 
     def at_pressure(self, pressure: float) -> "SlewDrive":
         """The same drive at another system pressure (a torque-only rating keeps its oil per radian)."""
@@ -386,6 +384,22 @@ class Crane:
         return data.pin.oMf[self.frames[frame]].translation.copy()
 
 
+def floating_base_model(crane: "Crane") -> pin.Model:
+    """The crane's fixed-base tree with a free flyer prepended: the base is then an ordinary moving body
+    (held in `CraneData.floating`; the crane itself stays immutable)."""
+    ff = _free_flyer_model()
+    floating = pin.appendModel(ff, crane.model, ff.getFrameId("base_body"), pin.SE3.Identity())
+    floating.gravity = crane.model.gravity
+    return floating
+
+
+def _free_flyer_model() -> pin.Model:
+    m = pin.Model()
+    j = m.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
+    m.addFrame(pin.Frame("base_body", j, pin.SE3.Identity(), pin.FrameType.BODY))
+    return m
+
+
 class CraneData:
     """Work buffers for one crane, like `pinocchio.Data`: not shared between threads; functions take it
     explicitly (`data=`), or use `crane.default_data()`, the calling thread's own.
@@ -410,8 +424,6 @@ class CraneData:
     @property
     def floating(self):
         if self._floating is None:
-            from .dynamics import floating_base_model
-
             model = floating_base_model(self.crane)
             self._floating = (model, model.createData())
         return self._floating[0]
@@ -424,26 +436,8 @@ class CraneData:
     @property
     def limits(self):
         if self._limits is None:
-            from .limits import Limits
-
             self._limits = Limits.of(self.crane)
         return self._limits
-
-
-def joint_motion_axis(model: pin.Model, j: int) -> tuple[bool, np.ndarray]:
-    """(revolute?, unit axis in the joint's frame) of 1-DOF joint j, from its motion subspace S."""
-    joint = model.joints[j]
-    if joint.nq != 1 or joint.nv != 1:
-        raise LiftplanError(f"joint '{model.names[j]}' ({joint.shortname()}) is not a 1-DOF joint")
-    jdata = joint.createData()
-    joint.calc(jdata, np.zeros(1))
-    S = np.asarray(jdata.S).reshape(6)
-    lin, ang = S[:3], S[3:]
-    if np.linalg.norm(ang) > 0.5 and np.linalg.norm(lin) < 1e-12:
-        return True, ang / np.linalg.norm(ang)
-    if np.linalg.norm(lin) > 0.5 and np.linalg.norm(ang) < 1e-12:
-        return False, lin / np.linalg.norm(lin)
-    raise LiftplanError(f"joint '{model.names[j]}' ({joint.shortname()}) is neither revolute nor prismatic")
 
 
 def _parse_xml(text: str, source: str) -> ET.Element:

@@ -29,28 +29,13 @@ import numpy as np
 import pinocchio as pin
 
 from .basemotion import FIXED_BASE, BaseMotion, BaseState
-from .crane import Crane, joint_motion_axis
+from .crane import Crane
+from .cylinder import joint_motion_axis
 from .errors import LiftplanError
 
 __all__ = ["BaseMotion", "BaseState", "inverse_dynamics", "forward_dynamics", "mass_matrix",
            "inverse_dynamics_derivatives", "symbolic_inverse_dynamics", "symbolic_forward_dynamics",
            "gravity_torque", "base_inputs"]
-
-
-def floating_base_model(crane: Crane) -> pin.Model:
-    """The crane's fixed-base tree with a free flyer prepended: the base is then an ordinary moving body
-    (held in `CraneData.floating`; the crane itself stays immutable)."""
-    ff = _free_flyer_model()
-    floating = pin.appendModel(ff, crane.model, ff.getFrameId("base_body"), pin.SE3.Identity())
-    floating.gravity = crane.model.gravity
-    return floating
-
-
-def _free_flyer_model() -> pin.Model:
-    m = pin.Model()
-    j = m.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
-    m.addFrame(pin.Frame("base_body", j, pin.SE3.Identity(), pin.FrameType.BODY))
-    return m
 
 
 def _base_configuration(state: BaseState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

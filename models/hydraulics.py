@@ -1,36 +1,16 @@
-"""Hydraulic cylinders: length, speed, transmission (moment arm), rod force from joint torque,
-capacity, chamber pressure, flow, rod buckling, standard sizes.
+"""Hydraulic cylinders along the crane's states: lengths and transmissions (moment arms), rod forces from
+joint torques, capacities in the force's direction, chamber pressures, flows, rod buckling and the
+load-sensing pump's pressure (`loads_from_torques`, `cylinder_loads`); and the sizing rules of a cylinder
+against what the lift cases ask of it, over the ISO 3320 series (`check_size`, `select_size`).
 
 Conventions (docs/design.md): SI units; a rod force is positive when it pushes (extends the cylinder).
-
-Kinematics. A cylinder `<name>` runs between the frames `<name>_base` and `<name>_rod`, on two
-bodies joined by one joint j (the crane checks this). Its length l = |p_rod - p_base| depends on
-q_j only, and its transmission is the row of the frame Jacobians
-
-    J_l = dl/dq = u^T (J_rod - J_base),   u = (p_rod - p_base) / l,
-
-whose only non-zero entry is the column of joint j: for a revolute joint with unit axis w through
-the joint origin o_j the linear part of that column at a point p is w x (p - o_j), for a prismatic
-joint it is w. `transmissions` evaluates exactly that column, batched over N states in the frame of
-joint j's parent body (the inner product is frame-invariant), from the Pinocchio model's joint
-placement, motion subspace and frame placements; `transmission_matrix` is the per-state reference
-through `pinocchio.getFrameJacobian` (the tests check one against the other).
-
-Forces. Each cylinder drives one joint, so tau_actuated = J_l^T F gives F_i = tau_j / J_l,ij
-(virtual work, Poletaykin & Kolesnikov eq. 13). Capacity with the relief pressure p and the
-cylinder efficiency eta: push eta p A1, pull eta p A2, A1 = pi D^2/4, A2 = pi (D^2 - d^2)/4.
-The chamber pressure implied by a force: F / (eta A1) on the piston side pushing, -F / (eta A2)
-on the rod side pulling. Flow into the cylinder: Q = A1 l' extending, A2 |l'| retracting.
-
-Buckling of the rod (cylinder makers' practice, e.g. Bosch Rexroth RE 07100): buckling length
-L_K = end factor x pin-to-pin length l, slenderness lambda = L_K / i = 4 L_K / d. Euler,
-F_K = pi^2 E I / L_K^2 with I = pi d^4 / 64, and Tetmajer, F_K = (a - b lambda) pi d^2 / 4 (E335:
-a = 335 MPa, b = 0.62 MPa; Roloff/Matek, Dubbel); the rule is the lower of the two (one rule for every
-planner and the check, `models.limits.critical_force`). Allowed push force F_K / safety factor (3.5 by
-default).
-
-Every limit itself (force, buckling, flows, drive torque) is defined once in `models.limits`; the
-functions here run it along states and collect what a report needs.
+The geometry (J_l = dl/dq = u^T (J_rod - J_base), reduced to closed form per cylinder) is
+`models.cylinder`; `transmission_matrix` is the per-state reference through `pinocchio.getFrameJacobian`
+(the tests check one against the other). Every limit itself (force F_i = tau_j / J_l,ij, Poletaykin &
+Kolesnikov eq. 13, push eta p A1, pull eta p A2, buckling min(Euler, Tetmajer) / safety factor (Bosch
+Rexroth RE 07100; Roloff/Matek), flows A1 l' extending and A2 |l'| retracting, the pump sum, drive
+torque) is defined once in `models.limits`; the functions here run it along states and collect what a
+report needs.
 """
 from __future__ import annotations
 
@@ -39,9 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .crane import Crane, joint_motion_axis
+from .crane import Crane
+from .cylinder import Buckling, CylinderSizes, check_cylinder_data
+from .dynamics import inverse_dynamics
 from .errors import LiftplanError
-from .limits import SINGULAR_TRANSMISSION, Limits, allowed_push_force, critical_force, oil_flow
+from .limits import (SINGULAR_TRANSMISSION, Limits, allowed_push_force, capacity_in_direction, chamber_pressure,
+                     drive_pressure, pull_capacity, push_capacity, range_utilisation, stroke_position, total_flow)
 
 # ISO 3320 (fluid power cylinders: bore and rod diameters), mm
 ISO_3320_BORES_MM = (8, 10, 12, 16, 20, 25, 32, 40, 50, 63, 80, 100, 125, 160, 200, 250, 320, 400, 500)
@@ -53,172 +36,8 @@ AREA_RATIOS = (1.25, 1.4, 1.6, 2.0)
 
 
 # ----------------------------------------------------------------------------------------------
-# Areas, capacity, pressure, flow (vectorised: scalars or arrays broadcast)
-# ----------------------------------------------------------------------------------------------
-
-def check_cylinder_data(bore: float, rod: float, pressure: float | None = None, *, name: str = "cylinder",
-                        file: str | None = None) -> None:
-    """A bore and rod a cylinder can have (0 < rod < bore) and a positive pressure, else a LiftplanError."""
-    if not (bore > 0 and math.isfinite(bore)):
-        raise LiftplanError(f"{name}: bore {bore * 1e3:g} mm", file=file, key=f"{name}.bore_mm", valid="bore_mm > 0")
-    if not (0 < rod < bore):
-        raise LiftplanError(f"{name}: rod {rod * 1e3:g} mm is not smaller than the bore {bore * 1e3:g} mm", file=file,
-                            key=f"{name}.rod_mm", valid="0 < rod_mm < bore_mm")
-    if pressure is not None and not (pressure > 0 and math.isfinite(pressure)):
-        raise LiftplanError(f"{name}: pressure {pressure / 1e5:g} bar", file=file, key="pressure_bar",
-                            valid="a pressure above 0 bar")
-
-
-def piston_area(bore):
-    """A1 = pi D^2 / 4 (m^2)."""
-    return np.pi * np.asarray(bore, float) ** 2 / 4
-
-
-def annulus_area(bore, rod):
-    """A2 = pi (D^2 - d^2) / 4 (m^2)."""
-    return np.pi * (np.asarray(bore, float) ** 2 - np.asarray(rod, float) ** 2) / 4
-
-
-def push_capacity(bore, pressure, efficiency=1.0):
-    """Largest extending rod force eta p A1 (N)."""
-    return efficiency * pressure * piston_area(bore)
-
-
-def pull_capacity(bore, rod, pressure, efficiency=1.0):
-    """Largest retracting rod force eta p A2 (N), as a positive number."""
-    return efficiency * pressure * annulus_area(bore, rod)
-
-
-def chamber_pressure(force, bore, rod, efficiency=1.0):
-    """Pressure (Pa) the loaded chamber needs for a rod force: F / (eta A1) pushing, -F / (eta A2) pulling."""
-    force = np.asarray(force, float)
-    return np.where(force >= 0, force / (efficiency * piston_area(bore)),
-                    -force / (efficiency * annulus_area(bore, rod)))
-
-
-def cylinder_flow(speed, bore, rod):
-    """Oil flow into the cylinder (m^3/s, >= 0) at extension speed l': A1 l' extending, A2 |l'| retracting."""
-    return oil_flow(np.asarray(speed, float), piston_area(bore), annulus_area(bore, rod))
-
-
-# ----------------------------------------------------------------------------------------------
-# Buckling
-# ----------------------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class RodMaterial:
-    """Rod steel for the buckling check: Young's modulus and the Tetmajer line a - b lambda."""
-
-    name: str = "E335 (St 60) class rod steel"
-    youngs_modulus: float = 2.1e11      # Pa
-    tetmajer_a: float = 335e6           # Pa
-    tetmajer_b: float = 0.62e6          # Pa
-    slenderness_limit: float = 89.0     # Euler from here up (proportional limit)
-
-
-@dataclass(frozen=True)
-class Buckling:
-    """Buckling options: end factor (buckling length / pin-to-pin length; 1 for a cylinder pinned at both
-    eyes, Euler case 2; 2 fixed-free; 0.7 fixed-pinned; 0.5 fixed-fixed), safety factor, rod material."""
-
-    end_factor: float = 1.0
-    safety_factor: float = 3.5
-    material: RodMaterial = RodMaterial()
-
-    def __post_init__(self):
-        if not self.end_factor > 0:
-            raise LiftplanError(f"buckling end factor {self.end_factor}", key="end_factor", valid="> 0 (0.5 .. 2)")
-        if not self.safety_factor >= 1:
-            raise LiftplanError(f"buckling safety factor {self.safety_factor}", key="safety_factor", valid=">= 1")
-
-
-def slenderness(rod, length, end_factor: float = 1.0):
-    """lambda = L_K / i with L_K = end_factor * length and i = sqrt(I / A) = d / 4 for a solid rod."""
-    return 4 * end_factor * np.asarray(length, float) / np.asarray(rod, float)
-
-
-def buckling_force(rod, length, buckling: Buckling = Buckling()):
-    """Critical (not yet divided by the safety factor) buckling force F_K (N) of a solid rod of diameter
-    `rod` at pin-to-pin length `length`: the lower of Euler and Tetmajer (`models.limits.critical_force`)."""
-    rod, length = np.asarray(rod, float), np.asarray(length, float)
-    return critical_force(rod, np.maximum(buckling.end_factor * length, 1e-12), buckling.material)
-
-
-def allowed_push(rod, length, buckling: Buckling = Buckling()):
-    """Largest push force the rod may carry against buckling: F_K / safety factor (N)."""
-    return allowed_push_force(np.asarray(rod, float), np.asarray(length, float), buckling)
-
-
-def buckling_options(crane: Crane, buckling=None) -> dict[str, Buckling]:
-    """Buckling options per cylinder name: None = each cylinder's own end factor from the crane file
-    (`buckling_end_factor`, 1 without one) and the default safety factor; one `Buckling` = for all; a dict
-    name -> Buckling = those, the crane's own for the rest."""
-    own = {c.name: Buckling(end_factor=getattr(c, "buckling_end_factor", 1.0) or 1.0) for c in crane.cylinders}
-    if buckling is None:
-        return dict(own)
-    if isinstance(buckling, Buckling):
-        return {name: buckling for name in own}
-    unknown = set(buckling) - set(own)
-    if unknown:
-        raise LiftplanError(f"buckling options for unknown cylinders {', '.join(sorted(unknown))}", key="buckling",
-                            valid=", ".join(own))
-    return {**own, **buckling}
-
-
-# ----------------------------------------------------------------------------------------------
 # Kinematics: lengths and transmissions, batched
 # ----------------------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class _CylinderGeometry:
-    """One cylinder reduced to its driven joint, in the frame of the joint's parent body.
-
-    delta = rod - base = sign (p_moving - p_fixed). Revolute (unit axis w, moving point r in the joint
-    frame, joint placement (R0, p0)): p_moving = R0 exp(w q) r + p0 = a cos q + b sin q + c0 with
-    a = R0 (r - w (w.r)), b = R0 (w x r), c0 = R0 w (w.r) + p0; its Jacobian column is b cos q - a sin q
-    (= R0 w x R0 exp(w q) r). With e = c0 - p_fixed, a.b = 0 and |a| = |b|:
-        l^2 = |a|^2 + |e|^2 + 2 (a.e) cos q + 2 (b.e) sin q,   l dl/dq = (b.e) cos q - (a.e) sin q.
-    Prismatic (axis d = R0 w): delta = sign (d q + e), l^2 = q^2 + 2 (d.e) q + |e|^2, l dl/dq = q + d.e.
-    """
-
-    joint_index: int
-    revolute: bool
-    k0: float      # revolute: |a|^2 + |e|^2; prismatic: |e|^2
-    ka: float      # revolute: a.e;           prismatic: d.e
-    kb: float      # revolute: b.e
-
-
-def _geometry(crane: Crane) -> tuple[_CylinderGeometry, ...]:
-    """Each cylinder reduced to its joint (made once per crane, into `CraneData.limits`)."""
-    model = crane.model
-    out = []
-    for cyl in crane.cylinders:
-        j = next(i for i in range(1, model.njoints) if model.joints[i].idx_q == cyl.joint_index)
-        fb, fr = model.frames[cyl.base_frame], model.frames[cyl.rod_frame]
-        if fr.parentJoint == j:
-            moving, fixed = fr, fb
-        elif fb.parentJoint == j:
-            moving, fixed = fb, fr
-        else:
-            raise LiftplanError(f"cylinder '{cyl.name}': neither end is on the body of joint '{cyl.joint}'",
-                                file=crane.source)
-        if fixed.parentJoint != model.parents[j]:
-            raise LiftplanError(f"cylinder '{cyl.name}' spans more than the joint '{cyl.joint}'", file=crane.source)
-        revolute, w = joint_motion_axis(model, j)
-        M0 = model.jointPlacements[j]
-        R0, p0 = M0.rotation, M0.translation
-        r, pf = moving.placement.translation, fixed.placement.translation
-        if revolute:
-            a = R0 @ (r - w * (w @ r))
-            b = R0 @ np.cross(w, r)
-            e = R0 @ (w * (w @ r)) + p0 - pf
-            out.append(_CylinderGeometry(cyl.joint_index, True, float(a @ a + e @ e), float(a @ e), float(b @ e)))
-        else:
-            d = R0 @ w
-            e = R0 @ r + p0 - pf
-            out.append(_CylinderGeometry(cyl.joint_index, False, float(e @ e), float(d @ e), 0.0))
-    return tuple(out)
-
 
 def lengths_and_transmissions(crane: Crane, q, data=None) -> tuple[np.ndarray, np.ndarray]:
     """Cylinder lengths l (N, m) and transmissions dl/dq_joint (N, m) at configurations q (N, n) or (n,).
@@ -255,52 +74,6 @@ class SingularTransmission(LiftplanError):
         super().__init__(f"cylinder '{cylinder}' has no leverage on joint '{joint}' (dl/dq = {transmission:.2e}) "
                          f"at {where}, configuration {config}: its force is undefined there", file=file,
                          key="q", valid=f"configurations where |dl/dq| >= {SINGULAR_TRANSMISSION:g}")
-
-
-@dataclass(frozen=True)
-class CylinderSizes:
-    """Bore, rod, retracted length and stroke (m) per cylinder, aligned with crane.cylinders, plus the
-    pressure (Pa) and efficiency they work at. `from_crane` takes them from the parameter file."""
-
-    names: tuple[str, ...]
-    bore: np.ndarray
-    rod: np.ndarray
-    retracted: np.ndarray
-    stroke: np.ndarray
-    pressure: float
-    efficiency: float
-    valve_flow: np.ndarray | None = None   # m^3/s each cylinder's valve section passes (inf: no own limit)
-
-    @classmethod
-    def from_crane(cls, crane: Crane, pressure: float | None = None,
-                   overrides: dict[str, tuple[float, float]] | None = None) -> "CylinderSizes":
-        """The crane's cylinders, optionally at another pressure or with (bore, rod) overrides by name."""
-        overrides = overrides or {}
-        cyls = crane.cylinders
-        missing = [c.name for c in cyls if c.bore is None and c.name not in overrides]
-        if missing:
-            raise LiftplanError(f"cylinders {', '.join(missing)} have no hydraulic data (a bare URDF)",
-                                file=crane.source, valid="a crane parameter file (.toml)")
-        p = pressure if pressure is not None else (crane.system.pressure if crane.system else cyls[0].pressure)
-        eff = crane.system.cylinder_efficiency if crane.system else cyls[0].efficiency
-        bores, rods = [], []
-        for c in cyls:
-            b, r = overrides.get(c.name, (c.bore, c.rod))
-            check_cylinder_data(b, r, p, name=f"cylinders.{c.name}", file=crane.source)
-            bores.append(b)
-            rods.append(r)
-        return cls(tuple(c.name for c in cyls), np.array(bores), np.array(rods),
-                   np.array([c.retracted_length for c in cyls], float), np.array([c.stroke for c in cyls], float),
-                   float(p), float(eff),
-                   np.array([getattr(c, "valve_flow", None) or np.inf for c in cyls], float))
-
-    @property
-    def push_capacity(self) -> np.ndarray:
-        return push_capacity(self.bore, self.pressure, self.efficiency)
-
-    @property
-    def pull_capacity(self) -> np.ndarray:
-        return pull_capacity(self.bore, self.rod, self.pressure, self.efficiency)
 
 
 @dataclass(frozen=True)
@@ -367,20 +140,18 @@ def loads_from_torques(crane: Crane, q, v, tau, *, sizes: CylinderSizes | None =
     L, J = parts["lengths"], parts["transmissions"]
     idx = limits.joints
     singular = np.abs(J) < SINGULAR_TRANSMISSION
-    with np.errstate(divide="ignore", invalid="ignore"):
-        force = load_factor * T[:, idx] / np.where(singular, np.nan, J)
+    force = load_factor * limits.rod_forces(Q, T, transmissions=J)
     F0 = np.where(singular, 0.0, force)
     pushing = F0 >= 0
-    cap = np.where(pushing, limits.push, limits.pull)
+    cap = capacity_in_direction(F0, limits.push, limits.pull)
     util = U[:, [col[f"{n}.force"] for n in sizes.names]]
     buck = U[:, [col[f"{n}.buckling"] for n in sizes.names]]
-    # the loaded chamber's pressure: F / (eta A1) = (F / push capacity) p, likewise pulling
-    pressure = util * sizes.pressure
+    pressure = np.where(singular, np.inf, chamber_pressure(F0, sizes.bore, sizes.rod, sizes.efficiency))
     speed = J * V[:, idx]
     flows = parts["flows"]
     m = len(sizes.names)
     flow = np.stack(flows[:m], axis=1) if m else np.zeros((Q.shape[0], 0))
-    stroke_pos = (L - sizes.retracted) / sizes.stroke
+    stroke_pos = stroke_position(L, sizes.retracted, sizes.stroke)
     # load-sensing pump: the highest pressure of an inflow chamber that carries the load (piston side
     # extending while pushing, rod side retracting while pulling; the slew drive while it drives, not
     # brakes, at |tau| / (eta D)); overrunning loads need none
@@ -391,11 +162,14 @@ def loads_from_torques(crane: Crane, q, v, tau, *, sizes: CylinderSizes | None =
     for j in limits.drive_capacity:
         jt[:, j] = U[:, col[f"{crane.joint_names[j]}.torque"]]
     for act, f in zip(limits.actuators[m:], flows[m:]):
-        p_drive = load_factor * np.abs(T[:, act.joint]) / (sizes.efficiency * act.area_out)
+        p_drive = drive_pressure(load_factor * T[:, act.joint], sizes.efficiency, act.area_out)
         driving = (T[:, act.joint] * V[:, act.joint] > 0) & (f > 0)
         pump_pressure = np.maximum(pump_pressure, np.where(driving, p_drive, 0.0))
-    pump_flow_total = np.sum(flows, axis=0) if flows else np.zeros(Q.shape[0])
-    valve = flow / (sizes.valve_flow if sizes.valve_flow is not None else np.inf)
+    pump_flow_total = total_flow(flows) if flows else np.zeros(Q.shape[0])
+    valve = np.zeros_like(flow)
+    for name, f, capacity in limits.flow_rows(flows):
+        if name.endswith(".valve") and name[:-len(".valve")] in sizes.names:
+            valve[:, sizes.names.index(name[:-len(".valve")])] = f / capacity
     return CylinderLoads(sizes.names, T, L, J, speed, force, cap, util, pressure, flow, buck, stroke_pos, singular,
                          pump_flow_total, pump_pressure, pump_pressure * pump_flow_total, jt, valve,
                          tuple(col), U)
@@ -404,8 +178,6 @@ def loads_from_torques(crane: Crane, q, v, tau, *, sizes: CylinderSizes | None =
 def cylinder_loads(crane: Crane, q, v, a, base=None, **options) -> CylinderLoads:
     """Cylinder loads along states (q, v, a) (N, n) with the base moving (None, BaseState or a BaseMotion of
     N samples): inverse dynamics (`models.dynamics.inverse_dynamics`), then `loads_from_torques`."""
-    from .dynamics import inverse_dynamics
-
     tau = np.atleast_2d(inverse_dynamics(crane, q, v, a, base))
     return loads_from_torques(crane, q, v, tau, **options)
 
@@ -421,14 +193,6 @@ def joint_torque_bounds(crane: Crane, q, *, sizes: CylinderSizes | None = None, 
     else:
         limits = Limits.of(crane, sizes=sizes, buckling=buckling, load_factor=load_factor)
     return limits.torque_bounds(q)
-
-
-def pump_flow_per_path_speed(crane: Crane, q, dq_ds, *, sizes: CylinderSizes | None = None) -> np.ndarray:
-    """Total pump flow (every cylinder and the slew drive) per unit path speed s' > 0 along a path q(s) (N,),
-    so that the pump limit reads s' * c(s) <= pump flow."""
-    Q, D = np.atleast_2d(np.asarray(q, float)), np.atleast_2d(np.asarray(dq_ds, float))
-    limits = crane.default_data().limits if sizes is None else Limits.of(crane, sizes=sizes)
-    return np.sum(limits.flows(Q, D), axis=0)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -507,15 +271,17 @@ def check_size(bore: float, rod: float, req: SizeRequirement) -> SizeCheck:
     pull_cap = float(pull_capacity(bore, rod, req.pressure, req.efficiency))
     push_max = max(0.0, float(F.max(initial=0.0)))
     pull_max = max(0.0, -float(F.min(initial=0.0)))
-    allowed = allowed_push(rod, req.length, req.buckling)
+    allowed = allowed_push_force(rod, np.asarray(req.length, float), req.buckling)
     buck = np.maximum(F, 0.0) / allowed
     kb = int(np.argmax(buck)) if buck.size else 0
     buck_max = float(buck[kb]) if buck.size else 0.0
     lo, hi = req.length_range
     need_stroke = hi - lo
     dead = req.dead_length + req.dead_length_per_bore * bore
-    # stroke utilisation: the travel the geometry needs over the stroke, and the closed length it must fit in
-    stroke_u = max(need_stroke / req.stroke, (req.stroke + dead) / req.retracted if req.retracted > 0 else np.inf)
+    # stroke utilisation: the stroke limit of `models.limits` at the shortest and longest length the geometry
+    # needs, and the closed length the cylinder must fit in
+    reach = max(float(range_utilisation(stroke_position(x, req.retracted, req.stroke))) for x in (lo, hi))
+    stroke_u = max(reach, (req.stroke + dead) / req.retracted if req.retracted > 0 else np.inf)
     reasons = []
     if push_max > push_cap:
         reasons.append(f"push {push_max / 1e3:.1f} kN > capacity {push_cap / 1e3:.1f} kN ({100 * push_max / push_cap:.0f} %)")
@@ -525,8 +291,9 @@ def check_size(bore: float, rod: float, req: SizeRequirement) -> SizeCheck:
         reasons.append(f"buckling: push {F[kb] / 1e3:.1f} kN at length {req.length[kb] * 1e3:.0f} mm > "
                        f"{float(allowed[kb]) / 1e3:.1f} kN allowed (F_K / {req.buckling.safety_factor:g}, "
                        f"{100 * buck_max:.0f} %)")
-    if need_stroke > req.stroke * (1 + 1e-9):
-        reasons.append(f"stroke {req.stroke * 1e3:.0f} mm < {need_stroke * 1e3:.0f} mm needed")
+    if reach > 1 + 1e-9:
+        reasons.append(f"stroke {req.retracted * 1e3:.0f} .. {(req.retracted + req.stroke) * 1e3:.0f} mm does not "
+                       f"cover the {lo * 1e3:.0f} .. {hi * 1e3:.0f} mm the joint range needs ({need_stroke * 1e3:.0f} mm)")
     if req.stroke + dead > req.retracted * (1 + 1e-9):
         reasons.append(f"does not fit: stroke + dead length {(req.stroke + dead) * 1e3:.0f} mm > retracted length "
                        f"{req.retracted * 1e3:.0f} mm")

@@ -15,6 +15,13 @@ check cannot disagree. Names are the one vocabulary of docs/design.md:
     <joint>.speed        |q'_j| within the joint speed limit
     <joint>.position     q_j within the joint's range
 
+Every formula these limits rest on is here too, once: the capacities eta p A1 and eta p A2 and the push or
+pull choice by the force's sign (`capacity_in_direction`), the rod force F = tau_j / J_l (`rod_force`), the
+chamber pressure, buckling, the oil of either direction and the pump sum (`total_flow`), valve flows, the
+drive's torque eta p D and pressure, stroke and joint-range positions, and what "no limit" is (`NO_LIMIT`,
+infinity: a solver that needs a finite bound says so where it converts). The areas and the cylinders'
+geometry are data below this module (`models.cylinder`).
+
 Buckling, one rule for everyone: F_K = min(pi^2 E I / L_K^2, (a - b min(lambda, lambda_0)) A),
 lambda = 4 L_K / d, L_K = end factor x length, lambda_0 the limit slenderness (Euler and Tetmajer,
 Roloff/Matek): Euler above lambda_0, the lower of the two below it. Continuous where the textbook switch
@@ -31,9 +38,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .cylinder import (CylinderSizes, annulus_area, buckling_options, cylinder_geometry, cylinder_length_transmission,
+                       piston_area)
 from .errors import LiftplanError
 
+__all__ = ["NO_LIMIT", "BINDING", "SINGULAR_TRANSMISSION", "NUMERIC", "SYMBOLIC", "Limits", "ForceRow", "Actuator",
+           "push_capacity", "pull_capacity", "capacity_in_direction", "rod_force", "chamber_pressure",
+           "slenderness", "euler_force", "tetmajer_force", "critical_force", "allowed_push_force", "oil_flow",
+           "total_flow", "drive_torque_capacity", "drive_pressure", "stroke_position", "range_utilisation",
+           "cylinder_length_transmission"]
+
 SINGULAR_TRANSMISSION = 1e-3   # |dl/dq| below this (m/rad or m/m): no leverage, the rod force is undefined
+NO_LIMIT = math.inf           # a speed, flow or range that is not limited
 BINDING = 0.98                 # a limit used to this share or more binds (plan.json's limits_active, reports)
 
 
@@ -79,15 +95,46 @@ SYMBOLIC = _Casadi()
 # the expressions (one definition each)
 # ----------------------------------------------------------------------------------------------
 
+def push_capacity(bore, pressure, efficiency=1.0):
+    """Largest extending rod force eta p A1 (N)."""
+    return efficiency * pressure * piston_area(bore)
+
+
+def pull_capacity(bore, rod, pressure, efficiency=1.0):
+    """Largest retracting rod force eta p A2 (N), as a positive number."""
+    return efficiency * pressure * annulus_area(bore, rod)
+
+
+def capacity_in_direction(force, push, pull, xp=NUMERIC):
+    """The capacity a rod force meets: the push capacity where it pushes (F >= 0), the pull one where it pulls."""
+    return xp.where(force >= 0, push, pull)
+
+
+def rod_force(tau_joint, transmission):
+    """F = tau_j / J_l, J_l = dl/dq_j (virtual work: tau_actuated = J_l^T F, Poletaykin & Kolesnikov eq. 13)."""
+    return tau_joint / transmission
+
+
+def chamber_pressure(force, bore, rod, efficiency=1.0, xp=NUMERIC):
+    """Pressure (Pa) of the loaded chamber for a rod force: F / (eta A1) pushing, -F / (eta A2) pulling."""
+    return xp.fabs(force) / capacity_in_direction(force, efficiency * piston_area(bore),
+                                                  efficiency * annulus_area(bore, rod), xp)
+
+
+def slenderness(rod, L_K):
+    """lambda = L_K / i with i = sqrt(I / A) = d / 4 for a solid rod of diameter d."""
+    return 4 * L_K / rod
+
+
 def euler_force(rod, L_K, youngs_modulus):
     """Euler's critical force pi^2 E I / L_K^2 of a solid rod, I = pi d^4 / 64."""
     return math.pi ** 2 * youngs_modulus * (math.pi * rod ** 4 / 64) / L_K ** 2
 
 
 def tetmajer_force(rod, L_K, a, b, slenderness_limit, xp=NUMERIC):
-    """Tetmajer's critical force (a - b lambda) pi d^2 / 4, lambda = 4 L_K / d, held at its value at the
-    limit slenderness beyond it (where Euler is the lower one anyway)."""
-    lam = xp.fmin(4 * L_K / rod, slenderness_limit)
+    """Tetmajer's critical force (a - b lambda) pi d^2 / 4, held at its value at the limit slenderness
+    beyond it (where Euler is the lower one anyway)."""
+    lam = xp.fmin(slenderness(rod, L_K), slenderness_limit)
     return (a - b * lam) * math.pi * rod ** 2 / 4
 
 
@@ -104,20 +151,40 @@ def allowed_push_force(rod, length, buckling, xp=NUMERIC):
     return critical_force(rod, L_K, buckling.material, xp) / buckling.safety_factor
 
 
-def oil_flow(rate, area_out, area_in, xp=NUMERIC):
-    """Oil an actuator takes at rate r: A_out r extending (piston side, or the slew's D), A_in |r| retracting."""
-    return area_out * xp.fmax(rate, 0.0) - area_in * xp.fmin(rate, 0.0)
+def oil_flow(rate, area_out, area_in, xp=NUMERIC, positive_part=None):
+    """Oil an actuator takes at rate r: A_out r extending (piston side, or the slew's D), A_in |r| retracting,
+    written A_out e + A_in (e - r) with e = max(r, 0). An optimiser may pass its own variable e >= max(r, 0)
+    as `positive_part`: the same expression, exact where e = max(r, 0) and never below the oil elsewhere."""
+    e = xp.fmax(rate, 0.0) if positive_part is None else positive_part
+    return area_out * e + area_in * (e - rate)
 
 
-def cylinder_length_transmission(geometry, x, xp=NUMERIC):
-    """Length l and dl/dq of a cylinder at its joint's coordinate x (closed form, `_CylinderGeometry`)."""
-    g = geometry
-    if g.revolute:
-        c, s = xp.cos(x), xp.sin(x)
-        length = xp.sqrt(g.k0 + 2 * (g.ka * c + g.kb * s))
-        return length, (g.kb * c - g.ka * s) / length
-    length = xp.sqrt(x * x + 2 * g.ka * x + g.k0)
-    return length, (x + g.ka) / length
+def total_flow(flows):
+    """The pump's flow: the sum of every oil consumer's flow (cylinders and drives at once)."""
+    total = flows[0]
+    for f in flows[1:]:
+        total = total + f
+    return total
+
+
+def drive_torque_capacity(efficiency, pressure, displacement):
+    """A hydraulic drive's largest torque eta p D (N m), D its oil per radian (m^3/rad)."""
+    return efficiency * pressure * displacement
+
+
+def drive_pressure(torque, efficiency, displacement, xp=NUMERIC):
+    """The pressure a drive needs for a torque: |tau| / (eta D) (Pa)."""
+    return xp.fabs(torque) / (efficiency * displacement)
+
+
+def stroke_position(length, retracted, stroke):
+    """Where a cylinder of pin-to-pin `length` stands in its stroke: 0 retracted, 1 extended."""
+    return (length - retracted) / stroke
+
+
+def range_utilisation(position, xp=NUMERIC):
+    """|2 x - 1| of a position x in a range (0 and 1 its ends): the stroke's and a joint range's use."""
+    return xp.fabs(2 * position - 1)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -152,8 +219,6 @@ class Limits:
     is `crane.make_data().limits`. Numeric methods take q, v, tau of shape (N, n) or (n,)."""
 
     def __init__(self, crane, sizes, buckling: dict, pump_flow: float, slew=None, load_factor: float = 1.0):
-        from .hydraulics import _geometry, annulus_area, piston_area, pull_capacity, push_capacity
-
         self.crane = crane
         self.sizes = sizes
         self.load_factor = float(load_factor)
@@ -161,7 +226,7 @@ class Limits:
         self.cylinder_names = tuple(names)
         own = getattr(crane._local, "data", None)      # reuse the geometry of this thread's own limits, if built
         own = own._limits if own is not None else None
-        self.geometry = own.geometry if own is not None else (_geometry(crane) if crane.cylinders else ())
+        self.geometry = own.geometry if own is not None else (cylinder_geometry(crane) if crane.cylinders else ())
         self.joints = np.array([c.joint_index for c in crane.cylinders], int)
         self.pump_flow = float(pump_flow)
         self.buckling = tuple(buckling[n] for n in names) if sizes is not None else ()
@@ -178,7 +243,7 @@ class Limits:
             rows += [ForceRow(f"{name}.force", j, i, 1.0, "push"), ForceRow(f"{name}.force", j, i, -1.0, "pull"),
                      ForceRow(f"{name}.buckling", j, i, 1.0, "buckling")]
             actuators.append(Actuator(name, j, i, float(a1[i]), float(a2[i]),
-                                      float(sizes.valve_flow[i]) if sizes.valve_flow is not None else math.inf))
+                                      float(sizes.valve_flow[i]) if sizes.valve_flow is not None else NO_LIMIT))
         # drives on the joints no cylinder moves: the hydraulic slew (torque eta p D, oil D per radian), or a
         # joint effort limit (a URDF without hydraulics)
         driven = set(int(j) for j in self.joints) if sizes is not None else set()   # bare URDF: its efforts
@@ -189,8 +254,8 @@ class Limits:
                 continue
             if self.slew is not None and self.slew.joint_index == j:
                 capacity = self.slew.torque_capacity
-                actuators.append(Actuator(joint, j, None, self.slew.displacement, self.slew.displacement, math.inf))
-            elif crane.effort_limit[j] > 0:
+                actuators.append(Actuator(joint, j, None, self.slew.displacement, self.slew.displacement, NO_LIMIT))
+            elif crane.effort_limit[j] > 0:   # a URDF's effort limit
                 capacity = float(crane.effort_limit[j])
             else:
                 continue
@@ -200,20 +265,18 @@ class Limits:
         self.rows = tuple(rows)
         self.actuators = tuple(actuators)
         speed = np.asarray(crane.velocity_limit, float)
-        self.speed_limit = np.where(speed > 0, speed, np.inf)
+        self.speed_limit = np.where(speed > 0, speed, NO_LIMIT)
 
     # --- construction ------------------------------------------------------------------------
     @classmethod
     def of(cls, crane, *, sizes=None, buckling=None, pressure: float | None = None, pump_flow: float | None = None,
            slew=None, load_factor: float = 1.0) -> "Limits":
         """The limits of `crane` with its own sizes, or other cylinder sizes / pressure / pump flow / slew drive."""
-        from .hydraulics import CylinderSizes, buckling_options
-
         hydraulic = bool(crane.cylinders) and all(c.bore is not None for c in crane.cylinders)
         if sizes is None and (hydraulic or pressure is not None):
             sizes = CylinderSizes.from_crane(crane, pressure=pressure) if crane.cylinders else None
         if pump_flow is None:
-            pump_flow = crane.system.pump_flow if crane.system is not None else math.inf
+            pump_flow = crane.system.pump_flow if crane.system is not None else NO_LIMIT
         if slew is None and getattr(crane, "slew", None) is not None and pressure is not None:
             slew = crane.slew.at_pressure(pressure)
         return cls(crane, sizes, buckling_options(crane, buckling) if crane.cylinders else {}, pump_flow, slew,
@@ -242,10 +305,10 @@ class Limits:
                 i = row.cylinder
                 Ji = xp.column(J, i)
                 if xp.symbolic:
-                    gain = row.sign / Ji
+                    gain = row.sign * rod_force(1.0, Ji)
                 else:
                     with np.errstate(divide="ignore"):
-                        gain = row.sign / np.where(np.abs(Ji) < SINGULAR_TRANSMISSION, 0.0, Ji)
+                        gain = row.sign * rod_force(1.0, np.where(np.abs(Ji) < SINGULAR_TRANSMISSION, 0.0, Ji))
                 if row.kind == "push":
                     cap = float(self.push[i])
                 elif row.kind == "pull":
@@ -267,8 +330,36 @@ class Limits:
 
     def flows(self, q, v, xp=NUMERIC, transmissions=None):
         """Per actuator: the oil it takes (m^3/s) at velocity v (`oil_flow`)."""
-        return [oil_flow(r, a.area_out, a.area_in, xp)
-                for r, a in zip(self.rates(q, v, xp, transmissions), self.actuators)]
+        return self.actuator_flows(self.rates(q, v, xp, transmissions), xp)
+
+    def actuator_flows(self, rates, xp=NUMERIC, positive_parts=None):
+        """Per actuator: the oil it takes at its rate (`oil_flow`); positive_parts: an optimiser's own
+        e_k >= max(r_k, 0) per actuator (`oil_flow`)."""
+        parts = positive_parts if positive_parts is not None else [None] * len(self.actuators)
+        return [oil_flow(r, a.area_out, a.area_in, xp, e) for r, a, e in zip(rates, self.actuators, parts)]
+
+    def flow_rows(self, flows) -> list[tuple[str, object, float]]:
+        """(name, flow, capacity) of every flow limit, in the order of `names()`: each actuator's valve
+        (where it has a rating), then the pump (the sum of every actuator's oil, `total_flow`). `flows`:
+        per actuator, as `actuator_flows` gives them (numeric or symbolic)."""
+        rows = [(f"{a.name}.valve", f, a.valve_flow) for a, f in zip(self.actuators, flows) if math.isfinite(a.valve_flow)]
+        if self.actuators:
+            rows.append(("pump.flow", total_flow(flows), self.pump_flow))
+        return rows
+
+    def rod_forces(self, q, tau, xp=NUMERIC, transmissions=None):
+        """Per cylinder the rod force F = tau_j / J_l (`rod_force`; + push): an (N, m) array, NaN where the
+        cylinder has no leverage, or a CasADi vector."""
+        J = transmissions if transmissions is not None else self.kinematics(q, xp)[1]
+        forces = []
+        for i, j in enumerate(self.joints):
+            Ji = xp.column(J, i)
+            if not xp.symbolic:
+                Ji = np.where(np.abs(Ji) < SINGULAR_TRANSMISSION, np.nan, Ji)
+            forces.append(rod_force(xp.column(tau, int(j)), Ji))
+        if xp.symbolic:
+            return xp.stack(forces) if forces else xp.ca.SX(0, 1)
+        return np.stack(forces, axis=-1) if forces else np.zeros(np.shape(tau)[:-1] + (0,))
 
     # --- every limit ----------------------------------------------------------------------
     def names(self) -> list[str]:
@@ -299,16 +390,10 @@ class Limits:
         for i, name in enumerate(self.cylinder_names if self.sizes is not None else ()):
             cols.append(xp.fmax(*by_name[f"{name}.force"]))
             cols.append(xp.fmax(by_name[f"{name}.buckling"][0], 0.0))
-            pos = (xp.column(L, i) - float(self.sizes.retracted[i])) / float(self.sizes.stroke[i])
-            cols.append(xp.fabs(2 * pos - 1))
-        for a, f in zip(self.actuators, flows):
-            if math.isfinite(a.valve_flow):
-                cols.append(f / a.valve_flow)
-        if self.actuators:
-            total = flows[0]
-            for f in flows[1:]:
-                total = total + f
-            cols.append(total / self.pump_flow)
+            pos = stroke_position(xp.column(L, i), float(self.sizes.retracted[i]), float(self.sizes.stroke[i]))
+            cols.append(range_utilisation(pos, xp))
+        for _, flow, capacity in self.flow_rows(flows):
+            cols.append(flow / capacity)
         for j in self.drive_capacity:
             cols.append(xp.fmax(*by_name[f"{self.crane.joint_names[j]}.torque"]))
         for j in range(self.crane.nq):
@@ -316,7 +401,7 @@ class Limits:
         lo, hi = self.crane.lower, self.crane.upper
         for j in range(self.crane.nq):
             if math.isfinite(lo[j]) and math.isfinite(hi[j]):
-                cols.append(xp.fabs(2 * (xp.column(q, j) - float(lo[j])) / float(hi[j] - lo[j]) - 1))
+                cols.append(range_utilisation((xp.column(q, j) - float(lo[j])) / float(hi[j] - lo[j]), xp))
             else:
                 cols.append(0 * xp.column(q, j))
         if xp.symbolic:

@@ -179,6 +179,7 @@ def bench_online(repeats: int = 7) -> dict:
     otg, inp, out = Ruckig(crane.nq, 0.01), InputParameter(crane.nq), OutputParameter(crane.nq)
     inp.target_position = list(lift.transport)
     inp.max_velocity, inp.max_acceleration = list(rec.max_velocity[0]), list(rec.max_acceleration[0])
+    inp.min_velocity = list(rec.min_velocity[0])
     inp.max_jerk = list(gen.jerk)
 
     def ruckig_only():

@@ -22,9 +22,9 @@ from liftplan.models.basemotion import BaseMotion, BaseState
 from liftplan.models.crane import Crane, is_prismatic
 from liftplan.models.dynamics import inverse_dynamics
 from liftplan.models.errors import LiftplanError
-from liftplan.models.hydraulics import (Buckling, CylinderLoads, CylinderSizes, SingularTransmission, allowed_push,
-                                        buckling_options, loads_from_torques)
-from liftplan.models.limits import BINDING, Limits
+from liftplan.models.cylinder import Buckling, CylinderSizes, buckling_options
+from liftplan.models.hydraulics import CylinderLoads, SingularTransmission, loads_from_torques
+from liftplan.models.limits import BINDING, Limits, allowed_push_force
 
 from .planfile import Plan, read_plan, validate_trajectory
 
@@ -90,6 +90,17 @@ class CheckReport:
     pump_capacity: float
     options: dict = field(default_factory=dict)
     source: str | None = None
+    limit_model: Limits | None = None      # the `models.limits.Limits` the trajectory was checked against
+
+    @property
+    def push_capacity(self) -> np.ndarray:
+        """Per cylinder its push capacity eta p A1 (N, `models.limits`)."""
+        return self.limit_model.push
+
+    @property
+    def pull_capacity(self) -> np.ndarray:
+        """Per cylinder its pull capacity eta p A2 (N, `models.limits`)."""
+        return self.limit_model.pull
 
     @property
     def ok(self) -> bool:
@@ -132,8 +143,8 @@ class CheckReport:
             F = ld.force[:, k]
             out.append({"name": name, "force_push_max_N": float(max(F.max(), 0.0)),
                         "force_pull_max_N": float(max(-F.min(), 0.0)),
-                        "capacity_push_N": float(self.sizes.push_capacity[k]),
-                        "capacity_pull_N": float(self.sizes.pull_capacity[k]),
+                        "capacity_push_N": float(self.push_capacity[k]),
+                        "capacity_pull_N": float(self.pull_capacity[k]),
                         "pressure_max_Pa": float(ld.pressure[:, k].max()),
                         "flow_max_m3s": float(ld.flow[:, k].max()),
                         "speed_range_m_s": [float(ld.speed[:, k].min()), float(ld.speed[:, k].max())],
@@ -162,11 +173,11 @@ class CheckReport:
         """plan.json's `cylinders`, `pump` and `limits_active` blocks (docs/formats.md): per cylinder force_N
         [N], capacity_push_N, capacity_pull_N, flow_m3s [N], utilisation_max (force, in its direction) and
         buckling_utilisation_max; pump: flow_m3s [N], capacity_m3s; the binding limit per sample."""
-        ld, sizes = self.loads, self.sizes
+        ld = self.loads
         cylinders = {}
         for k, name in enumerate(ld.names):
-            cylinders[name] = {"force_N": ld.force[:, k].tolist(), "capacity_push_N": float(sizes.push_capacity[k]),
-                               "capacity_pull_N": float(sizes.pull_capacity[k]), "flow_m3s": ld.flow[:, k].tolist(),
+            cylinders[name] = {"force_N": ld.force[:, k].tolist(), "capacity_push_N": float(self.push_capacity[k]),
+                               "capacity_pull_N": float(self.pull_capacity[k]), "flow_m3s": ld.flow[:, k].tolist(),
                                "utilisation_max": float(ld.utilisation[:, k].max()),
                                "buckling_utilisation_max": float(ld.buckling_utilisation[:, k].max())}
         return {"cylinders": cylinders,
@@ -194,7 +205,7 @@ def check_trajectory(crane: Crane, t, q, v, a, base=None, *, load_kg: float | No
     """Check every cylinder, the pump and the torque-limited joints (the slew drive) along a trajectory.
 
     t (N,), q, v, a (N, n); base None (fixed level base), a `BaseState` or a `BaseMotion` (sampled at t);
-    load_kg: payload at C (None: the crane's own); buckling: see `models.hydraulics.buckling_options`; daf, load_factor: see the module docstring; sizes /
+    load_kg: payload at C (None: the crane's own); buckling: see `models.cylinder.buckling_options`; daf, load_factor: see the module docstring; sizes /
     pressure / pump_flow: other cylinders or system figures than the crane's. A configuration where a
     cylinder has no leverage raises `SingularTransmission` naming it.
     """
@@ -229,7 +240,7 @@ def check_trajectory(crane: Crane, t, q, v, a, base=None, *, load_kg: float | No
         limits.append(_limit(f"{name}.force", U[:, col[f"{name}.force"]],
                              lambda i: (F[i], ld.capacity[i, k] if F[i] >= 0 else -ld.capacity[i, k]), "N", t, Q))
         limits.append(_limit(f"{name}.buckling", U[:, col[f"{name}.buckling"]],
-                             lambda i: (max(F[i], 0.0), allowed_push(sizes.rod[k], L[i], bk)), "N", t, Q))
+                             lambda i: (max(F[i], 0.0), allowed_push_force(sizes.rod[k], L[i], bk)), "N", t, Q))
         limits.append(_limit(f"{name}.stroke", U[:, col[f"{name}.stroke"]],
                              lambda i: (L[i], sizes.retracted[k] + (sizes.stroke[k] if pos[i] >= 0.5 else 0.0)), "m",
                              t, Q))
@@ -251,7 +262,7 @@ def check_trajectory(crane: Crane, t, q, v, a, base=None, *, load_kg: float | No
                "buckling_end_factor": {n: b.end_factor for n, b in buckling.items()},
                "buckling_safety_factor": {n: b.safety_factor for n, b in buckling.items()},
                "base": "fixed" if base is None else "moving"}
-    return CheckReport(crane, t, Q, ld, sizes, tuple(limits), float(pump_cap), options, source)
+    return CheckReport(crane, t, Q, ld, sizes, tuple(limits), float(pump_cap), options, source, lim)
 
 
 def _with_midpoints(t, q, v, a, base):

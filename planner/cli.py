@@ -319,7 +319,7 @@ def cmd_check(args) -> int:
     exceeded fraction is within the plan's stated probability, `planner.montecarlo`), 1 when not
     (LiftplanError -> 2 in the CLI)."""
     from liftplan.models.crane import load_crane
-    from liftplan.models.hydraulics import Buckling, buckling_options
+    from liftplan.models.cylinder import Buckling, buckling_options
     from liftplan.planner.check import CHECK_OPTION_RANGES, check_plan
     from liftplan.planner.planfile import read_plan
 

@@ -278,7 +278,8 @@ class LiftOCP:
         for row, (gain, cap) in zip(limits.rows, limits.force_rows(q, xp, L, J)):
             use[row.kind].append(gain * tau[row.joint] / (capacity_factor * cap))
         rates = limits.rates(q, v, xp, J)
-        power = [tau[int(j)] / J[i] * (J[i] * v[int(j)]) for i, j in enumerate(limits.joints)]
+        forces = limits.rod_forces(q, tau, xp, J)
+        power = [forces[i] * rates[i] for i in range(len(limits.joints))]    # F l', the cylinders' rates first
         stack = [ca.vertcat(*use[k]) if use[k] else ca.SX(0, 1) for k in ("push", "pull", "buckling", "torque")]
         return ca.Function("node_limits", [q, v, a, bv, ba, bg],
                            stack + [ca.vertcat(*rates) if rates else ca.SX(0, 1), ca.vertcat(*power)])
@@ -367,9 +368,7 @@ class LiftOCP:
             groups.extend([group] * k)
 
         if label == "middle" and self.path is None:
-            lo = np.where(np.isfinite(crane.lower), crane.lower, -1e3)
-            hi = np.where(np.isfinite(crane.upper), crane.upper, 1e3)
-            add(q, lo, hi, "joint limits (middle of intervals)")
+            add(q, crane.lower, crane.upper, "joint limits (middle of intervals)")
         for name, pos, neg in (("cylinder force", push, pull), ("drive torque", drive, None)):
             if not pos.shape[0]:
                 continue
@@ -390,13 +389,10 @@ class LiftOCP:
             # spoils the Hessian)
             ext = local["ext"]
             add(ext - rates, 0.0, np.inf, f"oil flow ({where})")
-            a_out = np.array([act.area_out for act in limits.actuators])
-            a_in = np.array([act.area_in for act in limits.actuators])
-            oil = ca.DM(a_out) * ext + ca.DM(a_in) * (ext - rates)
-            add(ca.sum1(oil) / (self.capacity_factor * limits.pump_flow), -np.inf, 1.0, f"pump flow ({where})")
-            for k, act in enumerate(limits.actuators):
-                if math.isfinite(act.valve_flow):
-                    add(oil[k] / (self.capacity_factor * act.valve_flow), -np.inf, 1.0, f"{act.name} valve ({where})")
+            oil = limits.actuator_flows([rates[k] for k in range(m)], SYMBOLIC, [ext[k] for k in range(m)])
+            for name, flow, capacity in limits.flow_rows(oil):
+                group = "pump flow" if name == "pump.flow" else f"{name[:-len('.valve')]} valve"
+                add(flow / (self.capacity_factor * capacity), -np.inf, 1.0, f"{group} ({where})")
         if energy:      # the epigraph of max(0, F l'), in kW so that these rows are scaled like the others
             add(local["power"] - power / 1e3, 0.0, np.inf, "energy bound (objective)")
         if peak:        # the epigraph of the largest rod-force use
@@ -472,11 +468,9 @@ class LiftOCP:
         layout.add("T", (1,), 1e-2, self.T_max)
         # the planners' share of the speed limits too: IPOPT holds a bound only to its tolerance, the check
         # allows none
-        speed = self.capacity_factor * np.where(crane.velocity_limit > 0, crane.velocity_limit, 1e3)
+        speed = self.capacity_factor * self.limits.speed_limit      # NO_LIMIT (inf): IPOPT's free bound
         if self.path is None:
-            lo = np.where(np.isfinite(crane.lower), crane.lower, -1e3)
-            hi = np.where(np.isfinite(crane.upper), crane.upper, 1e3)
-            q_lo, q_hi = np.tile(lo[:, None], (1, N + 1)), np.tile(hi[:, None], (1, N + 1))
+            q_lo, q_hi = np.tile(crane.lower[:, None], (1, N + 1)), np.tile(crane.upper[:, None], (1, N + 1))
             q_lo[:, 0] = q_hi[:, 0] = self.q0
             q_lo[:, N] = q_hi[:, N] = self.q1
             v_lo, v_hi = np.tile(-speed[:, None], (1, N + 1)), np.tile(speed[:, None], (1, N + 1))

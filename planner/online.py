@@ -8,9 +8,11 @@ Every control cycle (`OnlineGenerator.step`):
    joint accelerations a with M(q) a inside that margin for every a in the box |a_j| <= A_j are exactly
    those with sum_j |M_ij| A_j <= margin_i. The box is A = lambda d, d the nominal acceleration
    of each axis, lambda the largest the margins allow;
-2. velocity limits per axis from the joint speed limits and the oil: the pump's flow is shared among the
-   cylinders in proportion to the oil each must still take to reach the target, Q_i = Q w_i, and a
-   cylinder moving at l' = J_l q' takes A |l'| (A1 out, A2 in), so |q'_j| <= Q_i / (A |J_l|);
+2. velocity limits per axis and direction from the joint speed limits and the oil: the pump's flow is
+   shared among the cylinders in proportion to the oil each must still take to reach the target,
+   Q_i = Q w_i, and a cylinder moving at l' = J_l q' takes `models.limits.oil_flow` (A1 l' extending,
+   A2 |l'| retracting), so q'_j <= Q_i / oil(J_l) and -q'_j <= Q_i / oil(-J_l), each also within the
+   cylinder's valve rating (ruckig's max_velocity and min_velocity);
 3. ruckig's time-optimal, jerk-limited state-to-state trajectory from the current (q, v, a), none of
    them zero in general, to the target, one cycle of it taken.
 
@@ -34,7 +36,7 @@ from ruckig import InputParameter, OutputParameter, Result, Ruckig, RuckigError,
 from liftplan.models.basemotion import BaseMotion, BaseState
 from liftplan.models.compiled import compile_function
 from liftplan.models.dynamics import base_inputs, symbolic_inverse_dynamics
-from liftplan.models.limits import NUMERIC, SYMBOLIC
+from liftplan.models.limits import NUMERIC, SYMBOLIC, total_flow
 from liftplan.models.crane import Crane
 from liftplan.models.errors import LiftplanError
 from liftplan.models.hydraulics import joint_torque_bounds
@@ -46,7 +48,8 @@ from .timing import CALM, BaseEnvelope, envelope_torque_reserve
 class CycleLimits:
     """Per-axis limits of one cycle (SI)."""
 
-    max_velocity: np.ndarray
+    max_velocity: np.ndarray       # the largest speed in the positive direction (>= 0)
+    min_velocity: np.ndarray       # the largest speed in the negative direction, as ruckig takes it (<= 0)
     max_acceleration: np.ndarray
     torque_margin: np.ndarray      # what the actuators have left after the bias, per joint (N or N m)
 
@@ -60,11 +63,13 @@ class OnlineRecord:
     v: list = field(default_factory=list)
     a: list = field(default_factory=list)
     max_velocity: list = field(default_factory=list)
+    min_velocity: list = field(default_factory=list)
     max_acceleration: list = field(default_factory=list)
     finished: bool = False
 
     def arrays(self) -> dict:
-        return {k: np.asarray(getattr(self, k)) for k in ("t", "q", "v", "a", "max_velocity", "max_acceleration")}
+        return {k: np.asarray(getattr(self, k)) for k in ("t", "q", "v", "a", "max_velocity", "min_velocity",
+                                                        "max_acceleration")}
 
 
 class OnlineGenerator:
@@ -81,17 +86,21 @@ class OnlineGenerator:
             raise LiftplanError(f"control cycle {cycle}", key="cycle", valid="> 0 s")
         self.crane, self.cycle, self.capacity_factor, self.envelope = crane, cycle, capacity_factor, envelope
         n = crane.nq
-        speed = np.where(np.isfinite(crane.velocity_limit) & (crane.velocity_limit > 0), crane.velocity_limit, 1.0)
-        self.speed_limit = speed
+        self.work = crane.make_data()            # this generator's own buffers (one per control thread)
+        self.limits = self.work.limits
+        speed = self.speed_limit = self.limits.speed_limit       # NO_LIMIT (inf) where a joint has none
+        if nominal_acceleration is None and not np.all(np.isfinite(speed)):
+            free = [crane.joint_names[j] for j in np.flatnonzero(~np.isfinite(speed))]
+            raise LiftplanError(f"joints {', '.join(free)} have no speed limit to shape the acceleration box by",
+                                file=crane.source, key="nominal_acceleration",
+                                valid="a nominal acceleration per joint (rad/s^2 or m/s^2), or speed limits")
         self.nominal_acceleration = np.asarray(nominal_acceleration if nominal_acceleration is not None else 2 * speed,
                                                dtype=float)
         self.jerk = np.asarray(jerk if jerk is not None else 4 * self.nominal_acceleration, dtype=float)
         self.axes = list(range(n)) if axes is None else list(axes)   # the joints this generator moves
         self.otg = Ruckig(n, cycle)
         self.inp, self.out = InputParameter(n), OutputParameter(n)
-        self.work = crane.make_data()            # this generator's own buffers (one per control thread)
         self.data = self.work.pin
-        self.limits = self.work.limits
         self.pump_flow = self.limits.pump_flow if crane.system is not None and self.limits.actuators else None
         self._limit_fn, self._base_written = None, False
         self._level = base_inputs(None)
@@ -120,13 +129,14 @@ class OnlineGenerator:
             reserve = envelope_torque_reserve(crane, q, self.envelope, self.work)
         M = pin.crba(crane.model, self.data, q)
         M = np.triu(M) + np.triu(M, 1).T          # Pinocchio fills the upper triangle
-        velocity, acceleration, margin, scale = self._limits_from(q, target, lower, upper, self._bias(q, v, base),
+        up, down, acceleration, margin, scale = self._limits_from(q, target, lower, upper, self._bias(q, v, base),
                                                                   reserve, M, NUMERIC)
-        return self._checked(q, CycleLimits(velocity, acceleration, margin), float(scale))
+        return self._checked(q, CycleLimits(up, -down, acceleration, margin), float(scale))
 
     def _limits_from(self, q, target, lower, upper, bias, reserve, M, xp):
         """Steps 1 and 2 of the module docstring from the dynamics terms, on either path of `models.limits`
-        (numpy or CasADi): velocity and acceleration limits, torque margins, and the acceleration scale."""
+        (numpy or CasADi): the speed limits up and down (both >= 0), the acceleration limits, torque margins,
+        and the acceleration scale."""
         cf = self.capacity_factor
         margin = xp.fmin(cf * upper - bias, bias - cf * lower) - reserve
         d, velocity = self.nominal_acceleration, self.speed_limit.copy()
@@ -140,9 +150,11 @@ class OnlineGenerator:
             with np.errstate(divide="ignore", invalid="ignore"):
                 scale = np.min(np.where(demand > 0, margin / demand, np.inf))
         acceleration = xp.fmin(scale, 1.0) * d
+        up, down = velocity, velocity
         if self.pump_flow is not None:
-            velocity = xp.fmin(velocity, self._flow_limited_speed(q, target, xp))
-        return velocity, acceleration, margin, scale
+            flow_up, flow_down = self._flow_limited_speed(q, target, xp)
+            up, down = xp.fmin(velocity, flow_up), xp.fmin(velocity, flow_down)
+        return up, down, acceleration, margin, scale
 
     def _checked(self, q, lim: CycleLimits, scale: float) -> CycleLimits:
         if not scale > 0:
@@ -153,22 +165,27 @@ class OnlineGenerator:
 
     def _flow_limited_speed(self, q, target, xp=NUMERIC):
         """The pump's flow shared among the oil consumers (cylinders and the slew drive, `Limits.flows`) in
-        proportion to the oil each must still take to reach the target; each axis's speed from its share."""
+        proportion to the oil each must still take to reach the target; each axis's speed up and down (both
+        >= 0) from its share, and from its valve rating, at the oil that direction takes (`oil_flow`)."""
         lim = self.limits
-        oil = lim.flows(q, target - q, xp)
-        total = oil[0]
-        for x in oil[1:]:
-            total = total + x
         J = lim.kinematics(q, xp)[1]
-        speed = [xp.inf] * self.crane.nq
+        oil = lim.flows(q, target - q, xp, J)
+        total = total_flow(oil)
+        ones = ca.DM.ones(self.crane.nq) if xp.symbolic else np.ones(self.crane.nq)
+        unit = lim.rates(q, ones, xp, J)                       # each actuator's rate per unit joint speed
+        per_speed = (lim.actuator_flows(unit, xp), lim.actuator_flows([-r for r in unit], xp))
+        up, down = [xp.inf] * self.crane.nq, [xp.inf] * self.crane.nq
         with np.errstate(divide="ignore", invalid="ignore"):
             for k, act in enumerate(lim.actuators):
                 share = xp.where(total > 0, oil[k] / total, 1.0 / len(oil))
-                gain = xp.fabs(xp.column(J, act.cylinder)) if act.cylinder is not None else 1.0
-                # either direction may be needed within the cycle: the larger (piston) area is the safe one
-                area = max(act.area_out, act.area_in) * xp.fmax(gain, 1e-9)
-                speed[act.joint] = self.pump_flow * xp.where(share > 0, share, 1e-3) / area
-        return xp.stack(speed) if xp.symbolic else np.array(speed, float)
+                flow = self.pump_flow * xp.where(share > 0, share, 1e-3)
+                if math.isfinite(act.valve_flow):
+                    flow = xp.fmin(flow, act.valve_flow)
+                for speeds, oil_per_speed in zip((up, down), per_speed):
+                    speeds[act.joint] = flow / xp.fmax(oil_per_speed[k], 1e-12)
+        if xp.symbolic:
+            return xp.stack(up), xp.stack(down)
+        return np.array(up, float), np.array(down, float)
 
     def limit_function(self) -> ca.Function:
         """(q, v, target, base velocity, acceleration, gravity) -> velocity and acceleration limits, torque
@@ -187,7 +204,7 @@ class OnlineGenerator:
         out = self._limits_from(q, target, lower, upper, bias, reserve, M, SYMBOLIC)
         return ca.Function("online_limits", [q, v, target, bv, ba, bg], [ca.vertcat(x) for x in out],
                            ["q", "v", "target", "base_velocity", "base_acceleration", "base_gravity"],
-                           ["max_velocity", "max_acceleration", "torque_margin", "scale"])
+                           ["speed_up", "speed_down", "max_acceleration", "torque_margin", "scale"])
 
     def _compiled_limits(self):
         """`limit_function` compiled (or, without a compiler, itself: `models.compiled`), made at first use."""
@@ -204,8 +221,8 @@ class OnlineGenerator:
             for buf, x in zip(buffers[3:], self._level if base is None else base_inputs(base)):
                 buf[:] = x
             self._base_written = base is None
-        velocity, acceleration, margin, scale = f.evaluate()
-        return self._checked(q, CycleLimits(velocity.copy(), acceleration.copy(), margin.copy()), float(scale[0]))
+        up, down, acceleration, margin, scale = f.evaluate()
+        return self._checked(q, CycleLimits(up.copy(), -down, acceleration.copy(), margin.copy()), float(scale[0]))
 
     # --- one cycle ------------------------------------------------------------------------------
     def step(self, q, v, a, target, target_velocity=None, base: BaseState | None = None):
@@ -219,8 +236,9 @@ class OnlineGenerator:
         inp.current_position, inp.current_velocity, inp.current_acceleration = q.tolist(), v.tolist(), a.tolist()
         inp.target_position = target.tolist()
         inp.target_velocity = self._at_rest if target_velocity is None else np.clip(
-            target_velocity, -lim.max_velocity, lim.max_velocity).tolist()
+            target_velocity, lim.min_velocity, lim.max_velocity).tolist()
         inp.max_velocity = lim.max_velocity.tolist()
+        inp.min_velocity = lim.min_velocity.tolist()
         inp.max_acceleration = lim.max_acceleration.tolist()
         result = self._update(inp)
         if result in (None, Result.ErrorSynchronizationCalculation, Result.ErrorExecutionTimeCalculation):
@@ -261,7 +279,8 @@ class OnlineGenerator:
             q, v, a, lim, done = self.step(q, v, a, target, base=state)
             t += self.cycle
             rec.t.append(t), rec.q.append(q), rec.v.append(v), rec.a.append(a)
-            rec.max_velocity.append(lim.max_velocity), rec.max_acceleration.append(lim.max_acceleration)
+            rec.max_velocity.append(lim.max_velocity), rec.min_velocity.append(lim.min_velocity)
+            rec.max_acceleration.append(lim.max_acceleration)
             if done:
                 rec.finished = True
                 break

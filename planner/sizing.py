@@ -18,9 +18,9 @@ from liftplan.models.crane import Crane
 from liftplan.models.dynamics import inverse_dynamics
 from liftplan.models.errors import LiftplanError
 from liftplan.models.files import read_toml
-from liftplan.models.hydraulics import (ISO_3320_BORES_MM, Buckling, CylinderSizes, SingularTransmission,
-                                        SizeRequirement, buckling_options, select_size)
-from liftplan.models.limits import SINGULAR_TRANSMISSION, Limits
+from liftplan.models.cylinder import Buckling, CylinderSizes, buckling_options
+from liftplan.models.hydraulics import ISO_3320_BORES_MM, SingularTransmission, SizeRequirement, select_size
+from liftplan.models.limits import SINGULAR_TRANSMISSION, Limits, total_flow
 from liftplan.models.params import UNITS, split_unit
 
 from .path import pose_to_pose
@@ -317,10 +317,9 @@ def size_cylinders(crane: Crane, inputs: SizingInput, candidates=None) -> Sizing
     sea's envelope reserve on either side (`timing.envelope_torque_reserve`), over the planners' share of
     each capacity: a crane this passes can be planned by toppra in the same sea state."""
     names = [c.name for c in crane.cylinders]
-    idx = [c.joint_index for c in crane.cylinders]
     lim = crane.default_data().limits
     slew = crane.slew
-    forces, lengths, speeds, velocities, labels, slew_torque = [], [], [], [], [], []
+    forces, lengths, velocities, labels, slew_torque = [], [], [], [], []
     for case in progress(inputs.cases, "sizing: lift cases"):
         loaded = crane.with_load(case.load_kg * inputs.daf)
         L, J = lim.kinematics(case.q)
@@ -334,12 +333,12 @@ def size_cylinders(crane: Crane, inputs: SizingInput, candidates=None) -> Sizing
             tau = np.atleast_2d(inverse_dynamics(loaded, case.q, case.v, case.a, sea.base_motion(case.t)))
             tau = tau * inputs.load_factor
             reserve = envelope_torque_reserve(loaded, case.q, BaseEnvelope.of_sea(sea.sea), v=case.v) * inputs.load_factor
-            # rod force F = tau_j / J_l (models.limits force rows); the envelope both ways, as toppra takes it
-            F = tau[:, idx] / J
-            R = reserve[:, idx] / np.abs(J)
-            forces += [F, (level[:, idx] / J + R) / PLANNING_SHARE, (level[:, idx] / J - R) / PLANNING_SHARE]
+            # the rod forces (models.limits); the envelope's reserve both ways, as toppra takes it
+            F_level = lim.rod_forces(case.q, level, transmissions=J)
+            R = np.abs(lim.rod_forces(case.q, reserve, transmissions=J))
+            forces += [lim.rod_forces(case.q, tau, transmissions=J), (F_level + R) / PLANNING_SHARE,
+                       (F_level - R) / PLANNING_SHARE]
             lengths += [L, L, L]
-            speeds.append(J * case.v[:, idx])
             velocities.append(case.v)
             labels.append(f"{case.name} / {sea.name}")
             if slew is not None:
@@ -367,5 +366,5 @@ def size_cylinders(crane: Crane, inputs: SizingInput, candidates=None) -> Sizing
                               slew=(slew_choice.chosen or slew_choice.current) if slew_choice else None)
     by_case = {}
     for label, case_v, case in zip(labels, velocities, [c for c in inputs.cases for _ in inputs.sea_states]):
-        by_case[label] = float(np.max(np.sum(chosen_limits.flows(case.q, case_v), axis=0)))
+        by_case[label] = float(np.max(total_flow(chosen_limits.flows(case.q, case_v))))
     return SizingReport(crane, inputs, tuple(choices), tuple(reqs), max(by_case.values()), by_case, slew_choice)

@@ -56,6 +56,7 @@ from .path import LiftPath
 # resolution with the exact dynamics and find that little below 0.1 %, so a plan keeps every limit
 # whole where `liftplan check` looks.
 PLANNING_SHARE = 0.999
+MAX_PATH_SPEED = 1e4       # toppra needs finite bounds on s': a path speed no limit of the crane reaches
 
 
 @dataclass(frozen=True)
@@ -291,13 +292,12 @@ def rotation_terms(crane: Crane, data=None) -> _RotationTerms:
 
 def path_speed_bound(crane: Crane, q: np.ndarray, qs: np.ndarray) -> np.ndarray:
     """(N,) the largest s' any plan may have at each gridpoint: each joint's speed limit and, with
-    cylinders and a pump, the pump's whole flow (the first-order limits every plan keeps)."""
-    vlim = np.where(crane.velocity_limit > 0, crane.velocity_limit, np.inf)
+    cylinders and a pump, every flow limit at its whole capacity (the first-order limits every plan keeps)."""
+    vlim = crane.default_data().limits.speed_limit
     bound = np.min(vlim / np.maximum(np.abs(qs), 1e-12), axis=1)
     if crane.system is not None and any(c.bore is not None for c in crane.cylinders):
-        flows = PumpFlowConstraint(crane).flow_per_unit_speed(q, qs).sum(axis=1)
-        bound = np.minimum(bound, crane.system.pump_flow / np.maximum(flows, 1e-12))
-    return np.minimum(bound, 1e4)
+        bound = np.minimum(bound, PumpFlowConstraint(crane).path_speed_limits(q, qs).min(axis=1))
+    return np.minimum(bound, MAX_PATH_SPEED)
 
 
 def angular_velocity_reserve(crane: Crane, envelope: BaseEnvelope, q: np.ndarray, qs: np.ndarray,
@@ -391,9 +391,9 @@ class ActuatorForceConstraint(LinearConstraint):
 
 
 class PumpFlowConstraint(LinearConstraint):
-    """sum_a flow_a(q'(s)) s' <= Q_pump over every actuator (cylinders and the slew drive) and
-    flow_i(q'(s)) s' <= Q_valve,i (`models.limits.Limits.flows`, positively homogeneous in the speed, so per
-    unit s' along the path): bounds on x = s'^2."""
+    """Every flow limit of `models.limits.Limits.flow_rows` (each valve, the pump's sum over every actuator,
+    cylinders and the slew drive) along the path: flow(q'(s)) s' <= capacity, the flows positively
+    homogeneous in the speed, so per unit s' along the path: bounds on x = s'^2."""
 
     def __init__(self, crane: Crane, capacity_factor: float = 1.0, data=None, limits: Limits | None = None):
         super().__init__()
@@ -401,25 +401,21 @@ class PumpFlowConstraint(LinearConstraint):
         self.limits = limits if limits is not None else (data if data is not None else crane.default_data()).limits
         if crane.system is None or not self.limits.actuators:
             raise LiftplanError(f"crane '{crane.name}' has no pump and cylinder data", file=crane.source)
-        self.valves = [k for k, a in enumerate(self.limits.actuators) if math.isfinite(a.valve_flow)]
-        self.names = ["pump.flow"] + [f"{self.limits.actuators[k].name}.valve" for k in self.valves]
+        none = [np.zeros(1)] * len(self.limits.actuators)
+        self.names = [name for name, _, _ in self.limits.flow_rows(none)]
         self.last = None
 
-    def flow_per_unit_speed(self, q: np.ndarray, qs: np.ndarray) -> np.ndarray:
-        """(N, k) oil flow of each actuator per unit s' (m^3 per unit s)."""
-        return np.stack(self.limits.flows(q, qs), axis=1)
+    def path_speed_limits(self, q: np.ndarray, qs: np.ndarray) -> np.ndarray:
+        """(N, k) the largest s' each flow row allows at its whole capacity: capacity over its flow per unit s'."""
+        rows = self.limits.flow_rows(self.limits.flows(q, qs))
+        return np.stack([capacity / np.maximum(flow, 1e-12) for _, flow, capacity in rows], axis=1)
 
     def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
         q, qs = path(gridpoints), path(gridpoints, 1)
-        flows = self.flow_per_unit_speed(q, qs)
-        share = self.capacity_factor
-        bounds = [share * self.limits.pump_flow / np.maximum(flows.sum(axis=1), 1e-12)]
-        for k in self.valves:
-            bounds.append(share * self.limits.actuators[k].valve_flow / np.maximum(flows[:, k], 1e-12))
-        sdot_max = np.stack(bounds, axis=1)
+        sdot_max = self.capacity_factor * self.path_speed_limits(q, qs)
         self.last = (np.asarray(gridpoints), sdot_max)
         xbound = np.zeros((len(gridpoints), 2))
-        xbound[:, 1] = np.minimum(np.min(sdot_max, axis=1), 1e4) ** 2
+        xbound[:, 1] = np.minimum(np.min(sdot_max, axis=1), MAX_PATH_SPEED) ** 2
         return None, None, None, None, None, None, xbound
 
     def usage(self, u: np.ndarray, x: np.ndarray) -> np.ndarray:

@@ -311,14 +311,16 @@ def cylinder_utilisation(plan, times) -> dict[str, np.ndarray]:
 
 def buckling_allowance(plan) -> dict[str, np.ndarray]:
     """Per cylinder, the push force (N) its rod may carry against buckling at its actual length along the
-    plan: `models.hydraulics.allowed_push` (F_K / safety factor) with the crane's own buckling options,
+    plan: `models.limits.allowed_push_force` (F_K / safety factor) with the crane's own buckling options,
     the allowance behind the `<cylinder>.buckling` limit of the plan's load check."""
-    from liftplan.models.hydraulics import CylinderSizes, allowed_push, buckling_options, lengths_and_transmissions
+    from liftplan.models.cylinder import CylinderSizes, buckling_options
+    from liftplan.models.hydraulics import lengths_and_transmissions
+    from liftplan.models.limits import allowed_push_force
 
     crane = plan.crane
     lengths, _ = lengths_and_transmissions(crane, plan.q)
     sizes, options = CylinderSizes.from_crane(crane), buckling_options(crane)
-    return {name: np.asarray(allowed_push(sizes.rod[k], lengths[:, k], options[name]), dtype=float)
+    return {name: np.asarray(allowed_push_force(sizes.rod[k], lengths[:, k], options[name]), dtype=float)
             for k, name in enumerate(sizes.names)}
 
 

@@ -171,7 +171,7 @@ def test_overlay_shows_the_time_and_utilisation_as_the_animation_runs(pages):
     assert [row[0] for row in shown["rows"]] == list(ld.names)
     for k, (name, force_text, buckling_text, background) in enumerate(shown["rows"]):
         f = np.interp(t, report.t, ld.force[:, k])
-        force = abs(f) / (report.sizes.push_capacity[k] if f >= 0 else report.sizes.pull_capacity[k])
+        force = abs(f) / (report.push_capacity[k] if f >= 0 else report.pull_capacity[k])
         buckling = np.interp(t, report.t, ld.buckling_utilisation[:, k])
         assert abs(float(force_text.rstrip(" %")) - 100 * force) <= 0.6, (name, force_text, force)
         assert abs(float(buckling_text.rstrip(" %")) - 100 * buckling) <= 0.6, (name, buckling_text, buckling)

@@ -11,11 +11,11 @@ from scipy.optimize import brentq
 
 from liftplan.models.dynamics import gravity_torque
 from liftplan.models.errors import LiftplanError
-from liftplan.models.hydraulics import (Buckling, CylinderSizes, allowed_push, annulus_area, buckling_force, chamber_pressure,
-                               check_cylinder_data, cylinder_flow, cylinder_loads, joint_torque_bounds,
-                               lengths_and_transmissions, loads_from_torques, matching_rods, piston_area,
-                               pull_capacity, push_capacity, slenderness,
-                               standard_sizes, transmission_matrix, pump_flow_per_path_speed)
+from liftplan.models.cylinder import Buckling, CylinderSizes, RodMaterial, annulus_area, check_cylinder_data, piston_area
+from liftplan.models.hydraulics import (cylinder_loads, joint_torque_bounds, lengths_and_transmissions, loads_from_torques,
+                                        matching_rods, standard_sizes, transmission_matrix)
+from liftplan.models.limits import (allowed_push_force, chamber_pressure, critical_force, oil_flow, pull_capacity,
+                                    push_capacity, slenderness)
 from liftplan.models.lagrange import LagrangeModel
 
 # --- hand calculations: bore 125, rod 70, 250 bar, 150 l/min -----------------------------------------
@@ -41,8 +41,8 @@ def test_areas_forces_speeds_by_hand():
     assert rel(Q / float(piston_area(D)), 0.203718, 1e-5)
     assert rel(Q / float(annulus_area(D, d)), 0.296793, 1e-5)
     # flow back from the speed: extending uses A1, retracting A2
-    assert rel(float(cylinder_flow(0.203718, D, d)), Q, 1e-5)
-    assert rel(float(cylinder_flow(-0.296793, D, d)), Q, 1e-5)
+    assert rel(float(oil_flow(0.203718, piston_area(D), annulus_area(D, d))), Q, 1e-5)
+    assert rel(float(oil_flow(-0.296793, piston_area(D), annulus_area(D, d))), Q, 1e-5)
     # chamber pressure: a push of 153.398 kN needs half of 250 bar on the piston side; a pull of 105.29 kN half
     # of it on the rod side
     assert rel(float(chamber_pressure(153398, D, d)), 125e5, 1e-5)
@@ -53,18 +53,18 @@ def test_euler_buckling_by_hand():
     # d = 70 mm, pinned-pinned (end factor 1), 2.5 m: lambda = 4 * 2.5 / 0.07 = 142.86 > 89 (Euler)
     # I = pi 0.07^4 / 64 = 1.178588e-6 m^4, F_E = pi^2 * 2.1e11 * I / 2.5^2 = 390.84 kN, allowed / 3.5 = 111.67 kN
     assert rel(float(slenderness(0.07, 2.5)), 142.857, 1e-5)
-    assert rel(float(buckling_force(0.07, 2.5)), 390840, 1e-4)
-    assert rel(float(allowed_push(0.07, 2.5)), 111669, 1e-4)
+    assert rel(float(critical_force(0.07, 2.5, RodMaterial())), 390840, 1e-4)
+    assert rel(float(allowed_push_force(0.07, 2.5, Buckling())), 111669, 1e-4)
     # fixed-free (end factor 2): four times smaller
-    assert rel(float(buckling_force(0.07, 2.5, Buckling(end_factor=2.0))), 390840 / 4, 1e-4)
+    assert rel(float(critical_force(0.07, 2 * 2.5, RodMaterial())), 390840 / 4, 1e-4)
 
 
 def test_tetmajer_buckling_by_hand():
     # d = 70 mm, 1.2 m: lambda = 4 * 1.2 / 0.07 = 68.571 < 89 (Tetmajer, E335: 335 - 0.62 lambda MPa)
     # sigma_K = 335 - 42.514 = 292.486 MPa; A = pi 0.07^2 / 4 = 3.848451e-3 m^2; F_K = 1.125627 MN
     assert rel(float(slenderness(0.07, 1.2)), 68.5714, 1e-5)
-    assert rel(float(buckling_force(0.07, 1.2)), 1.125627e6, 1e-5)
-    assert rel(float(allowed_push(0.07, 1.2, Buckling(safety_factor=3.5))), 1.125627e6 / 3.5, 1e-5)
+    assert rel(float(critical_force(0.07, 1.2, RodMaterial())), 1.125627e6, 1e-5)
+    assert rel(float(allowed_push_force(0.07, 1.2, Buckling(safety_factor=3.5))), 1.125627e6 / 3.5, 1e-5)
     # Euler there would be far above Tetmajer: the short-rod formula is the one that governs
     euler = math.pi ** 2 * 2.1e11 * math.pi * 0.07 ** 4 / 64 / 1.2 ** 2
     assert euler > 1.125627e6
@@ -257,25 +257,34 @@ def test_torque_bounds_by_hand(crane):
     assert joint_torque_bounds(crane, q0)[1][j] == pytest.approx(28.811e3, rel=1e-4)
 
 
-def test_pump_flow_per_path_speed_by_hand(crane):
-    """Moving tele_middle out 1 m and the slew 1 rad per unit s: A1(80) + D = 5.02655e-3 + 1.146681e-3 m^3."""
+def test_pump_row_by_hand(crane):
+    """The pump row of `Limits.flow_rows`, tele_middle moving 1 m/s out and the slew 1 rad/s: A1(80) + D =
+    5.02655e-3 + 1.146681e-3 m^3/s (D = 2 racks x pi 0.1^2 / 4 x 0.073 m); retracting, the annulus."""
     q, _ = telescope_state(crane, 0.5)
+    lim = crane.default_data().limits
     d = np.zeros(crane.nq)
     d[crane.joint_names.index("tele_middle")], d[0] = 1.0, 1.0
-    assert pump_flow_per_path_speed(crane, q, d)[0] == pytest.approx(5.02655e-3 + 1.146681e-3, rel=1e-5)
+
+    def pump(v):
+        (name, flow, capacity), = [row for row in lim.flow_rows(lim.flows(q, v)) if row[0] == "pump.flow"]
+        return float(flow), capacity
+
+    flow, capacity = pump(d)
+    assert flow == pytest.approx(5.02655e-3 + 1.146681e-3, rel=1e-5)
+    assert capacity == pytest.approx(crane.system.pump_flow, rel=1e-15)
     d[crane.joint_names.index("tele_middle")] = -1.0           # retracting: the annulus 2.56354e-3
-    assert pump_flow_per_path_speed(crane, q, d)[0] == pytest.approx(2.56354e-3 + 1.146681e-3, rel=1e-5)
+    assert pump(d)[0] == pytest.approx(2.56354e-3 + 1.146681e-3, rel=1e-5)
 
 
 def test_one_buckling_rule_in_the_euler_tetmajer_band():
     """lambda = 87.5 (d = 70 mm, l = 1.53125 m), between where Euler and Tetmajer cross (86) and the limit
     slenderness 89: Euler pi^2 2.1e11 / 87.5^2 * A = 1.04181 MN, Tetmajer (335 - 0.62 * 87.5) MPa * A =
     1.08045 MN (A = 3.848451e-3 m^2); the rule takes the lower, Euler."""
-    assert float(buckling_force(0.07, 1.53125)) == pytest.approx(1.04181e6, rel=1e-5)
+    assert float(critical_force(0.07, 1.53125, RodMaterial())) == pytest.approx(1.04181e6, rel=1e-5)
     # and continuous across the limit slenderness: no jump at lambda = 89
     l89 = 89 * 0.07 / 4
-    assert float(buckling_force(0.07, l89 * (1 - 1e-9))) == pytest.approx(float(buckling_force(0.07, l89 * (1 + 1e-9))),
-                                                                         rel=1e-6)
+    below, above = (float(critical_force(0.07, l89 * (1 + e), RodMaterial())) for e in (-1e-9, 1e-9))
+    assert below == pytest.approx(above, rel=1e-6)
 
 
 def test_load_factor_scales_forces(crane):

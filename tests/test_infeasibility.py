@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from liftplan.models.hydraulics import CylinderSizes
+from liftplan.models.cylinder import CylinderSizes
 from liftplan.models.limits import Limits
 from liftplan.planner.infeasibility import from_check
 from liftplan.planner.lift import plan_lift_toppra, read_lift

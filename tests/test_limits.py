@@ -141,7 +141,7 @@ def test_planner_and_check_agree_at_the_gridpoints(crane):
     assert result.feasible
     report = check_trajectory(crane, result.t, result.q, result.v, result.a)
     names, table = report._utilisation_table()
-    check_active = report.active_limits(0.995)
+    check_active = report.active_limits()          # the one threshold, models.limits.BINDING
     agreed = 0
     for i, name in enumerate(result.limits_active[:-1]):
         if name is None or i == 0:

@@ -11,7 +11,8 @@ from scipy.optimize import brentq
 from liftplan.models.basemotion import STANDARD_GRAVITY, BaseMotion, BaseState
 from liftplan.models.dynamics import inverse_dynamics
 from liftplan.models.errors import LiftplanError
-from liftplan.models.hydraulics import Buckling, SingularTransmission, lengths_and_transmissions, transmission_matrix
+from liftplan.models.cylinder import Buckling
+from liftplan.models.hydraulics import SingularTransmission, lengths_and_transmissions, transmission_matrix
 from liftplan.planner.cli import main
 from liftplan.planner.check import check_plan, check_trajectory
 from liftplan.planner.path import pose_to_pose

@@ -126,11 +126,12 @@ def test_compiled_limits_equal_uncompiled_and_pinocchio(crane, sea):
             finite = np.isfinite(y)
             assert np.array_equal(finite, np.isfinite(x))
             np.testing.assert_allclose(x[finite], y[finite], rtol=1e-12, atol=1e-12 * (1 + np.max(np.abs(y[finite]))))
-        if a[3][0] > 0:          # a state the actuators can hold: the numeric path gives the same limits
+        if a[4][0] > 0:          # a state the actuators can hold: the numeric path gives the same limits
             ref = gen.cycle_limits(q, v, target, base)
             np.testing.assert_allclose(a[0], ref.max_velocity, rtol=1e-9)
-            np.testing.assert_allclose(a[1], ref.max_acceleration, rtol=1e-9, atol=1e-12)
-            np.testing.assert_allclose(a[2], ref.torque_margin, rtol=1e-9, atol=1e-6)
+            np.testing.assert_allclose(-a[1], ref.min_velocity, rtol=1e-9)
+            np.testing.assert_allclose(a[2], ref.max_acceleration, rtol=1e-9, atol=1e-12)
+            np.testing.assert_allclose(a[3], ref.torque_margin, rtol=1e-9, atol=1e-6)
             compared += 1
     assert compared > 200
 
@@ -162,13 +163,15 @@ def test_ten_thousand_cycles_at_sea(crane):
     goal, switches, previous = 0, 0, None
     changed = 0
     for k in range(len(t)):
-        v_before, a_before = np.abs(v), np.abs(a)
+        v_before, a_before = v.copy(), a.copy()
         q, v, a, lim, done = gen.step(q, v, a, targets[goal], base=base.at(t[k]))
-        # within the cycle's speed limit, or, where the limit fell below the speed the cycle starts with
-        # (the pump's share moves with the target), braking from it: no faster than that speed carried on
-        # by the acceleration the cycle starts with
-        allowed = np.maximum(lim.max_velocity, v_before + a_before * gen.cycle)
-        assert np.all(np.abs(v) <= allowed * (1 + 1e-6) + 1e-9), (k, v, lim.max_velocity)
+        # within the cycle's speed limit of each direction, or, where the limit fell below the speed the
+        # cycle starts with (the pump's share moves with the target), braking from it: no faster than that
+        # speed carried on by the acceleration the cycle starts with
+        carried = np.abs(v_before) + np.abs(a_before) * gen.cycle
+        up, down = np.maximum(lim.max_velocity, carried), np.minimum(lim.min_velocity, -carried)
+        assert np.all(v <= up + 1e-6 * np.abs(up) + 1e-9), (k, v, lim.max_velocity)
+        assert np.all(v >= down - 1e-6 * np.abs(down) - 1e-9), (k, v, lim.min_velocity)
         if previous is not None and not np.array_equal(previous, lim.max_acceleration):
             changed += 1
         previous = lim.max_acceleration

@@ -87,7 +87,7 @@ def test_valve_limited_replay_at_ten_times_finer_resolution(crane):
     gridpoints, and the valves bind where the telescopes retract."""
     import dataclasses
 
-    from liftplan.models.hydraulics import CylinderSizes
+    from liftplan.models.cylinder import CylinderSizes
     from liftplan.models.limits import Limits
     from liftplan.planner.timing import JointSpeedConstraint
 

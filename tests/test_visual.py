@@ -268,8 +268,8 @@ def test_cylinder_forces_show_push_pull_and_buckling_limits(figures, report):
         assert "(kN)" in ax.get_ylabel() and "+ push" in ax.get_ylabel()
         lines = {ln.get_gid(): ln for ln in ax.get_lines() if ln.get_gid()}
         np.testing.assert_allclose(lines["force"].get_ydata(), ld.force[:, k] / 1e3, rtol=1e-9, atol=1e-9)
-        assert lines["push"].get_ydata()[0] == pytest.approx(report.sizes.push_capacity[k] / 1e3)
-        assert lines["pull"].get_ydata()[0] == pytest.approx(-report.sizes.pull_capacity[k] / 1e3)
+        assert lines["push"].get_ydata()[0] == pytest.approx(report.push_capacity[k] / 1e3)
+        assert lines["pull"].get_ydata()[0] == pytest.approx(-report.pull_capacity[k] / 1e3)
         # the buckling line is the allowance of the check: at its worst sample, and wherever the rod pushes
         # (allowance = push force / buckling utilisation)
         worst = report.limit(f"{name}.buckling")
@@ -283,7 +283,7 @@ def test_cylinder_forces_show_push_pull_and_buckling_limits(figures, report):
     k = ld.names.index("telescope_inner")
     ax = next(ax for ax in fig.axes if ax.get_ylabel().startswith("telescope_inner"))
     assert max(ln.get_ydata().max() for ln in ax.get_lines() if ln.get_gid() == "buckling") < \
-        0.5 * report.sizes.push_capacity[k] / 1e3
+        0.5 * report.push_capacity[k] / 1e3
 
 
 def _legend_free(ax) -> bool:
@@ -392,7 +392,7 @@ def test_html_overlay_shows_time_and_utilisation(exported, report):
         # force over the capacity in its direction, the force taken linearly between samples (so a force
         # changing sign between two samples passes zero, as the barrel colour does)
         f = np.interp(t, report.t, ld.force[:, k])
-        cap = np.where(f >= 0, report.sizes.push_capacity[k], report.sizes.pull_capacity[k])
+        cap = np.where(f >= 0, report.push_capacity[k], report.pull_capacity[k])
         np.testing.assert_allclose(c["force"], np.abs(f) / cap, atol=2e-4)
         np.testing.assert_allclose(c["buckling"], np.interp(t, report.t, ld.buckling_utilisation[:, k]), atol=2e-4)
     worst = report.limit("telescope_inner.buckling")
