@@ -45,7 +45,8 @@ from .errors import LiftplanError
 __all__ = ["NO_LIMIT", "BINDING", "SINGULAR_TRANSMISSION", "NUMERIC", "SYMBOLIC", "Limits", "ForceRow", "Actuator",
            "push_capacity", "pull_capacity", "capacity_in_direction", "rod_force", "chamber_pressure",
            "slenderness", "euler_force", "tetmajer_force", "critical_force", "allowed_push_force", "oil_flow",
-           "total_flow", "drive_torque_capacity", "drive_pressure", "stroke_position", "range_utilisation",
+           "total_flow", "drive_torque_capacity", "drive_pressure", "joint_speed_limit", "stroke_position",
+           "range_utilisation",
            "cylinder_length_transmission"]
 
 SINGULAR_TRANSMISSION = 1e-3   # |dl/dq| below this (m/rad or m/m): no leverage, the rod force is undefined
@@ -177,6 +178,12 @@ def drive_pressure(torque, efficiency, displacement, xp=NUMERIC):
     return xp.fabs(torque) / (efficiency * displacement)
 
 
+def joint_speed_limit(velocity_limit):
+    """Each joint's speed limit from the crane's velocity limits (rad/s or m/s); 0 (a URDF's "none"): NO_LIMIT."""
+    velocity_limit = np.asarray(velocity_limit, float)
+    return np.where(velocity_limit > 0, velocity_limit, NO_LIMIT)
+
+
 def stroke_position(length, retracted, stroke):
     """Where a cylinder of pin-to-pin `length` stands in its stroke: 0 retracted, 1 extended."""
     return (length - retracted) / stroke
@@ -264,8 +271,7 @@ class Limits:
                      ForceRow(f"{joint}.torque", j, None, -1.0, "torque")]
         self.rows = tuple(rows)
         self.actuators = tuple(actuators)
-        speed = np.asarray(crane.velocity_limit, float)
-        self.speed_limit = np.where(speed > 0, speed, NO_LIMIT)
+        self.speed_limit = joint_speed_limit(crane.velocity_limit)
 
     # --- construction ------------------------------------------------------------------------
     @classmethod

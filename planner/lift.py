@@ -337,7 +337,7 @@ def plan_lift_ocp(lift: Lift, objective: str = "time", duration: float | None = 
 def _slow_duration(lift: Lift) -> float:
     """A duration the poses can surely be joined in: three times the slowest joint's travel at its speed
     limit, at least 10 s."""
-    speed = np.where(lift.crane.velocity_limit > 0, lift.crane.velocity_limit, np.inf)
+    speed = lift.crane.default_data().limits.speed_limit
     return max(10.0, 3.0 * float(np.max(np.abs(np.asarray(lift.transport) - np.asarray(lift.pickup)) / speed)))
 
 

@@ -17,6 +17,11 @@ import numpy as np
 
 from liftplan.models.errors import LiftplanError
 from liftplan.models.files import json_text
+from liftplan.models.seakeeping.record import record_period, sea_record
+
+from .check import check_trajectory
+from .planfile import read_plan
+from .progress import progress
 
 MAX_WINDOWS = 10_000
 WINDOWS_PER_RECORD = 25        # windows share a record (each record costs as much as ~20 checks)
@@ -120,11 +125,6 @@ def monte_carlo(plan, windows: int, seed: int = 0, **options) -> MonteCarloRepor
     """Replay a plan (`planner.planfile.Plan` or the path of a plan.json) in ``windows`` other seas; options
     as `planner.check.check_trajectory` (daf, load_factor, buckling). The same (plan, windows, seed) gives
     the same report bit for bit."""
-    from liftplan.models.seakeeping.record import record_period, sea_record
-
-    from .check import check_trajectory
-
-    from .planfile import read_plan
     windows, seed = _check_count(windows, seed)
     if not hasattr(plan, "raw"):
         plan = read_plan(plan)
@@ -158,8 +158,6 @@ def monte_carlo(plan, windows: int, seed: int = 0, **options) -> MonteCarloRepor
     ok = np.zeros(windows, dtype=bool)
     names, util, wt, ws = [], np.zeros(windows), np.zeros(windows), np.zeros(windows)
     peaks: dict = {}
-    from .progress import progress
-
     for i in progress(range(windows), "Monte Carlo windows"):
         base = sea_record(*args, seed=int(seeds[i]), vessel=vessel, period=period).window(float(starts[i]), t)
         report = check_trajectory(plan.crane, plan.t, plan.q, plan.v, plan.a, base, source=plan.path, **options)

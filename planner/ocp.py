@@ -75,6 +75,7 @@ from liftplan.models.errors import LiftplanError
 from liftplan.models.limits import SYMBOLIC
 
 from .path import KeepOutBox
+from .progress import Progress, Step
 from .structured_nlp import Family, StructuredNLP
 
 
@@ -607,6 +608,54 @@ class LiftOCP:
             guess.append((f"ext_{label}", np.maximum(rates, 0), 1))
         self._guess, self._guess_duration = guess, duration
 
+    def _initial_point(self, problem: _Problem, objective: str, duration: float | None):
+        """x0 from the warm start (at a fixed duration stretched in time: speeds / k, accelerations / k^2), the
+        slacks on the guess (energy on max(0, power), the peak on the largest use); the variables' bounds
+        (T fixed at a fixed duration) and T's index."""
+        layout = problem.layout
+        fixed = objective in ("energy", "peak")
+        k = duration / self._guess_duration if fixed else 1.0
+        x0 = np.zeros(layout.size)
+        for name, value, power in self._guess:
+            if name in layout.blocks:
+                x0[layout.blocks[name]] = value / k ** power
+        T_index = int(layout.blocks["T"][0])
+        x0[T_index] = self._guess_duration * k
+        lbx, ubx = layout.bounds()
+        if fixed:
+            lbx[T_index] = ubx[T_index] = duration
+        if objective != "time":
+            points = self._points(x0, layout, float(x0[T_index]))
+            for label in ("start", "end"):
+                if f"power_{label}" in layout.blocks:
+                    power = np.asarray(self.node.map(self.N)(*points[label])[5])
+                    x0[layout.blocks[f"power_{label}"]] = np.maximum(power / 1e3, 0)
+            if "peak" in layout.blocks:
+                x0[layout.blocks["peak"][0]] = self._peak(points)
+        return x0, lbx, ubx, T_index
+
+    def warm_start_rows(self, objective: str = "time") -> dict[str, np.ndarray]:
+        """Every row of the NLP at the warm start, by constraint group (the names a failed solve reports),
+        followed by the rows' lower and upper bounds, and the variables' bounds (lower, then upper) by what
+        they hold, as "<group> (bounds)": the limits as the OCP holds them, before IPOPT moves anything."""
+        if not hasattr(self, "_guess"):
+            raise LiftplanError("the OCP needs a warm start (LiftOCP.warm_start) first")
+        problem = self._problem(objective, None, 500, 0)
+        x0, lbx, ubx, T_index = self._initial_point(problem, objective, None)
+        g = np.asarray(problem.nlp.g_function(x0, self._set_base(problem, float(x0[T_index]))), float).ravel()
+        lbg, ubg = problem.nlp.bounds()
+        out: dict[str, list] = {}
+        for family, offset in zip(problem.families, problem.nlp.row_offset):
+            for values in (g, lbg, ubg):
+                block = values[offset:offset + family.rows * family.copies].reshape(family.copies, family.rows)
+                for i, group in enumerate(family.groups):
+                    out.setdefault(group, []).append(block[:, i])
+        for name, index in problem.layout.blocks.items():
+            if name not in ("node", "acc"):    # aliases of q, v (or s, s') and a (or s'')
+                i = index.ravel()
+                out.setdefault(f"{self._BOUND_GROUPS.get(name, name)} (bounds)", []).extend([lbx[i], ubx[i]])
+        return {group: np.concatenate(rows) for group, rows in out.items()}
+
     def _points(self, x: np.ndarray, layout, T0: float | None = None) -> dict:
         """q, v, a and the base inputs at every checkpoint of a solution x: label -> (q, v, a, bv, ba, bg),
         each (dim, N)."""
@@ -663,34 +712,13 @@ class LiftOCP:
             duration = 1.5 * self._guess_duration
         if fixed and not (duration is not None and duration > 0):
             raise LiftplanError(f"lift duration {duration}", key="duration", valid="> 0 s")
-        from .progress import Progress, Step
-
         # the first solve of a problem builds it and its derivatives (and compiles them, once per crane)
         preparing = Step("OCP: building the problem and its derivatives")
         problem = self._problem(objective, weights, max_iter, print_level)
         layout = problem.layout
-        # at a fixed duration, the warm start stretched in time: speeds / k, accelerations / k^2
-        k = duration / self._guess_duration if fixed else 1.0
-        x0 = np.zeros(layout.size)
-        for name, value, power in self._guess:
-            if name in layout.blocks:
-                x0[layout.blocks[name]] = value / k ** power
-        T_index = int(layout.blocks["T"][0])
-        x0[T_index] = self._guess_duration * k
-        lbx, ubx = layout.bounds()
-        if fixed:
-            lbx[T_index] = ubx[T_index] = duration
+        x0, lbx, ubx, T_index = self._initial_point(problem, objective, duration)
         lbg, ubg = problem.nlp.bounds()
         T0 = float(x0[T_index])
-        # the slacks start on the guess: the energy slacks on max(0, power), the peak on the largest use
-        if objective != "time":
-            points = self._points(x0, layout, T0)
-            for label in ("start", "end"):
-                if f"power_{label}" in layout.blocks:
-                    power = np.asarray(self.node.map(self.N)(*points[label])[5])
-                    x0[layout.blocks[f"power_{label}"]] = np.maximum(power / 1e3, 0)
-            if "peak" in layout.blocks:
-                x0[layout.blocks["peak"][0]] = self._peak(points)
         bar = Progress(0, "OCP: IPOPT iterations")
         interrupted = []
 
