@@ -3,15 +3,21 @@ dynamics (calm and with the vessel moving), the energy objective and its Pareto 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
-from liftplan.planner.lift import read_lift, sea_motion
-from liftplan.planner.loads import check_trajectory
+from liftplan.models.crane import default_crane_path, load_crane
+from liftplan.models.errors import LiftplanError
+from liftplan.planner.lift import plan_lift_ocp, plan_lift_toppra, read_lift, sea_motion
+from liftplan.planner.loads import check_trajectory, read_plan
 from liftplan.planner.ocp import LiftOCP, pareto
-from liftplan.planner.path import synchronous_lift
-from liftplan.planner.timing import plan_time_optimal
+from liftplan.planner.path import KeepOutBox, synchronous_lift
+from liftplan.planner.planfile import write_plan
+from liftplan.planner.timing import PLANNING_SHARE, plan_time_optimal
+from liftplan.planner.visual import vessel_poses
 
 
 @pytest.fixture(scope="module")
@@ -75,11 +81,6 @@ def test_with_the_vessel_moving_one_sea_for_both_planners(lift, tmp_path):
     """The design sea: toppra plans against the envelope; the OCP knows the realised motion, is faster, and
     its plan holds under that motion. Both plans, and plan.html's vessel, carry the same record's window:
     bit-identical base motion wherever they are asked for the same time."""
-    from liftplan.planner.lift import plan_lift_ocp, plan_lift_toppra
-    from liftplan.planner.loads import read_plan
-    from liftplan.planner.planfile import write_plan
-    from liftplan.planner.visual import vessel_poses
-
     toppra = plan_lift_toppra(lift)
     assert toppra.ok
     ocp = plan_lift_ocp(lift, "time", N=100, warm=toppra)
@@ -125,8 +126,6 @@ def test_same_minimum_time_as_before_and_replays_within_limits(lift, calm, case,
     """The optimal duration equals main's within 1e-5 relative (calm and at sea, several N), and the plan,
     replayed at 10 x its resolution with the exact dynamics (at sea in the realised base motion, not the
     OCP's linearisation of it in T), holds every limit within 0.1 %."""
-    from liftplan.planner.lift import plan_lift_ocp
-
     which = calm if case == "calm" else lift
     result = plan_lift_ocp(which, "time", N=N).result
     assert result.success, (result.status, result.violations)
@@ -139,8 +138,6 @@ def test_same_minimum_time_as_before_and_replays_within_limits(lift, calm, case,
 def test_without_compilation_the_same_plan(calm, monkeypatch):
     """LIFTPLAN_NO_COMPILE=1: the OCP's blocks run uncompiled (nothing is compiled) and find the same
     minimum time as the compiled ones, to IPOPT's arithmetic."""
-    from liftplan.planner.lift import plan_lift_ocp
-
     compiled = plan_lift_ocp(calm, "time", N=25).result
     monkeypatch.setenv("LIFTPLAN_NO_COMPILE", "1")
     ocp = LiftOCP(calm.crane, calm.pickup, calm.transport, N=25)
@@ -158,8 +155,6 @@ MAIN_ENERGY_N20_10S_J = 100957.304320
 
 
 def test_minimum_energy_as_before(calm):
-    from liftplan.planner.timing import PLANNING_SHARE
-
     ocp = LiftOCP(calm.crane, calm.pickup, calm.transport, N=20, capacity_factor=PLANNING_SHARE)
     t = np.linspace(0, 8.0, 80)
     s = (1 - np.cos(np.pi * t / 8.0)) / 2
@@ -173,16 +168,12 @@ def test_minimum_energy_as_before(calm):
 
 @pytest.mark.parametrize("N", [0, 1, 5001, 2.5])
 def test_interval_count_is_bounded(calm, N):
-    from liftplan.models.errors import LiftplanError
-
     with pytest.raises(LiftplanError, match="intervals"):
         LiftOCP(calm.crane, calm.pickup, calm.transport, N=N)
 
 
 def test_restricted_path_ends_are_on_the_path(calm):
     """Path mode writes its end conditions on s: an end pose off the path is an error naming it."""
-    from liftplan.models.errors import LiftplanError
-
     off = calm.transport + 0.01
     with pytest.raises(LiftplanError, match="transport"):
         LiftOCP(calm.crane, calm.pickup, off, N=10, path=(calm.pickup, calm.transport))
@@ -194,8 +185,6 @@ def test_energy_objective_and_pareto_front(calm, calm_ocp):
     assert slow.success and slow.energy < fastest.energy
     # the floor: lifting the payload, boom and column is work no motion avoids (the rise of their
     # centres of gravity, computed here from Pinocchio's centre of mass at both poses)
-    import pinocchio as pin
-
     data = calm.crane.model.createData()
     rise = [pin.centerOfMass(calm.crane.model, data, q)[2] for q in (calm.pickup, calm.transport)]
     potential = calm.crane.total_mass() * 9.80665 * (rise[1] - rise[0])
@@ -219,38 +208,66 @@ def test_failed_solve_reports_status_and_violations(calm):
     assert any("cylinder" in name or "buckling" in name for name, _ in result.violations)
 
 
-def test_ocp_runs_where_toppra_cannot_and_holds_valves_keep_out_and_joint_range(calm, tmp_path):
-    """A keep-out box on toppra's path makes its plan infeasible; `--method ocp` plans anyway from an
-    interpolation of the poses, and its plan, replayed at 10 x its resolution with the exact dynamics, holds
-    every limit within 0.1 %: the valve sections (40 l/min on the telescopes), the joint ranges and the box
-    (guarded at the middle of every interval too)."""
-    from liftplan.models.crane import default_crane_path, load_crane
-    from liftplan.planner.infeasibility import load_position
-    from liftplan.planner.lift import plan_lift_ocp, plan_lift_toppra
-    from liftplan.planner.path import KeepOutBox
+# the OCP's keep-out row (planner.ocp, `_keep_out_family`): the smooth maximum of the six face distances d,
+# log(sum exp(kappa d)) / kappa with kappa = 20 / m, minus its largest overshoot log(6) / kappa (8.96 cm), is
+# >= 0 at every node and interval middle; it implies max(d) >= 0 (outside), and on a face, away from its
+# edges, it keeps the point log(6) / kappa off it
+KEEP_OUT_KAPPA = 20.0
+KEEP_OUT_MARGIN = math.log(6.0) / KEEP_OUT_KAPPA
+# a stack of deck cargo across both planners' paths (base axes, m): toppra's synchronous lift and the
+# minimum-energy free path of the default lift in 10 s (which runs through (4.45, 0, 4.25)) cross it
+STACK = KeepOutBox("stack", (3.0, -1.0, 3.6), (6.0, 1.0, 6.0))
 
+
+def face_distances(box, p):
+    """Signed distances of point p beyond each of the box's six faces (> 0: outside that face)."""
+    return np.concatenate([np.asarray(box.lower) - p, p - np.asarray(box.upper)])
+
+
+def guarded_points(crane, q):
+    """The load point C and the boom tip at configurations q, Pinocchio's forward kinematics."""
+    model = crane.model
+    data = model.createData()
+    ids = {name: model.getFrameId(name) for name in ("C", "boom_inner")}
+    out = {name: [] for name in ids}
+    for qi in q:
+        pin.framesForwardKinematics(model, data, qi)
+        for name, i in ids.items():
+            out[name].append(data.oMf[i].translation.copy())
+    return {name: np.array(p) for name, p in out.items()}
+
+
+def test_ocp_runs_where_toppra_cannot_and_holds_valves_keep_out_and_joint_range(calm, tmp_path):
+    """A stack of cargo on toppra's path makes its plan infeasible; `--method ocp` plans anyway (minimum
+    energy in 10 s, from an interpolation of the poses), and the box binds: over the plan's nodes and interval
+    middles (its own samples, forward kinematics here), the smallest smooth distance of C and the boom tip
+    to the box is the stated margin log(6) / kappa within 1 um (0 here with a margin 9 cm weaker). Replayed at
+    10 x its resolution with the exact dynamics, the plan holds every limit within 0.1 %: the valve sections
+    (40 l/min on the telescopes), the joint ranges, and the box is entered nowhere."""
     text = default_crane_path().read_text()
     for name in ("telescope_middle", "telescope_inner"):
         text = text.replace(f"[cylinders.{name}]", f"[cylinders.{name}]\nvalve_flow_lpm = 40.0", 1)
     crane_file = tmp_path / "valved.toml"
     crane_file.write_text(text)
     crane = load_crane(crane_file)
-    path = calm.path()
-    centre = np.array(load_position(crane, path.segments[1](0.5)))
-    box = KeepOutBox("container", tuple(centre - 0.25), tuple(centre + 0.25))
-    lift = dataclasses.replace(calm, crane=crane, keep_out=(box,))
+    lift = dataclasses.replace(calm, crane=crane, keep_out=(STACK,))
     assert not plan_lift_toppra(lift).feasible
-    planned = plan_lift_ocp(lift, N=60)
+    planned = plan_lift_ocp(lift, "energy", duration=10.0, N=60)
     assert planned.feasible, planned.message
     result = planned.result
+    # the guarded samples: the nodes and the middle of every interval
+    nodes = np.asarray(result.t)
+    q, _, _ = result.sample(np.sort(np.r_[nodes, 0.5 * (nodes[:-1] + nodes[1:])]))
+    d = {name: np.array([face_distances(STACK, x) for x in p]) for name, p in guarded_points(crane, q).items()}
+    smooth = {name: np.log(np.exp(KEEP_OUT_KAPPA * x).sum(axis=1)) / KEEP_OUT_KAPPA for name, x in d.items()}
+    closest = min(float(s.min()) for s in smooth.values())
+    assert closest == pytest.approx(KEEP_OUT_MARGIN, abs=1e-6), {n: float(s.min()) for n, s in smooth.items()}
+    assert all(np.all(x.max(axis=1) > 0) for x in d.values())      # outside at every guarded sample
     worst = replay_worst(crane, result, lift.load)
     assert "telescope_middle.valve" in worst and "alpha.position" in worst
     assert max(worst.values()) <= 1.001, worst
     t = np.linspace(0, result.duration, 10 * (len(result.t) - 1) + 1)
     q, _, _ = result.sample(t)
-    data = crane.make_data()
-    for qi in q:
-        for frame in ("C", "boom_inner"):
-            p = crane.frame_position(data, qi, frame)
-            depth = np.min(np.concatenate([p - np.array(box.lower), np.array(box.upper) - p]))
-            assert depth <= 1e-3, (frame, p, depth)     # outside, or at most 1 mm into the box
+    for name, p in guarded_points(crane, q).items():
+        depth = -np.array([face_distances(STACK, x) for x in p]).max(axis=1)
+        assert depth.max() <= 1e-3, (name, depth.max())     # outside, or at most 1 mm into the box
