@@ -10,6 +10,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from liftplan.models.crane import load_crane
@@ -128,20 +129,48 @@ def test_builtin_crane_is_named_default_and_a_hand_edited_embedding_is_refused(p
     assert "does not match its sha256" in result.stderr and len(result.stderr.strip().splitlines()) == 1
 
 
-def test_format_1_plans_are_read_and_checked_between_their_samples(planned, tmp_path, crane):
-    """A format-1 plan (no interpolation stated) is checked at its samples and halfway between them: a
-    plan with a single sample per toppra gridpoint gets a higher peak than at its samples alone."""
-    lift, p = planned["toppra", "calm"]
-    r = p.result
-    doc = {"format": "liftplan.plan/1", "method": "other-tool", "crane": lift.crane.source,
-           "joint_names": list(lift.crane.joint_names), "t": r.t.tolist(), "q": r.q.tolist(), "v": r.v.tolist(),
-           "a": r.a.tolist(), "load_kg": lift.load, "base_motion": None}
+# A motion that is one cubic polynomial per joint, q = c0 + c1 u + c2 u^2 + c3 u^3 with u = t - 2.5 s, sampled
+# once a second: a cubic Hermite interpolation of (q, v) is exact for it, and so is a linear a (a' is
+# constant), so a check between the samples sees the motion itself there. The boom angle phi peaks at
+# t = 2.5 s, halfway between two samples, at 1.9 rad; the slew speed peaks there too, at 0.3 rad/s.
+CUBIC = np.array([[0.0, 0.3, 0.0, -0.02 / 3],      # slew: v = 0.3 - 0.02 u^2
+                  [0.25, 0.075, 0.0, -0.004],      # alpha: rising 0.0625 .. 0.3715 rad
+                  [1.9, 0.0, -0.05, 0.004],        # phi: 1.9 - 0.05 u^2 + 0.004 u^3
+                  [0.6, 0.1, 0.01, 0.002],         # tele_middle
+                  [0.5, -0.05, 0.02, 0.001]])      # tele_inner
+
+
+def cubic_motion(t):
+    u = np.asarray(t, dtype=float)[:, None] - 2.5
+    c0, c1, c2, c3 = CUBIC.T
+    return (c0 + c1 * u + c2 * u ** 2 + c3 * u ** 3, c1 + 2 * c2 * u + 3 * c3 * u ** 2, 2 * c2 + 6 * c3 * u)
+
+
+def test_format_1_plans_are_checked_between_their_samples_on_the_cubic_through_them(crane, tmp_path):
+    """A format-1 plan (no interpolation stated) of the cubic motion above, five samples: the check adds the
+    midpoints, and there its configurations are the cubic's own (computed here), its joint torques Pinocchio's
+    RNEA of the cubic's exact state, and the peaks it reports the true ones, between the samples: phi's
+    position 1.9 rad and the slew's speed 0.3 rad/s at t = 2.5 s (the samples alone see 1.888 rad)."""
+    t = np.arange(5.0)
+    q, v, a = cubic_motion(t)
+    assert q[:, 2].max() == pytest.approx(1.888)    # at t = 3 s: the samples miss the peak by 12 mrad
+    doc = {"format": "liftplan.plan/1", "method": "other-tool", "crane": crane.source,
+           "joint_names": list(crane.joint_names), "t": t.tolist(), "q": q.tolist(), "v": v.tolist(),
+           "a": a.tolist(), "load_kg": crane.load_mass, "base_motion": None}
     path = tmp_path / "v1.json"
     path.write_text(json.dumps(doc))
     report = check_plan(path)
-    at_samples = check_trajectory(lift.crane, r.t, r.q, r.v, r.a, None, load_kg=lift.load)
-    assert report.t.size == 2 * r.t.size - 1
-    assert report.worst.utilisation_max >= at_samples.worst.utilisation_max
+    assert report.t.tolist() == [0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0]
+    exact_q, exact_v, exact_a = cubic_motion(report.t)
+    np.testing.assert_allclose(report.q, exact_q, rtol=0, atol=1e-12)
+    data = crane.model.createData()
+    rnea = np.array([pin.rnea(crane.model, data, *x) for x in zip(exact_q, exact_v, exact_a)])
+    np.testing.assert_allclose(report.loads.tau, rnea, rtol=1e-10, atol=1e-6)
+    dense = np.linspace(0.0, 4.0, 4001)
+    dq, dv, _ = cubic_motion(dense)
+    phi, slew = report.limit("phi.position"), report.limit("slew.speed")
+    assert phi.value == pytest.approx(dq[:, 2].max(), abs=1e-12) and phi.t == 2.5
+    assert slew.value == pytest.approx(np.abs(dv[:, 0]).max(), abs=1e-12) and slew.t == 2.5
 
 
 def test_output_files_follow_the_umask(planned, tmp_path):
