@@ -11,15 +11,20 @@ from scipy.stats import binom
 
 from liftplan.models.errors import LiftplanError
 from liftplan.planner.cli import main
-from liftplan.planner.lift import plan_lift_toppra, read_lift
+from liftplan.planner.lift import plan_lift_toppra, read_lift, sea_motion
+from liftplan.planner.loads import check_trajectory, read_plan
 from liftplan.planner.montecarlo import MAX_WINDOWS, monte_carlo
 from liftplan.planner.planfile import write_plan
 
 
 @pytest.fixture(scope="module")
-def plans(tmp_path_factory):
+def lift():
+    return read_lift()
+
+
+@pytest.fixture(scope="module")
+def plans(tmp_path_factory, lift):
     out = tmp_path_factory.mktemp("mc")
-    lift = read_lift()
     sea = plan_lift_toppra(lift)
     calm = plan_lift_toppra(dataclasses.replace(lift, sea=None))
     # the calm plan's trajectory, said to be for the default sea (planned without any reserve for it)
@@ -50,6 +55,29 @@ def test_default_plan_holds_with_its_stated_probability(plans):
     again = monte_carlo(plans["sea"], 10, seed=4)
     assert np.array_equal(again.seeds, report.seeds[:10]) and np.array_equal(again.start_times, report.start_times[:10])
     assert np.array_equal(again.cylinder_peaks["column_cylinder"], report.cylinder_peaks["column_cylinder"][:10])
+
+
+@pytest.mark.parametrize("which", ["sea", "calm_in_sea"])
+def test_every_window_is_the_check_of_its_own_sea(plans, lift, which):
+    """Each window's verdict, worst limit and cylinder peaks are those of `check_trajectory` of the plan in
+    that window's sea, built here from the lift file's sea state with the window's seed and start time (the
+    first window too); the exceeded count is the number of those checks that failed."""
+    windows = 6
+    report = monte_carlo(plans[which], windows, seed=3)
+    plan = read_plan(plans[which])
+    alone = []
+    for seed, start in zip(report.seeds, report.start_times):
+        sea = dataclasses.replace(lift.sea, seed=int(seed), start_time=float(start))
+        window = sea_motion(dataclasses.replace(lift, sea=sea), plan.t)
+        alone.append(check_trajectory(plan.crane, plan.t, plan.q, plan.v, plan.a, window, load_kg=plan.load_kg))
+    assert report.windows == windows and report.ok.tolist() == [r.ok for r in alone]
+    assert report.exceeded == sum(not r.ok for r in alone)
+    worst = [max(r.failed, key=lambda x: x.utilisation_max) if r.failed else r.worst for r in alone]
+    assert report.worst_name == [w.name for w in worst]
+    np.testing.assert_allclose(report.worst_utilisation, [w.utilisation_max for w in worst], rtol=1e-12)
+    for k, name in enumerate(alone[0].loads.names):
+        np.testing.assert_allclose(report.cylinder_peaks[name], [r.loads.utilisation[:, k].max() for r in alone],
+                                   rtol=1e-12)
 
 
 def test_a_plan_that_ignores_the_sea_fails(plans, capsys):
