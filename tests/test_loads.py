@@ -3,17 +3,22 @@ from __future__ import annotations
 
 import json
 import math
+import tomllib
+from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from scipy.optimize import brentq
 
 from liftplan.models.basemotion import STANDARD_GRAVITY, BaseMotion, BaseState
-from liftplan.models.dynamics import inverse_dynamics
+from liftplan.models.crane import default_crane_path, load_crane
 from liftplan.models.errors import LiftplanError
-from liftplan.models.hydraulics import Buckling, SingularTransmission, lengths_and_transmissions, transmission_matrix
+from liftplan.models.hydraulics import (ISO_3320_BORES_MM, Buckling, SingularTransmission, SizeRequirement,
+                                        check_size, lengths_and_transmissions, select_size)
 from liftplan.planner.cli import main
-from liftplan.planner.loads import check_plan, check_trajectory, plan_load_blocks, pose_to_pose, read_plan
+from liftplan.planner.loads import (check_plan, check_trajectory, plan_load_blocks, pose_to_pose, read_cases,
+                                    read_plan, size_cylinders)
 
 Q0 = np.array([0.0, math.radians(5), math.radians(20), 0.0, 0.0])
 Q1 = np.array([math.radians(60), math.radians(20), math.radians(45), 0.3, 0.3])
@@ -35,34 +40,93 @@ def write_plan(path, crane_path, t, q, v, a, **extra):
 
 @pytest.fixture(scope="module")
 def crane_path():
-    from liftplan.models.crane import default_crane_path
-
     return default_crane_path()
 
 
-def test_check_maxima_equal_independent_forces(crane):
+# --- hand-worked references: Pinocchio called here, the crane file's numbers, no liftplan formula -------
+
+CRANE_FILE = tomllib.loads(default_crane_path().read_text())
+PUMP_FLOW = 150e-3 / 60          # 150 l/min (the crane file's pump_flow_lpm) in m^3/s
+
+
+def hand_cylinders(names):
+    """Per cylinder (in `names` order) from urdf/default_crane.toml: push eta p pi D^2 / 4, pull
+    eta p pi (D^2 - d^2) / 4 (N), piston and annulus areas (m^2)."""
+    system = CRANE_FILE["system"]
+    p, eta = system["pressure_bar"] * 1e5, system["cylinder_efficiency"]
+    D = np.array([CRANE_FILE["cylinders"][n]["bore_mm"] * 1e-3 for n in names])
+    d = np.array([CRANE_FILE["cylinders"][n]["rod_mm"] * 1e-3 for n in names])
+    A1, A2 = math.pi * D ** 2 / 4, math.pi * (D ** 2 - d ** 2) / 4
+    return eta * p * A1, eta * p * A2, A1, A2
+
+
+def eye_distance(model, data, q, name):
+    """Length of cylinder `name`: the distance of its two eye frames, Pinocchio's forward kinematics."""
+    pin.framesForwardKinematics(model, data, q)
+    return float(np.linalg.norm(data.oMf[model.getFrameId(f"{name}_rod")].translation
+                                - data.oMf[model.getFrameId(f"{name}_base")].translation))
+
+
+def hand_forces(crane, q, v, a):
+    """Rod forces F = tau_j / (dl/dq_j) (N, per cylinder) and extension speeds l' = (dl/dq_j) v_j: tau from
+    Pinocchio's RNEA on the fixed base, dl/dq_j a central difference (1e-6) of the eye distance."""
+    model = crane.model
+    data = model.createData()
+    tau = np.array([pin.rnea(model, data, *x) for x in zip(q, v, a)])
+    F, rate = np.zeros((len(q), len(crane.cylinders))), np.zeros((len(q), len(crane.cylinders)))
+    for k, cyl in enumerate(crane.cylinders):
+        j, h = crane.joint_names.index(cyl.joint), 1e-6
+        for i, qi in enumerate(q):
+            up, down = qi.copy(), qi.copy()
+            up[j] += h
+            down[j] -= h
+            dl_dq = (eye_distance(model, data, up, cyl.name) - eye_distance(model, data, down, cyl.name)) / (2 * h)
+            F[i, k], rate[i, k] = tau[i, j] / dl_dq, dl_dq * v[i, j]
+    return F, rate
+
+
+def test_check_maxima_equal_hand_worked_forces(crane):
+    """Along a lift, each cylinder's force utilisation, where it peaks, its flows, and the pump's, against the
+    hand-worked references above and the slew drive's oil per radian worked from the crane file."""
     t, q, v, a = lift(8.0)
     report = check_trajectory(crane, t, q, v, a)
-    tau = inverse_dynamics(crane, q, v, a)
-    data = crane.make_data()
-    for k, cyl in enumerate(crane.cylinders):
-        # rod force at every sample from Pinocchio's frame-Jacobian transmission, one state at a time
-        F = np.array([tau[i, cyl.joint_index] / transmission_matrix(crane, q[i], data)[k, cyl.joint_index]
-                      for i in range(len(t))])
-        cap = np.where(F >= 0, cyl.push_capacity, cyl.pull_capacity)
-        util = np.abs(F) / cap
-        r = report.limit(f"{cyl.name}.force")
-        assert r.utilisation_max == pytest.approx(util.max(), rel=1e-9)
-        assert r.t == t[np.argmax(util)]
-        assert np.allclose(r.q, q[np.argmax(util)])
-        # flow from the extension speed l' = J v: A1 l' out, A2 |l'| in
-        J = np.array([transmission_matrix(crane, q[i], data)[k] @ v[i] for i in range(len(t))])
-        flow = np.where(J > 0, cyl.piston_area * J, -cyl.annulus_area * J)
-        assert np.allclose(report.loads.flow[:, k], flow)
+    names = [c.name for c in crane.cylinders]
+    F, rate = hand_forces(crane, q, v, a)
+    push, pull, A1, A2 = hand_cylinders(names)
+    for k, name in enumerate(names):
+        util = np.where(F[:, k] >= 0, F[:, k] / push[k], -F[:, k] / pull[k])
+        r = report.limit(f"{name}.force")
+        i = int(np.argmax(util))
+        assert r.utilisation_max == pytest.approx(util[i], rel=1e-7)
+        assert r.t == t[i] and np.allclose(r.q, q[i]) and r.value == pytest.approx(F[i, k], rel=1e-7)
+        assert r.limit == pytest.approx(push[k] if F[i, k] >= 0 else -pull[k], rel=1e-12)
+        np.testing.assert_allclose(report.loads.force[:, k], F[:, k], rtol=1e-7, atol=1e-3)
+        # flow from the extension speed: A1 l' out, A2 |l'| in
+        flow = np.where(rate[:, k] > 0, A1[k] * rate[:, k], -A2[k] * rate[:, k])
+        np.testing.assert_allclose(report.loads.flow[:, k], flow, rtol=1e-6, atol=1e-12)
     # the slew drive's oil too: two rack cylinders of bore 100 mm on a 73 mm pinion (urdf/default_crane.toml)
     # take D = 2 * pi 0.1^2 / 4 * 0.073 = 1.14668e-3 m^3 per radian
     slew_oil = 1.14668e-3 * np.abs(v[:, crane.joint_names.index("slew")])
     assert report.limit("pump.flow").value == pytest.approx((report.loads.flow.sum(axis=1) + slew_oil).max(), rel=1e-5)
+
+
+def test_static_telescope_forces_are_the_weight_they_carry_along_the_boom(crane):
+    """At rest the telescope cylinders (collinear with the boom, dl/dq = 1) hold the weight of everything
+    beyond them along the boom: F = m g sin(theta), theta the boom's elevation alpha + phi - 70 deg
+    (tilt 20 deg forward at alpha = 0, boom 40 deg from K->O at phi = 0: urdf/default_crane.toml). The inner
+    one carries the inner section 130, rotator 60, gripper 240, load 1000 kg and its own rod eye's half of
+    35 kg: 1447.5 kg; the middle one that, the middle section 190 kg and the halves of 35 kg and 45 kg at its
+    ends: 1677.5 kg."""
+    rng = np.random.default_rng(7)
+    q = np.column_stack([rng.uniform(-1, 1, 12), rng.uniform(0, crane.upper[1], 12), rng.uniform(0, crane.upper[2], 12),
+                         rng.uniform(0, 1.8, 12), rng.uniform(0, 1.8, 12)])
+    t, z = np.arange(12.0), np.zeros_like(q)
+    report = check_trajectory(crane, t, q, z, z)
+    elevation = q[:, 1] + q[:, 2] - math.radians(70)
+    names = [c.name for c in crane.cylinders]
+    for name, mass in (("telescope_inner", 1447.5), ("telescope_middle", 1677.5)):
+        np.testing.assert_allclose(report.loads.force[:, names.index(name)],
+                                   mass * STANDARD_GRAVITY * np.sin(elevation), rtol=1e-9, atol=1e-6)
 
 
 def test_slow_lift_passes_fast_lift_fails_on_the_pump(crane):
@@ -124,23 +188,26 @@ def test_plan_blocks(crane):
     t, q, v, a = lift(5.85)
     blocks = plan_load_blocks(crane, t, q, v, a)
     assert set(blocks) == {"cylinders", "pump", "limits_active"}
-    assert list(blocks["cylinders"]) == [c.name for c in crane.cylinders]
-    for cyl in crane.cylinders:
-        b = blocks["cylinders"][cyl.name]
+    names = [c.name for c in crane.cylinders]
+    assert list(blocks["cylinders"]) == names
+    F, _ = hand_forces(crane, q, v, a)
+    push, pull, _, _ = hand_cylinders(names)
+    for k, name in enumerate(names):
+        b = blocks["cylinders"][name]
         assert len(b["force_N"]) == len(t) and len(b["flow_m3s"]) == len(t)
-        assert b["capacity_push_N"] == pytest.approx(cyl.push_capacity)
-        assert b["capacity_pull_N"] == pytest.approx(cyl.pull_capacity)
-        F = np.array(b["force_N"])
-        assert b["utilisation_max"] == pytest.approx(np.max(np.where(F >= 0, F / cyl.push_capacity,
-                                                                       -F / cyl.pull_capacity)))
-    assert blocks["pump"]["capacity_m3s"] == pytest.approx(crane.system.pump_flow)
+        assert b["capacity_push_N"] == pytest.approx(push[k], rel=1e-12)
+        assert b["capacity_pull_N"] == pytest.approx(pull[k], rel=1e-12)
+        np.testing.assert_allclose(b["force_N"], F[:, k], rtol=1e-7, atol=1e-3)
+        assert b["utilisation_max"] == pytest.approx(np.max(np.where(F[:, k] >= 0, F[:, k] / push[k],
+                                                                       -F[:, k] / pull[k])), rel=1e-7)
+    assert blocks["pump"]["capacity_m3s"] == pytest.approx(PUMP_FLOW, rel=1e-12)
     flows = np.sum([blocks["cylinders"][c.name]["flow_m3s"] for c in crane.cylinders], axis=0)
     slew_oil = 1.14668e-3 * np.abs(v[:, crane.joint_names.index("slew")])   # m^3/rad, see above
     assert np.allclose(blocks["pump"]["flow_m3s"], flows + slew_oil, rtol=1e-5)
     active = blocks["limits_active"]
     assert len(active) == len(t)
     # at 5.85 s the pump runs at over 98 % of its flow mid-lift and nothing else is near its limit
-    util = np.array(blocks["pump"]["flow_m3s"]) / crane.system.pump_flow
+    util = np.array(blocks["pump"]["flow_m3s"]) / PUMP_FLOW
     assert [x for x in active if x] and all(x == "pump.flow" for x in active if x)
     assert all((x == "pump.flow") == (u >= 0.98) for x, u in zip(active, util))
     json.dumps(blocks)
@@ -178,8 +245,6 @@ def test_plan_with_base_motion(tmp_path, crane_path):
 
 
 def load_crane_default():
-    from liftplan.models.crane import load_crane
-
     return load_crane()
 
 
@@ -249,8 +314,6 @@ def test_sizing_by_hand():
     F_K = pi^2 2.1e11 I / 1.5^2 = 444.7 kN, allowed 127.05 kN < 200 kN: fails (157 %).
     rod 70: lambda = 85.7 (Tetmajer), (335 - 0.62 * 85.71) MPa * 3.8485e-3 m^2 = 1084.7 kN, allowed 309.9 kN: passes.
     So 125/70, margin 1 - 200 / 306.8 = 0.348 (push governs), and 125/56 is the next smaller, failing on buckling."""
-    from liftplan.models.hydraulics import SizeRequirement, select_size
-
     req = SizeRequirement("hand", np.array([200e3, -120e3, 50e3]), np.array([1.5, 1.2, 1.0]), (1.4, 1.9), 1.4, 0.8,
                           250e5, 1.0, Buckling(), 0.0, 0.0)
     choice = select_size(req)
@@ -262,8 +325,6 @@ def test_sizing_by_hand():
     assert (round(nxt.bore * 1e3), round(nxt.rod * 1e3)) == (125, 56)
     assert len(nxt.reasons) == 1 and nxt.reasons[0].startswith("buckling") and "157 %" in nxt.reasons[0]
     # bore 100 fails on push whatever its rod
-    from liftplan.models.hydraulics import check_size
-
     assert any(r.startswith("push 200.0 kN > capacity 196.3 kN") for r in check_size(0.1, 0.07, req).reasons)
     # a stroke the geometry cannot give fails on stroke
     short = SizeRequirement("hand", req.force, req.length, (1.4, 2.3), 1.4, 0.8, 250e5, 1.0)
@@ -285,9 +346,6 @@ transport = { slew_deg = 60, alpha_deg = 20, phi_deg = 45, tele_middle_mm = 300,
     assert main(["size", "--crane", str(crane_path), "--cases", str(cases), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["ok"] and "[cylinders.boom_cylinder]" in out["toml"]
-    from liftplan.models.crane import load_crane
-    from liftplan.planner.loads import read_cases, size_cylinders
-
     crane = load_crane(crane_path)
     report = size_cylinders(crane, read_cases(cases, crane))
     # each chosen size carries the check's own maximum forces of the same lift
@@ -311,7 +369,6 @@ transport = { slew_deg = 60, alpha_deg = 20, phi_deg = 45, tele_middle_mm = 300,
     torque = lambda bore: 2 * 0.95 * 230e5 * math.pi * bore ** 2 / 4 * 0.073   # noqa: E731
     assert report.slew.needed == pytest.approx(need, rel=1e-9)
     assert torque(slew_bore) >= need
-    from liftplan.models.hydraulics import ISO_3320_BORES_MM
     smaller = [b for b in ISO_3320_BORES_MM if b * 1e-3 < slew_bore - 1e-9]
     assert not smaller or torque(smaller[-1] * 1e-3) < need
     assert report.pump_flow_needed == pytest.approx(flows.max(), rel=1e-9)
@@ -325,10 +382,6 @@ transport = { slew_deg = 60, alpha_deg = 20, phi_deg = 45, tele_middle_mm = 300,
 
 
 def test_example_cases_file_reads(crane):
-    from pathlib import Path
-
-    from liftplan.planner.loads import read_cases
-
     inputs = read_cases(Path(__file__).parent.parent / "examples" / "size_cases.toml", crane)
     assert len(inputs.cases) == 2 and inputs.sea_states[1].hs == 1.5
 

@@ -2,54 +2,108 @@
 the plan through the exact (Pinocchio) dynamics, calm and with the vessel moving."""
 from __future__ import annotations
 
+import dataclasses
+import itertools
 import math
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import toppra as ta
 from toppra.constraint import JointAccelerationConstraint, JointVelocityConstraint
+from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
 
+from liftplan.models.basemotion import BaseState
+from liftplan.models.crane import default_crane_path, load_crane
 from liftplan.models.dynamics import inverse_dynamics
 from liftplan.models.errors import LiftplanError
+from liftplan.models.hydraulics import CylinderSizes, lengths_and_transmissions
+from liftplan.models.limits import Limits
+from liftplan.models.seakeeping.record import sea_record
+from liftplan.planner.lift import plan_lift_toppra, read_lift, sea_envelope
 from liftplan.planner.path import synchronous_lift, waypoint_path
 from liftplan.planner.timing import (CALM, PLANNING_SHARE, ActuatorForceConstraint, BaseEnvelope,
-                                     PumpFlowConstraint, default_constraints, path_terms, plan_time_optimal,
-                                     rotation_terms)
+                                     JointSpeedConstraint, PumpFlowConstraint, _PathTerms, _RotationTerms,
+                                     angular_velocity_reserve, default_constraints, path_speed_bound, path_terms,
+                                     plan_time_optimal, rotation_terms)
 
 D = math.radians
 PICKUP = np.array([0.0, 0.0, D(45), 1.8, 1.8])
 TRANSPORT = np.array([0.0, D(40), D(80), 0.0, 0.0])
 
 
+# the crane file's numbers (urdf/default_crane.toml), by hand
+PRESSURE, EFFICIENCY, PUMP_FLOW = 230e5, 0.95, 150e-3 / 60              # Pa, -, m^3/s (150 l/min)
+SPEED_LIMIT = np.r_[np.radians([25.0, 15.0, 20.0]), 0.5, 0.5]           # slew, alpha, phi; telescopes m/s
+SLEW_OIL, SLEW_TORQUE = 1.146681e-3, 25.055e3      # 2 racks of bore 100 mm on a 73 mm pinion: m^3/rad, N m
+
+
+def rnea_here(crane, q, v, a, base=None):
+    """Joint torques by Pinocchio's RNEA called here: on the fixed base, or with the deck moving, on the
+    crane's URDF read with a free-flying root (the base pose, its LOCAL twist and the twist's derivative,
+    docs/design.md), the payload's difference from the URDF's own added at its frame."""
+    if base is None:
+        model = crane.model
+        data = model.createData()
+        return np.array([pin.rnea(model, data, *x) for x in zip(q, v, a)])
+    model = pin.buildModelFromXML(crane.urdf, pin.JointModelFreeFlyer())
+    assert list(model.names)[2:] == list(crane.joint_names)            # after the universe and the free flyer
+    load, own = (m.frames[m.getFrameId("load")] for m in (model, crane.model))
+    extra = crane.model.inertias[own.parentJoint].mass - model.inertias[load.parentJoint].mass
+    model.inertias[load.parentJoint] += pin.Inertia(extra, load.placement.translation, np.zeros((3, 3)))
+    model.gravity = pin.Motion(np.array([0.0, 0.0, -9.80665]), np.zeros(3))
+    data = model.createData()
+    tau = []
+    for i, x in enumerate(zip(q, v, a)):
+        quat = pin.Quaternion(base.rotation[i])
+        qb = np.r_[base.position[i], quat.coeffs()]
+        tau.append(pin.rnea(model, data, np.r_[qb, x[0]], np.r_[base.velocity[i], x[1]],
+                            np.r_[base.acceleration[i], x[2]])[6:])
+    return np.array(tau)
+
+
+def eye_distance(model, data, q, name):
+    pin.framesForwardKinematics(model, data, q)
+    return float(np.linalg.norm(data.oMf[model.getFrameId(f"{name}_rod")].translation
+                                - data.oMf[model.getFrameId(f"{name}_base")].translation))
+
+
 def replay_usage(crane, t, q, v, a, base=None, valve_flow=None):
-    """Independent check: Pinocchio RNEA, frame-Jacobian transmissions, areas by hand, Euler and Tetmajer
-    written out. Largest usage of each cylinder's capacity and buckling allowance, of each valve (flows in
-    m^3/s by name), of the pump (with the slew drive's oil), of the slew torque, of each joint's speed."""
-    tau = inverse_dynamics(crane, q, v, a, base)
-    data = crane.make_data()
+    """Independent check: Pinocchio's RNEA (`rnea_here`), the rod force tau_j / (dl/dq_j) with dl/dq_j a
+    central difference of the eye-to-eye distance (Pinocchio's forward kinematics), capacities eta p A and
+    areas by hand, Euler and Tetmajer written out. Largest usage of each cylinder's capacity and buckling
+    allowance, of each valve (flows in m^3/s by name), of the pump (with the slew drive's oil), of the slew
+    torque, of each joint's speed."""
+    tau = rnea_here(crane, q, v, a, base)
+    model = crane.model
+    data = model.createData()
     usage, flow = {}, np.zeros(len(t))
     for cyl in crane.cylinders:
-        J = np.array([cyl.transmission(crane, data, qi) for qi in q])
-        L = np.array([cyl.length(crane, data, qi) for qi in q])
-        force = tau[:, cyl.joint_index] / J[:, cyl.joint_index]
-        usage[cyl.name] = float(np.max(np.where(force >= 0, force / cyl.push_capacity, -force / cyl.pull_capacity)))
+        j, h = crane.joint_names.index(cyl.joint), 1e-6
+        L = np.array([eye_distance(model, data, qi, cyl.name) for qi in q])
+        step = np.zeros(crane.nq)
+        step[j] = h
+        J = np.array([(eye_distance(model, data, qi + step, cyl.name) - eye_distance(model, data, qi - step, cyl.name))
+                      / (2 * h) for qi in q])
+        force = tau[:, j] / J
+        a1 = math.pi * cyl.bore ** 2 / 4
+        a2 = math.pi * (cyl.bore ** 2 - cyl.rod ** 2) / 4
+        usage[cyl.name] = float(np.max(np.where(force >= 0, force / (EFFICIENCY * PRESSURE * a1),
+                                                -force / (EFFICIENCY * PRESSURE * a2))))
         # buckling, pinned at both eyes: min(Euler, Tetmajer (335 - 0.62 min(lambda, 89)) MPa) / 3.5
         lam = 4 * L / cyl.rod
         euler = math.pi ** 2 * 2.1e11 * math.pi * cyl.rod ** 4 / 64 / L ** 2
         tetmajer = (335e6 - 0.62e6 * np.minimum(lam, 89.0)) * math.pi * cyl.rod ** 2 / 4
         usage[f"{cyl.name} buckling"] = float(np.max(np.maximum(force, 0) / (np.minimum(euler, tetmajer) / 3.5)))
-        speed = np.einsum("nj,nj->n", J, v)
-        a1 = math.pi * cyl.bore ** 2 / 4
-        a2 = math.pi * (cyl.bore ** 2 - cyl.rod ** 2) / 4
+        speed = J * v[:, j]
         own = np.where(speed >= 0, a1 * speed, -a2 * speed)
         flow += own
         if valve_flow and cyl.name in valve_flow:
             usage[f"{cyl.name} valve"] = float(np.max(own) / valve_flow[cyl.name])
-    # the slew: two racks of bore 100 mm on a 73 mm pinion, 1.146681e-3 m^3/rad, 25.055 kN m (crane file)
-    flow += 1.146681e-3 * np.abs(v[:, 0])
-    usage["pump"] = float(np.max(flow) / crane.system.pump_flow)
-    usage["slew"] = float(np.max(np.abs(tau[:, 0])) / 25.055e3)
-    usage["speed"] = float(np.max(np.abs(v) / crane.velocity_limit))
+    flow += SLEW_OIL * np.abs(v[:, 0])
+    usage["pump"] = float(np.max(flow) / PUMP_FLOW)
+    usage["slew"] = float(np.max(np.abs(tau[:, 0])) / SLEW_TORQUE)
+    usage["speed"] = float(np.max(np.abs(v) / SPEED_LIMIT))
     return usage
 
 
@@ -85,12 +139,6 @@ def test_calm_replay_at_ten_times_finer_resolution(crane, calm_plan):
 def test_valve_limited_replay_at_ten_times_finer_resolution(crane):
     """Valve sections of 40 l/min on the telescopes: the plan holds them (and every other limit) between its
     gridpoints, and the valves bind where the telescopes retract."""
-    import dataclasses
-
-    from liftplan.models.hydraulics import CylinderSizes
-    from liftplan.models.limits import Limits
-    from liftplan.planner.timing import JointSpeedConstraint
-
     own = CylinderSizes.from_crane(crane)
     valve = {"telescope_middle": 40e-3 / 60, "telescope_inner": 40e-3 / 60}
     sizes = dataclasses.replace(own, valve_flow=np.array([valve.get(n, np.inf) for n in own.names]))
@@ -124,12 +172,6 @@ def test_angular_velocity_reserve_bounds_the_exact_torques(crane):
     """The base turning at any w in its box, the path at the largest s' its speed and pump limits allow:
     the change of every rod force (Pinocchio RNEA with the base velocity (0, w), minus without) stays within
     `angular_velocity_reserve`, and at the box's corners reaches it (the bound is tight)."""
-    import itertools
-
-    from liftplan.models.basemotion import BaseState
-    from liftplan.models.hydraulics import lengths_and_transmissions
-    from liftplan.planner.timing import angular_velocity_reserve, path_speed_bound
-
     envelope = BaseEnvelope(angular_velocity_halfwidth=(0.012, 0.053, 0.02))
     seg = synchronous_lift(crane, PICKUP, TRANSPORT).segments[-1]
     s = np.linspace(0, 1, 25)
@@ -160,11 +202,6 @@ def test_sea_plan_holds_where_the_realised_sea_stays_in_its_envelope(crane):
     at 0.99: replayed at 10 x toppra's resolution (Pinocchio) in the windows, of 200 in two records, that
     came closest to the envelope's edge while inside it, with the realised angular velocity: no limit
     exceeded by more than 0.1 %."""
-    import dataclasses
-
-    from liftplan.planner.lift import plan_lift_toppra, read_lift, sea_envelope
-    from liftplan.models.seakeeping.record import sea_record
-
     lift = read_lift()
     lift = dataclasses.replace(lift, crane=lift.crane.with_load(1300.0), load=1300.0,
                                sea=dataclasses.replace(lift.sea, hs=2.5))
@@ -222,8 +259,6 @@ def test_bad_poses(crane):
 def test_telescope_modes(crane, tmp_path):
     """The parameter file's telescope mode shapes the path: one section after the other in sequence,
     equal strokes required when synchronised."""
-    from liftplan.models.crane import default_crane_path, load_crane
-
     text = default_crane_path().read_text()
     line = 'telescope_mode = "independent"'
     assert line in text
@@ -259,8 +294,6 @@ def _relative_close(x, ref, rtol=1e-12):
 def test_path_terms_at_any_count_equal_the_casadi_functions(crane, monkeypatch, compiled):
     """The path and rotation terms at 150 states (chunks of `_Batched.WIDTH`, the last one padded),
     compiled to C and uncompiled (LIFTPLAN_NO_COMPILE), against the casadi.Functions mapped by CasADi."""
-    from liftplan.planner.timing import _PathTerms, _RotationTerms
-
     if compiled:
         monkeypatch.delenv("LIFTPLAN_NO_COMPILE", raising=False)
     else:
@@ -307,8 +340,6 @@ def test_force_rows_are_toppras_interpolation_of_the_gains(crane, envelope):
     """The force constraint's rows (identical form: F the identity) are what toppra makes of the same
     gains as a matrix F per gridpoint (`canlinear_colloc_to_interpolate`, the product seidel takes
     per gridpoint), to the bit: a, b, c at each interval's start and end, the envelope's reserve in g."""
-    from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
-
     seg = synchronous_lift(crane, PICKUP, TRANSPORT).segments[-1]
     grid = np.sort(np.r_[0.0, 1.0, np.random.default_rng(3).uniform(0, 1, 58)])      # uneven intervals
     force = ActuatorForceConstraint(crane, envelope, PLANNING_SHARE)
