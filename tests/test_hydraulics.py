@@ -154,14 +154,30 @@ def test_telescopes_are_collinear(crane):
 
 # --- forces ------------------------------------------------------------------------------------------
 
+def height_of_C_and_length(crane, q, name):
+    """Height of the load point C and the length of cylinder `name` (eye to eye), Pinocchio's forward
+    kinematics."""
+    model = crane.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    length = np.linalg.norm(data.oMf[model.getFrameId(f"{name}_rod")].translation
+                            - data.oMf[model.getFrameId(f"{name}_base")].translation)
+    return float(data.oMf[model.getFrameId("C")].translation[2]), float(length)
+
+
 def test_static_hold_equals_lagrange_gravity(crane):
     """At 20 configurations (slew 0, telescopes locked), rod force x transmission of the paper's model equals
-    its gravity torque (Lagrange eqs. 14-16), and the rod forces equal the paper's P, P_C."""
+    its gravity torque (Lagrange eqs. 14-16), and the rod forces equal the paper's P, P_C. And by virtual
+    work, the payload's share of each rod force (the rated 1000 kg at C, against the crane without it) is
+    m g dz_C / dl: the payload's rise per metre of the cylinder's extension, both central differences of
+    Pinocchio's forward kinematics."""
     rng = np.random.default_rng(3)
     names = crane.joint_names
     ia, ip = names.index("alpha"), names.index("phi")
     ic, ib = [next(k for k, c in enumerate(crane.cylinders) if c.joint == j) for j in ("alpha", "phi")]
-    checked = 0
+    empty = crane.with_load(0.0)
+    payload = crane.load_mass
+    assert payload == 1000.0                   # [load] rated_kg of urdf/default_crane.toml
     for _ in range(20):
         s1, s2 = rng.uniform(0, crane.upper[3]), rng.uniform(0, crane.upper[4])
         lm = LagrangeModel.from_crane(crane, telescopes=(s1, s2))
@@ -173,8 +189,12 @@ def test_static_hold_equals_lagrange_gravity(crane):
         g = lm.gravity(q2)
         assert np.allclose(F * lm.transmissions(q2), g, rtol=1e-8, atol=1e-6)
         assert np.allclose(F, lm.rod_forces(q2, np.zeros(2), np.zeros(2)), rtol=1e-8)
-        checked += 1
-    assert checked == 20
+        share = F - cylinder_loads(empty, q, 0 * q, 0 * q).force[0, [ic, ib]]
+        for k, j in ((ic, ia), (ib, ip)):
+            step = np.zeros(crane.nq)
+            step[j] = 1e-6
+            (z1, l1), (z0, l0) = (height_of_C_and_length(crane, q + d, crane.cylinders[k].name) for d in (step, -step))
+            assert share[[ic, ib].index(k)] == pytest.approx(payload * 9.80665 * (z1 - z0) / (l1 - l0), rel=1e-6)
 
 
 # --- catalogue / hand-worked cases ---------------------------------------------------------------------
