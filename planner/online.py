@@ -35,7 +35,7 @@ from ruckig import InputParameter, OutputParameter, Result, Ruckig, RuckigError,
 
 from liftplan.models.basemotion import BaseMotion, BaseState
 from liftplan.models.compiled import compile_function
-from liftplan.models.dynamics import base_inputs, symbolic_inverse_dynamics
+from liftplan.models.dynamics import base_inputs, inverse_dynamics, symbolic_inverse_dynamics
 from liftplan.models.limits import NUMERIC, SYMBOLIC, total_flow
 from liftplan.models.crane import Crane
 from liftplan.models.errors import LiftplanError
@@ -115,8 +115,6 @@ class OnlineGenerator:
         """b = ID(q, v, 0, base): gravity, velocity products and the base's motion (Pinocchio RNEA)."""
         if base is None:
             return pin.rnea(self.crane.model, self.data, q, v, np.zeros_like(q))
-        from liftplan.models.dynamics import inverse_dynamics
-
         return inverse_dynamics(self.crane, q, v, np.zeros_like(q), base, self.work)
 
     def cycle_limits(self, q, v, target, base: BaseState | None = None) -> CycleLimits:

@@ -16,7 +16,7 @@ import numpy as np
 import toppra as ta
 from scipy.optimize import least_squares
 
-from liftplan.models.crane import Crane
+from liftplan.models.crane import Crane, is_prismatic
 from liftplan.models.errors import LiftplanError
 
 
@@ -84,7 +84,6 @@ def _segment(name: str, waypoints: np.ndarray) -> PathSegment:
 
 def telescope_joints(crane: Crane) -> list[int]:
     """Indices of the prismatic joints (the telescopic sections)."""
-    from liftplan.models.crane import is_prismatic
 
     return [i for i in range(crane.nq) if is_prismatic(crane, i)]
 
@@ -171,21 +170,6 @@ def solve_ik(crane: Crane, target, seed, frame: str = "C", tolerance: float = 1e
                             f"point of {frame} within the joint limits is {miss:.3f} m away (at q = "
                             f"{np.round(q, 4).tolist()})", key="load_position")
     return q
-
-
-def straight_load_path(crane: Crane, start, target, samples: int = 25) -> LiftPath:
-    """The load point C on a straight line from its position at joint values `start` to `target`."""
-    q0 = _check_pose(crane, start, "pickup")
-    data = crane.make_data()
-    c0 = crane.frame_position(data, q0, "C")
-    target = np.asarray(target, dtype=float)
-    if np.linalg.norm(target - c0) < 1e-6:
-        raise LiftplanError("the straight load path has zero length", key="load_position")
-    qs, seed = [q0], q0
-    for s in np.linspace(0, 1, samples)[1:]:
-        seed = solve_ik(crane, c0 + s * (target - c0), seed)
-        qs.append(seed)
-    return LiftPath((_segment("straight load path", np.array(qs)),), crane.joint_names)
 
 
 def pose_to_pose(q0, q1, duration: float, samples: int = 201):

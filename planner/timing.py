@@ -40,14 +40,15 @@ import numpy as np
 import toppra as ta
 from toppra.constraint import DiscretizationType, JointVelocityConstraint, LinearConstraint
 
-from liftplan.models.basemotion import STANDARD_GRAVITY
+from liftplan.models.basemotion import STANDARD_GRAVITY, BaseState
 from liftplan.models.compiled import compile_function
 from liftplan.models.crane import Crane
-from liftplan.models.dynamics import rnea_expression
+from liftplan.models.dynamics import base_inputs, inverse_dynamics, rnea_expression, symbolic_inverse_dynamics
 from liftplan.models.errors import LiftplanError
 from liftplan.models.limits import BINDING, Limits
 from liftplan.models.seakeeping.report import design_envelope
 
+from .infeasibility import Infeasibility, from_toppra
 from .path import LiftPath
 
 # The planners keep this share of every capacity (force, buckling, pump and valve flow) for themselves and
@@ -136,9 +137,6 @@ def envelope_torque_reserve(crane: Crane, q, envelope: BaseEnvelope, data=None, 
     sum_i |C_i(q, v)| h_i (`_RotationTerms`, as `angular_velocity_reserve` takes it along a path with s' = 1).
     A force row gain * tau_j takes |gain| times this of its capacity, as `ActuatorForceConstraint` does.
     symbolic: q (and v) CasADi vectors, the same sums over `models.dynamics.symbolic_inverse_dynamics`."""
-    from liftplan.models.basemotion import BaseState
-    from liftplan.models.dynamics import base_inputs, inverse_dynamics, symbolic_inverse_dynamics
-
     if symbolic:
         f = symbolic_inverse_dynamics(crane)
         z = ca.DM.zeros(crane.nq)
@@ -527,7 +525,6 @@ def _diagnose(constraints, gridpoints) -> str:
 
 def _static_infeasibility(crane, constraints, grid, where, seg_path):
     """The force rows holding still breaks, as a report (`planner.infeasibility.from_toppra`), or None."""
-    from .infeasibility import from_toppra
 
     for c in constraints:
         if isinstance(c, ActuatorForceConstraint) and c.last is not None:
@@ -561,12 +558,10 @@ def plan_time_optimal(crane: Crane, path: LiftPath, constraints: list | None = N
             except (ZeroDivisionError, ValueError, FloatingPointError) as err:   # the solver's own failures
                 report = _static_infeasibility(crane, constraints, grid, where, seg.path)
                 if report is None:
-                    from .infeasibility import Infeasibility
                     report = Infeasibility("toppra", f"{where}: toppra's solver failed ({type(err).__name__}: {err})")
         data = instance.problem_data
         if traj is None:
             if report is None:
-                from .infeasibility import Infeasibility
                 report = Infeasibility("toppra", f"{where}: {_diagnose(constraints, grid)}")
             return TimedLift(crane, path, np.array([]), np.zeros((0, crane.nq)), np.zeros((0, crane.nq)),
                              np.zeros((0, crane.nq)), [], seg_times, feasible=False,
