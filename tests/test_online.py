@@ -178,3 +178,50 @@ def test_ten_thousand_cycles_at_sea(crane):
         if done:
             goal, switches = 1 - goal, switches + 1
     assert changed > 9000 and switches >= 2
+
+
+def test_flow_limited_speeds_by_hand(crane):
+    """The pump's share of each oil consumer and the speed it allows, each direction on its own area, worked
+    out here from the crane file's bores, rods and slew drive and from the distance between each cylinder's
+    eye frames (Pinocchio forward kinematics, a central difference for dl/dq): q'_j <= Q w_k / oil_k(+1) and
+    -q'_j <= Q w_k / oil_k(-1), w_k = oil_k(target - q) / sum of them (A1 extending, A2 retracting)."""
+    import pinocchio as pin
+
+    gen = OnlineGenerator(crane, cycle=0.01)
+    q = np.array([0.1, D(20), D(60), 0.9, 0.9])
+    target = np.array([0.3, D(40), D(80), 0.0, 0.0])
+    data = crane.model.createData()
+
+    def length(cyl, x):
+        pin.framesForwardKinematics(crane.model, data, x)
+        return np.linalg.norm(data.oMf[cyl.rod_frame].translation - data.oMf[cyl.base_frame].translation)
+
+    consumers = []          # (joint, transmission, area out, area in)
+    for cyl in crane.cylinders:
+        h = np.zeros(crane.nq)
+        h[cyl.joint_index] = 1e-6
+        J = (length(cyl, q + h) - length(cyl, q - h)) / 2e-6
+        A1, A2 = math.pi * cyl.bore ** 2 / 4, math.pi * (cyl.bore ** 2 - cyl.rod ** 2) / 4
+        consumers.append((cyl.joint_index, J, A1, A2))
+    slew = crane.slew
+    D_slew = slew.racks * math.pi * slew.bore ** 2 / 4 * slew.pinion_radius
+    consumers.append((slew.joint_index, 1.0, D_slew, D_slew))
+
+    def oil(J, a_out, a_in, joint_speed):
+        rate = J * joint_speed
+        return a_out * rate if rate > 0 else -a_in * rate
+
+    need = [oil(J, a1, a2, target[j] - q[j]) for j, J, a1, a2 in consumers]
+    Q = 150e-3 / 60                                    # pump_flow_lpm = 150 in the crane file
+    up, down = np.full(crane.nq, np.inf), np.full(crane.nq, np.inf)
+    for (j, J, a1, a2), n in zip(consumers, need):
+        share = n / sum(need)
+        up[j], down[j] = Q * share / oil(J, a1, a2, 1.0), Q * share / oil(J, a1, a2, -1.0)
+    vlim = crane.velocity_limit
+    for lim in (gen.cycle_limits(q, np.zeros(crane.nq), target), gen.step_limits(q, np.zeros(crane.nq), target)):
+        np.testing.assert_allclose(lim.max_velocity, np.minimum(vlim, up), rtol=1e-6)
+        np.testing.assert_allclose(lim.min_velocity, -np.minimum(vlim, down), rtol=1e-6)
+    # the oil binds somewhere in each direction, on a cylinder whose two areas differ: the test sees the area
+    cylinder_joints = [j for j, *_ in consumers[:-1]]
+    assert np.any(up[cylinder_joints] < vlim[cylinder_joints])
+    assert np.any(down[cylinder_joints] < vlim[cylinder_joints])
