@@ -114,10 +114,16 @@ def test_every_limit_equal_through_every_consumer(crane, states):
         assert np.allclose(np.maximum(push[:, k], pull[:, k]), ref[f"{cyl.name}.force"], rtol=1e-9, atol=1e-12)
         assert np.allclose(np.maximum(buck[:, k], 0), ref[f"{cyl.name}.buckling"], rtol=1e-9, atol=1e-12)
     assert np.allclose(np.abs(drive).max(axis=1), ref["slew.torque"], rtol=1e-9)
-    a_out = np.array([a.area_out for a in ocp.limits.actuators])
-    a_in = np.array([a.area_in for a in ocp.limits.actuators])
-    ocp_flow = (a_out * np.maximum(rates, 0) + a_in * np.maximum(-rates, 0)).sum(axis=1)
-    assert np.allclose(ocp_flow / crane.system.pump_flow, ref["pump.flow"], rtol=1e-9)
+    # its rates are l' = J_l q'_j (Pinocchio's frame Jacobians) and the slew's q', and its pump row (the oil
+    # with the slack e = max(r, 0) in place of the positive part) is the reference's pump use there
+    data = crane.make_data()
+    for k, cyl in enumerate(crane.cylinders):
+        J = np.array([transmission_matrix(crane, q, data)[k, cyl.joint_index] for q in Q])
+        assert np.allclose(rates[:, k], J * V[:, cyl.joint_index], rtol=1e-9, atol=1e-12)
+    assert np.allclose(rates[:, -1], V[:, crane.slew.joint_index], rtol=1e-12)
+    oil = ocp.limits.actuator_flows(list(rates.T), positive_parts=list(np.maximum(rates, 0).T))
+    (pump_flow, capacity), = [(flow, cap) for name, flow, cap in ocp.limits.flow_rows(oil) if name == "pump.flow"]
+    assert np.allclose(pump_flow / capacity, ref["pump.flow"], rtol=1e-9)
 
     # online motion: its torque bounds hold the reference's force and buckling limits exactly at 1
     lower, upper = joint_torque_bounds(crane, Q[:50])
