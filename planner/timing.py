@@ -130,12 +130,28 @@ class BaseEnvelope:
 CALM = BaseEnvelope()
 
 
+def sea_reserve(envelope: BaseEnvelope, sensitivities: dict, rotation=None, fabs=np.abs):
+    """The joint torque the sea's envelope may add in its worst direction, the one sum behind every planner's
+    reserve: sum_k |S_k| h_k over the effective gravity's and angular acceleration's channels (tau is affine
+    in them: S_k = dtau/d(g_eff, alpha)_k, `sensitivities` k -> S_k for the channels with h_k > 0) plus, with
+    the rotation terms [Q_00, Q_11, Q_22, P_01, P_02, P_12, C_0, C_1, C_2] of `_RotationTerms` at the joint
+    velocities, sum_i |Q_ii| h_i^2 + sum_i<j |P_ij| h_i h_j + sum_i |C_i| h_i for the base's angular velocity
+    in its box. A force row gain * tau_j takes |gain| times this of its capacity."""
+    halfwidths = np.concatenate([envelope.gravity_halfwidth, envelope.angular_halfwidth])
+    reserve = 0.0
+    for k, S in sensitivities.items():
+        reserve = reserve + fabs(S) * halfwidths[k]
+    if rotation is not None:
+        w = np.asarray(envelope.angular_velocity_halfwidth, dtype=float)
+        weights = [w[0] ** 2, w[1] ** 2, w[2] ** 2, w[0] * w[1], w[0] * w[2], w[1] * w[2], w[0], w[1], w[2]]
+        reserve = reserve + sum(fabs(T) * h for T, h in zip(rotation, weights))
+    return reserve
+
+
 def envelope_torque_reserve(crane: Crane, q, envelope: BaseEnvelope, data=None, v=None, symbolic: bool = False):
-    """sum_k |dtau/d(g_eff, alpha)_k| h_k at q (n,) or (N, n): the joint torque the sea's envelope may add in
-    its worst direction (Pinocchio RNEA; tau is affine in the base's acceleration); with joint velocities v
-    (N, n), also the base's angular velocity's share, sum_i |Q_ii| h_i^2 + sum_i<j |P_ij| h_i h_j +
-    sum_i |C_i(q, v)| h_i (`_RotationTerms`, as `angular_velocity_reserve` takes it along a path with s' = 1).
-    A force row gain * tau_j takes |gain| times this of its capacity, as `ActuatorForceConstraint` does.
+    """`sea_reserve` at q (n,) or (N, n), the sensitivities from the dynamics at rest (Pinocchio RNEA; tau is
+    affine in the base's acceleration); with joint velocities v (N, n), also the base's angular velocity's
+    share (`_RotationTerms` at (q, v), as `angular_velocity_reserve` takes it along a path).
     symbolic: q (and v) CasADi vectors, the same sums over `models.dynamics.symbolic_inverse_dynamics`."""
     if symbolic:
         f = symbolic_inverse_dynamics(crane)
@@ -143,34 +159,32 @@ def envelope_torque_reserve(crane: Crane, q, envelope: BaseEnvelope, data=None, 
 
         def at_rest(state):
             return f(q, z, z, *base_inputs(state))
-        fabs, reserve = ca.fabs, ca.DM.zeros(crane.nq)
+        fabs = ca.fabs
     else:
         q = np.asarray(q, float)
         z = np.zeros_like(q)
 
         def at_rest(state):
             return inverse_dynamics(crane, q, z, z, state, data)
-        fabs, reserve = np.abs, np.zeros_like(q)
+        fabs = np.abs
     halfwidths = np.concatenate([envelope.gravity_halfwidth, envelope.angular_halfwidth])
-    level = None
-    for k, h in enumerate(halfwidths):
-        if h > 0:
-            level = at_rest(None) if level is None else level
-            unit = np.zeros(6)
-            unit[k] = -1.0 if k < 3 else 1.0   # base_acceleration: g_eff = g - a, so a = -e_k
-            state = BaseState(rotation=np.eye(3), acceleration=unit)
-            reserve = reserve + fabs(at_rest(state) - level) * h
-    w = np.asarray(envelope.angular_velocity_halfwidth, dtype=float)
-    if v is not None and np.any(w > 0):
-        weights = [w[0] ** 2, w[1] ** 2, w[2] ** 2, w[0] * w[1], w[0] * w[2], w[1] * w[2], w[0], w[1], w[2]]
+    sensitivities, level = {}, None
+    for k in np.flatnonzero(halfwidths > 0):
+        level = at_rest(None) if level is None else level
+        unit = np.zeros(6)
+        unit[k] = -1.0 if k < 3 else 1.0   # base_acceleration: g_eff = g - a, so a = -e_k
+        sensitivities[int(k)] = at_rest(BaseState(rotation=np.eye(3), acceleration=unit)) - level
+    rotation = None
+    if v is not None and np.any(np.asarray(envelope.angular_velocity_halfwidth) > 0):
         if symbolic:
-            out = rotation_terms(crane, data).function(q, v)
-            return reserve + sum(fabs(T) * h for T, h in zip(out, weights))
-        Q, V = np.atleast_2d(q), np.atleast_2d(np.asarray(v, float))
-        out = rotation_terms(crane, data)(Q, V)
-        extra = sum(np.abs(T) * h for T, h in zip(out, weights))
-        reserve = reserve + (extra[0] if np.ndim(q) == 1 else extra)
-    return reserve
+            rotation = rotation_terms(crane, data).function(q, v)
+        else:
+            rotation = rotation_terms(crane, data)(np.atleast_2d(q), np.atleast_2d(np.asarray(v, float)))
+            rotation = [T[0] for T in rotation] if np.ndim(q) == 1 else rotation
+    reserve = sea_reserve(envelope, sensitivities, rotation, fabs)
+    if symbolic:
+        return reserve if sensitivities or rotation is not None else ca.DM.zeros(crane.nq)
+    return reserve + np.zeros_like(q)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -299,19 +313,15 @@ def path_speed_bound(crane: Crane, q: np.ndarray, qs: np.ndarray) -> np.ndarray:
 
 
 def angular_velocity_reserve(crane: Crane, envelope: BaseEnvelope, q: np.ndarray, qs: np.ndarray,
-                             F: np.ndarray, data=None) -> np.ndarray:
-    """(N, k) the most the base's angular velocity |w_i| <= h_i may add to each row F tau of a force
-    constraint: sum_i |F Q_ii| h_i^2 + sum_{i<j} |F P_ij| h_i h_j (into c(s)) plus
-    s'_max sum_i |F C_i| h_i (the Coriolis term, bounded with `path_speed_bound`); zero in calm water."""
-    h = np.asarray(envelope.angular_velocity_halfwidth, dtype=float)
-    if not np.any(h > 0):
-        return np.zeros(F.shape[:2])
-    out = rotation_terms(crane, data)(q, qs)
-    weights = [h[0] ** 2, h[1] ** 2, h[2] ** 2, h[0] * h[1], h[0] * h[2], h[1] * h[2]]
-    reserve = sum(np.abs(np.einsum("nkm,nm->nk", F, T)) * w for T, w in zip(out[:6], weights))
+                             data=None) -> np.ndarray:
+    """(N, n) the most the base's angular velocity |w_i| <= h_i may add to each joint's torque along a path
+    (`sea_reserve` of the rotation terms at the joint velocities s'_max q'(s), s'_max the largest path speed
+    any plan may have there, `path_speed_bound`: the Coriolis terms are linear in the joint velocity); zero in
+    calm water."""
+    if not np.any(np.asarray(envelope.angular_velocity_halfwidth) > 0):
+        return np.zeros_like(q)
     sdot = path_speed_bound(crane, q, qs)
-    reserve = reserve + sdot[:, None] * sum(np.abs(np.einsum("nkm,nm->nk", F, C)) * hi for C, hi in zip(out[6:], h))
-    return reserve
+    return sea_reserve(envelope, {}, rotation_terms(crane, data)(q, sdot[:, None] * qs))
 
 
 # ------------------------------------------------------------------------------------------------
@@ -348,7 +358,7 @@ class ActuatorForceConstraint(LinearConstraint):
         active = tuple(int(k) for k in np.flatnonzero(halfwidths > 0))
         out = path_terms(self.crane, self.data)(q, qs, qss, active)
         a, b, c = out[0], out[1], out[2]
-        sensitivities, halfwidths = out[3:], halfwidths[list(active)]
+        sensitivities = out[3:]
         lengths, transmissions = self.limits.kinematics(q)
         self.limits.check_leverage(q, transmissions=transmissions)
         gain, g = np.zeros((len(grid), len(self.names))), np.zeros((len(grid), len(self.names)))
@@ -356,13 +366,10 @@ class ActuatorForceConstraint(LinearConstraint):
             gain[:, k] = gain_k
             g[:, k] = self.capacity_factor * cap
         self.capacity = g.copy()
-        # worst case of the base over the envelope box, row by row
-        for S, h in zip(sensitivities, halfwidths):
-            g -= np.abs(gain * S[:, self.joints]) * h
-        if any(self.envelope.angular_velocity_halfwidth):
-            F = np.zeros(gain.shape + (self.crane.nq,))
-            F[:, np.arange(len(self.names)), self.joints] = gain
-            g -= angular_velocity_reserve(self.crane, self.envelope, q, qs, F, self.data)
+        # worst case of the base over the envelope box, row by row: |gain| times the joint's sea reserve
+        reserve = sea_reserve(self.envelope, dict(zip(active, sensitivities)))
+        reserve = reserve + angular_velocity_reserve(self.crane, self.envelope, q, qs, self.data)
+        g -= np.abs(gain) * np.broadcast_to(reserve, q.shape)[:, self.joints]
         self.last = (grid, a, b, c, gain, g)
         # The rows gain tau_j <= g at each interval's start and end, w = (a + 2 delta b) u + b x + c at its
         # end (toppra's canlinear_colloc_to_interpolate, the last gridpoint's end its start), F the identity

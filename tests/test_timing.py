@@ -181,7 +181,8 @@ def test_angular_velocity_reserve_bounds_the_exact_torques(crane):
     F = np.zeros((s.size, len(crane.cylinders), crane.nq))
     for k, cyl in enumerate(crane.cylinders):
         F[:, k, cyl.joint_index] = 1.0 / J[:, k]
-    reserve = angular_velocity_reserve(crane, envelope, q, qs, F)
+    # each rod force F tau_j takes |F| times its joint's reserve
+    reserve = np.einsum("nkm,nm->nk", np.abs(F), angular_velocity_reserve(crane, envelope, q, qs))
     sdot = path_speed_bound(crane, q, qs)
     worst = np.zeros_like(reserve)
     h = np.array(envelope.angular_velocity_halfwidth)
