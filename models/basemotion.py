@@ -25,10 +25,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
+from .constants import STANDARD_GRAVITY
 from .errors import LiftplanError
 from .files import number_array
 
-STANDARD_GRAVITY = 9.80665  # m/s^2
+__all__ = ["STANDARD_GRAVITY", "BaseState", "FIXED_BASE", "BaseMotion"]
 
 
 @dataclass(frozen=True)

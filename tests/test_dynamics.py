@@ -13,6 +13,7 @@ from liftplan.models.dynamics import (forward_dynamics, inverse_dynamics, invers
                              symbolic_forward_dynamics, symbolic_inverse_dynamics)
 
 from conftest import example_robot_urdf
+from liftplan.models.constants import STANDARD_GRAVITY
 
 
 def random_states(crane, rng, count):
@@ -85,7 +86,7 @@ def test_fixed_base_is_level_gravity(crane):
         level = BaseState()
         assert relative_error(inverse_dynamics(crane, q, v, a), inverse_dynamics(crane, q, v, a, level)) < 1e-12
         # a level base accelerating upwards at g doubles the weight: tau(2g) - tau(g) = gravity torque
-        lift = BaseState(acceleration=np.array([0, 0, 9.80665, 0, 0, 0]))
+        lift = BaseState(acceleration=np.array([0, 0, STANDARD_GRAVITY, 0, 0, 0]))
         static = inverse_dynamics(crane, q, 0 * q, 0 * q)
         assert relative_error(inverse_dynamics(crane, q, 0 * q, 0 * q, lift), 2 * static) < 1e-12
 
@@ -127,7 +128,7 @@ def test_numeric_equals_pinocchio_free_flyer_model(which, crane, ur5, ur5_path):
         ff = pin.buildModelFromXML(xml, pin.JointModelFreeFlyer())
     else:
         ff = pin.buildModelFromUrdf(str(ur5_path), pin.JointModelFreeFlyer())
-    ff.gravity = pin.Motion(np.array([0, 0, -9.80665, 0, 0, 0]))
+    ff.gravity = pin.Motion(np.array([0, 0, -STANDARD_GRAVITY, 0, 0, 0]))
     data = ff.createData()
     rng = np.random.default_rng(11)
     times = np.linspace(0.0, 20.0, 30)

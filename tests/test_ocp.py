@@ -12,6 +12,7 @@ from liftplan.planner.loads import check_trajectory
 from liftplan.planner.ocp import LiftOCP, pareto
 from liftplan.planner.path import synchronous_lift
 from liftplan.planner.timing import plan_time_optimal
+from liftplan.models.constants import STANDARD_GRAVITY
 
 
 @pytest.fixture(scope="module")
@@ -198,7 +199,7 @@ def test_energy_objective_and_pareto_front(calm, calm_ocp):
 
     data = calm.crane.model.createData()
     rise = [pin.centerOfMass(calm.crane.model, data, q)[2] for q in (calm.pickup, calm.transport)]
-    potential = calm.crane.total_mass() * 9.80665 * (rise[1] - rise[0])
+    potential = calm.crane.total_mass() * STANDARD_GRAVITY * (rise[1] - rise[0])
     assert slow.energy >= potential
     front = pareto(ocp, fastest, factors=(1.1, 1.4, 2.0))
     assert all(r.success for r in front)

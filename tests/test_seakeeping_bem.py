@@ -6,10 +6,11 @@ import pytest
 
 from liftplan.models.seakeeping.bem import capytaine_available, load_default_bem_table
 from liftplan.models.seakeeping.vessel import default_barge
+from liftplan.models.constants import STANDARD_GRAVITY
 
 needs_capytaine = pytest.mark.skipif(not capytaine_available(),
                                      reason="capytaine not installed (pip install 'liftplan[hydro]')")
-G = 9.81
+G = STANDARD_GRAVITY
 OMEGA = np.array([0.08, 0.1, 0.3, 0.45, 0.55, 0.7, 0.85, 1.0, 1.2])
 
 
@@ -82,7 +83,7 @@ def test_shipped_bem_table_reads_and_matches_the_barge():
 def test_capytaine_netcdf_import(coarse_bem, tmp_path):
     import capytaine as cpt
 
-    from liftplan.models.seakeeping.io import read_capytaine_netcdf
+    from liftplan.models.seakeeping.bem import read_capytaine_netcdf
     _, ds, table = coarse_bem
     path = tmp_path / "barge.nc"
     cpt.export_dataset(str(path), ds, format="netcdf")

@@ -8,6 +8,7 @@ from liftplan.models.seakeeping.decay import added_mass_from_decay, damping_from
 from liftplan.models.seakeeping.drift import (beam_sea_drift_force, drift_force_spectrum, wall_drift_force_irregular,
                                      wall_drift_force_regular)
 from liftplan.models.seakeeping.spectra import jonswap
+from liftplan.models.constants import STANDARD_GRAVITY
 
 
 @pytest.mark.parametrize("kappa", [0.03, 0.1, 0.2])
@@ -42,10 +43,10 @@ def test_decay_bad_input():
 def test_book_drift_example():
     # Journee & Massie eq. 6.112: L = 300 m, H1/3 = 4 m, rho = 1.025 t/m3, g = 9.806: about 3000 kN
     assert beam_sea_drift_force(4.0, 300.0, rho=1025.0, g=9.806) == pytest.approx(3000e3, rel=0.01)
-    assert wall_drift_force_regular(1.0) == pytest.approx(-0.5 * 1025 * 9.81)          # eq. 6.106
+    assert wall_drift_force_regular(1.0) == pytest.approx(-0.5 * 1025 * STANDARD_GRAVITY)          # eq. 6.106
 
 
 def test_irregular_wall_force_is_rho_g_m0():
     s = jonswap(4.0, 9.0, omega=np.linspace(0.05, 8.0, 20000))
-    assert drift_force_spectrum(s) == pytest.approx(1025 * 9.81 * s.m0, rel=1e-9)    # eq. 6.109
+    assert drift_force_spectrum(s) == pytest.approx(1025 * STANDARD_GRAVITY * s.m0, rel=1e-9)    # eq. 6.109
     assert -wall_drift_force_irregular(4.0) == pytest.approx(drift_force_spectrum(s), rel=1e-3)  # 6.111

@@ -8,6 +8,7 @@ from liftplan.models.errors import LiftplanError
 from liftplan.models.seakeeping.rao import RAOTable, encounter_frequency, heading_to_mu, phase_to_lead
 from liftplan.models.seakeeping.response import response_statistics
 from liftplan.models.seakeeping.spectra import WaveSpectrum, jonswap
+from liftplan.models.constants import STANDARD_GRAVITY
 
 
 def _unit_heave_table(omega=np.linspace(0.05, 6.0, 50)):
@@ -21,11 +22,11 @@ def test_encounter_frequency_book_cases():
     assert np.allclose(encounter_frequency(w, 90.0, 8.0), w)      # beam waves (Journee & Massie p. 6-4)
     assert np.allclose(encounter_frequency(w, 270.0, 8.0), w)
     assert np.allclose(encounter_frequency(w, 180.0, 0.0), w)     # zero speed
-    assert np.allclose(encounter_frequency(w, 180.0, 5.0), w + w ** 2 * 5.0 / 9.81)  # head waves, eq. 6.7
-    assert np.allclose(encounter_frequency(w, 0.0, 5.0), w - w ** 2 * 5.0 / 9.81)
+    assert np.allclose(encounter_frequency(w, 180.0, 5.0), w + w ** 2 * 5.0 / STANDARD_GRAVITY)  # head waves, eq. 6.7
+    assert np.allclose(encounter_frequency(w, 0.0, 5.0), w - w ** 2 * 5.0 / STANDARD_GRAVITY)
     # finite depth: k from omega^2 = g k tanh(k h), eq. 6.6
     k = (encounter_frequency(w, 0.0, 1.0, depth=10.0) - w) / -1.0
-    assert np.allclose(w ** 2, 9.81 * k * np.tanh(k * 10.0))
+    assert np.allclose(w ** 2, STANDARD_GRAVITY * k * np.tanh(k * 10.0))
 
 
 def test_unit_rao_gives_wave_significant_amplitude():

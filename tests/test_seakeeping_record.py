@@ -15,6 +15,7 @@ from liftplan.models.seakeeping.record import record_period, sea_record, wave_fi
 from liftplan.models.seakeeping.report import design_envelope, resolve_vessel
 from liftplan.models.seakeeping.response import response_statistics
 from liftplan.models.seakeeping.spectra import jonswap
+from liftplan.models.constants import STANDARD_GRAVITY
 
 SEA = dict(hs=2.0, tp=8.0, gamma=3.3, heading_deg=150.0, speed=0.0)
 PEDESTAL = (20.0, 5.0, 5.0)
@@ -163,5 +164,5 @@ def test_extreme_value_against_the_rayleigh_formula():
 def test_wave_field_for_a_speed_keeps_omega_and_omega_e_paired():
     field = wave_field(2.0, 8.0, 3.3, 180.0, 3.0, 2)
     c = field.components
-    assert np.allclose(c.omega_e, c.omega + 3.0 * c.omega ** 2 / 9.81, rtol=1e-9)   # head seas, eq. 6.7
+    assert np.allclose(c.omega_e, c.omega + 3.0 * c.omega ** 2 / STANDARD_GRAVITY, rtol=1e-9)   # head seas, eq. 6.7
     assert dataclasses.is_dataclass(field)

@@ -8,6 +8,7 @@ from liftplan.models.seakeeping import response
 from liftplan.models.seakeeping.rao import RAOTable
 from liftplan.models.seakeeping.spectra import jonswap
 from liftplan.models.seakeeping.vessel import default_barge
+from liftplan.models.constants import STANDARD_GRAVITY
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +35,7 @@ def test_forward_speed_components_satisfy_encounter_relation(table):
     for mu in (0.0, 30.0, 180.0):
         r = response.realise(jonswap(2.0, 8.0), b.rao_table(heading_deg=[mu]), mu, 600.0, 0.1, seed=2)
         c = r.components
-        assert np.allclose(c.omega_e, c.omega - c.omega ** 2 * 5.0 * np.cos(np.radians(mu)) / 9.81, atol=1e-12)
+        assert np.allclose(c.omega_e, c.omega - c.omega ** 2 * 5.0 * np.cos(np.radians(mu)) / STANDARD_GRAVITY, atol=1e-12)
         assert np.allclose(c.omega_e * c.record_period / (2 * np.pi), c.bins, atol=1e-6)
 
 

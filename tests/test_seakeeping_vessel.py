@@ -4,8 +4,9 @@ import pytest
 
 from liftplan.models.errors import LiftplanError
 from liftplan.models.seakeeping.vessel import BoxBarge, default_barge, equivalent_linear_damping
+from liftplan.models.constants import STANDARD_GRAVITY
 
-G = 9.81
+G = STANDARD_GRAVITY
 
 
 def test_hydrostatics_by_hand():

@@ -9,9 +9,15 @@ amplitudes per metre of wave amplitude (m/m, rad/m).
 
 Modules: `spectra` (wave spectra, moments), `rao` (RAO tables, frequency of encounter),
 `vessel` (analytic box barge), `response` (motion of a point, response spectra, realisations ->
-`BaseMotion`), `decay` (free-decay analysis), `drift` (mean drift forces), `io` (CSV, OrcaFlex-style
-and Capytaine tables), `bem` (Capytaine, optional extra ``liftplan[hydro]``), `report` (the
-``liftplan sea`` report, base motion for a sea state, design envelope), `benchmark`.
+`BaseMotion`), `decay` (free-decay analysis), `drift` (mean drift forces), `io` (RAO CSV, OrcaFlex-style
+tables, spectrum CSV), `bem` (Capytaine solves and its NetCDF datasets, optional extra ``liftplan[hydro]``), `report` (the
+``liftplan sea`` report, base motion for a sea state, design envelope, the vessel argument resolved),
+`record` (one seeded record per sea and its windows), `benchmark`.
+
+Imports run one way, each module importing only those on its left (checked by
+tests/test_seakeeping_layers.py): spectra -> rao -> vessel, io, response, decay, drift -> bem -> report ->
+record -> benchmark. Capytaine, xarray and scipy submodules are imported where they are used, for
+start-up time.
 """
 from .spectra import WaveSpectrum, jonswap, pierson_moskowitz  # noqa: F401
 from .rao import DOFS, RAOTable, encounter_frequency  # noqa: F401,E402

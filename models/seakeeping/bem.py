@@ -20,9 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..constants import SEA_WATER_DENSITY
 from ..errors import LiftplanError
+from .io import read_rao_csv, write_rao_csv
 from .rao import DOFS, RAOTable, capytaine_to_lead
-from .vessel import BoxBarge, default_barge
+from .vessel import BoxBarge, default_barge, equivalent_linear_damping
 
 CAPYTAINE_DOFS = ("Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw")
 DATA_DIR = Path(__file__).resolve().parent.parent / "data"
@@ -80,7 +82,7 @@ def mesh_file_body(path, barge: BoxBarge):
     return _body(cpt, mesh.immersed_part(), barge)
 
 
-def solve(body, barge: BoxBarge, omega, heading_deg, rho: float = 1025.0):
+def solve(body, barge: BoxBarge, omega, heading_deg, rho: float = SEA_WATER_DENSITY):
     """Radiation and diffraction problems for all omega and headings (deep water); returns the Capytaine
     dataset with ``inertia_matrix`` (diagonal, from the barge) and ``hydrostatic_stiffness`` (from the mesh)."""
     cpt, xr = _import_capytaine()
@@ -112,7 +114,6 @@ def viscous_roll_damping(barge: BoxBarge) -> float:
     m, a, c = barge.inertia, barge.added_mass, barge.restoring
     b = 2.0 * barge.roll_damping_ratio * np.sqrt((m[3] + a[3]) * c[3])
     if barge.roll_quadratic_damping > 0:
-        from .vessel import equivalent_linear_damping
         b += equivalent_linear_damping(0.0, barge.roll_quadratic_damping, 0.0, 2 * np.pi / barge.natural_periods()
                                        ["roll"], barge.roll_amplitude)
     return float(b)
@@ -143,6 +144,20 @@ def rao_table_from_capytaine_dataset(ds, dissipation=None, source: str = "Capyta
     meta = {"method": "Capytaine BEM (models.seakeeping.bem)",
             **{f"natural_period_{k}_s": f"{v:.4f}" for k, v in periods.items()}}
     return RAOTable(omega[order_w], mu, values[order_w], speed=speed, source=source, meta=meta)
+
+
+def read_capytaine_netcdf(path) -> RAOTable:
+    """A Capytaine dataset saved to NetCDF (complex values separated, as `capytaine.export_dataset`
+    writes them): the RAOs are solved from it (`rao_table_from_capytaine_dataset`) and converted to leads
+    (`rao.capytaine_to_lead`). Needs the ``hydro`` extra (capytaine, xarray)."""
+    cpt, xr = _import_capytaine()
+    path = Path(path)
+    try:
+        ds = xr.open_dataset(path)
+    except (OSError, ValueError) as err:
+        raise LiftplanError(f"cannot read as NetCDF: {err}", file=str(path)) from None
+    ds = cpt.io.xarray.merge_complex_values(ds)
+    return rao_table_from_capytaine_dataset(ds, source=str(path))
 
 
 def natural_periods(ds) -> dict:
@@ -189,7 +204,7 @@ def compute_rao_table(barge: BoxBarge | None = None, omega=None, heading_deg=Non
                  "mesh": (str(mesh_file) if mesh_file is not None else
                           f"box {barge.length:g} x {barge.beam:g} x {barge.draft:g} m, resolution {tuple(resolution)} "
                           "(length, beam, depth panels), lid on the waterplane"),
-                 "computed_with": f"capytaine {_capytaine_version()}, deep water, rho {1025.0:g}, g {barge.g:g}; "
+                 "computed_with": f"capytaine {_capytaine_version()}, deep water, rho {SEA_WATER_DENSITY:g}, g {barge.g:g}; "
                                   f"KG {barge.kg:g} m, r_xx {barge.r_xx:g}, r_yy {barge.r_yy:g}, r_zz {barge.r_zz:g} m; "
                                   f"viscous roll damping {dissipation[3, 3]:.4e} N m s/rad added"})
     return RAOTable(table.omega, table.heading_deg, table.values, speed=0.0, source=table.source, meta=meta)
@@ -202,17 +217,14 @@ def _capytaine_version() -> str:
 
 def regenerate_default_table(path=None, resolution=(48, 12, 5)) -> Path:
     """Recompute and write the shipped BEM table of the default barge (``models/data``)."""
-    from .io import write_rao_csv
     table = compute_rao_table(default_barge(), resolution=resolution)
     return write_rao_csv(table, DEFAULT_TABLE if path is None else path)
 
 
 def load_default_bem_table() -> RAOTable:
     """The shipped BEM RAO table of the default barge (no Capytaine needed)."""
-    from .io import read_rao_csv
     return read_rao_csv(DEFAULT_TABLE)
 
 
 if __name__ == "__main__":  # python -m models.seakeeping.bem [path]
-    import sys
     print(regenerate_default_table(sys.argv[1] if len(sys.argv) > 1 else None))

@@ -17,7 +17,8 @@ import time
 
 import numpy as np
 
-from .report import resolve_vessel
+from .record import record_period, sea_record
+from .report import base_motion_for_sea_state, resolve_vessel
 from .response import base_motion, realise, response_statistics_batch
 from .spectra import jonswap, jonswap_batch
 
@@ -59,9 +60,6 @@ def run(repeats: int = 5) -> dict:
 
     stats_t = _median_time(stats, repeats)
 
-    from .record import record_period, sea_record
-    from .report import base_motion_for_sea_state
-
     times = np.arange(0.0, 60.0 + 1e-9, 0.05)
     seeds = iter(range(1000, 10 ** 6))
     build = _median_time(lambda: sea_record(3.0, 10.0, 3.3, 150.0, 0.0, PEDESTAL, next(seeds),
@@ -72,7 +70,7 @@ def run(repeats: int = 5) -> dict:
     synthesis = _median_time(lambda: base_motion_for_sea_state(3.0, 10.0, 3.3, 150.0, 0.0, PEDESTAL, 60.0, 0.05, 1),
                              max(repeats, 5))
     return {"sea.window_ms": 1e3 * window, "sea.window_synthesis_ms": 1e3 * synthesis,
-            "sea.record_build_s": build,"sea.realisation_3h_s": fast, "sea.naive_3h_s": naive, "sea.realisation_speedup": naive / fast,
+            "sea.record_build_s": build, "sea.realisation_3h_s": fast, "sea.naive_3h_s": naive, "sea.realisation_speedup": naive / fast,
             "sea.stats_1000_s": stats_t, "sea.components": n, "sea.samples_3h": int(round(duration / dt)) + 1}
 
 

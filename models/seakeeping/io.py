@@ -1,6 +1,7 @@
 """Reading and writing RAO tables and wave spectra.
 
-Formats:
+The bottom reader and writer of the package (it imports only `rao` and `spectra`); a Capytaine dataset
+in NetCDF is read by `bem.read_capytaine_netcdf`, which solves its RAOs. Formats:
 
 * liftplan RAO CSV (`write_rao_csv` / `read_rao_csv`): one row per (frequency, heading, dof),
   columns ``omega_rad_s`` (or ``frequency_hz`` or ``period_s``), ``heading_deg``, ``dof``,
@@ -11,7 +12,6 @@ Formats:
 * OrcaFlex-style wide tables (`read_orcaflex_style`): one row per (heading, period or frequency),
   columns ``<dof>_amp`` and ``<dof>_phase`` for the six DOFs; every convention must be given
   explicitly as a keyword (no silent default);
-* a Capytaine dataset in NetCDF (`read_capytaine_netcdf`, needs the ``hydro`` extra);
 * a wave spectrum CSV (`read_spectrum_csv`): ``omega_rad_s`` with ``density_m2s_rad``, or
   ``frequency_hz`` with ``density_m2_hz`` (converted by eq. 6.85).
 """
@@ -292,21 +292,6 @@ def read_orcaflex_style(path, *, phase_convention: str, phase_units: str, headin
     for heading, lst in blocks.items():
         _check_monotonic(np.array([x[0] for x in lst]), [x[1] for x in lst], path, f"heading {heading:g}")
     return _assemble(path, entries, speed, {"method": f"OrcaFlex-style table {path.name}"})
-
-
-def read_capytaine_netcdf(path) -> RAOTable:
-    """A Capytaine dataset saved to NetCDF (complex values separated, as `capytaine.export_dataset`
-    writes them): the RAOs are solved from it and converted to leads (`rao.capytaine_to_lead`).
-    Needs the ``hydro`` extra (capytaine, xarray)."""
-    from .bem import rao_table_from_capytaine_dataset, _import_capytaine
-    cpt, xr = _import_capytaine()
-    path = Path(path)
-    try:
-        ds = xr.open_dataset(path)
-    except (OSError, ValueError) as err:
-        raise LiftplanError(f"cannot read as NetCDF: {err}", file=str(path)) from None
-    ds = cpt.io.xarray.merge_complex_values(ds)
-    return rao_table_from_capytaine_dataset(ds, source=str(path))
 
 
 def read_spectrum_csv(path) -> WaveSpectrum:

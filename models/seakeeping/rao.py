@@ -15,14 +15,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..constants import STANDARD_GRAVITY
 from ..errors import LiftplanError
-from .spectra import GRAVITY, WaveSpectrum, _trapezoid
+from .spectra import WaveSpectrum, _trapezoid
 
 DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 ROTATIONAL = (False, False, False, True, True, True)
 
 
-def wave_number(omega, depth: float = np.inf, g: float = GRAVITY) -> np.ndarray:
+def wave_number(omega, depth: float = np.inf, g: float = STANDARD_GRAVITY) -> np.ndarray:
     """Wave number k from the dispersion relation omega^2 = g k tanh(k h) (deep water: k = omega^2/g)."""
     omega = np.asarray(omega, dtype=float)
     k = omega ** 2 / g
@@ -36,7 +37,7 @@ def wave_number(omega, depth: float = np.inf, g: float = GRAVITY) -> np.ndarray:
 
 
 def encounter_frequency(omega, heading_deg, speed: float = 0.0, depth: float = np.inf,
-                        g: float = GRAVITY) -> np.ndarray:
+                        g: float = STANDARD_GRAVITY) -> np.ndarray:
     """Frequency of encounter omega_e = omega - k V cos(mu) (Journee & Massie eq. 6.6; deep water
     omega - omega^2 V cos(mu) / g, eq. 6.7). mu = 0 following waves. Signed: a negative value means
     the vessel overtakes the waves; the response then runs as cos(omega_e t + eps) all the same."""

@@ -28,6 +28,7 @@ import scipy.fft
 from ..basemotion import BaseMotion
 from ..errors import LiftplanError
 from .rao import wave_number
+from .report import resolve_vessel
 from .response import (SeaRealisation, WaveComponents, _check_point, _component_coefficients, _energy_band,
                        base_motion, snap_to_bins, synthesise)
 from .spectra import jonswap
@@ -159,8 +160,6 @@ class SeaRecord:
 
 @functools.lru_cache(maxsize=6)
 def _cached_record(hs, tp, gamma, heading_deg, speed, pedestal, seed, vessel, period, position, yaw_deg):
-    from .report import resolve_vessel
-
     field = wave_field(hs, tp, gamma, heading_deg, speed, seed, period)
     v = resolve_vessel(vessel, speed, heading_deg - yaw_deg)
     spectrum = jonswap(hs, tp, gamma)

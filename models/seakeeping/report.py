@@ -22,10 +22,13 @@ from pathlib import Path
 import numpy as np
 
 from ..basemotion import BaseMotion
+from ..constants import STANDARD_GRAVITY
 from ..errors import LiftplanError
+from .bem import load_default_bem_table, read_capytaine_netcdf
+from .io import read_rao_csv
 from .rao import RAOTable, encounter_frequency
 from .response import _check_point, base_motion, point_translation_rao, realise, response_statistics
-from .spectra import GRAVITY, _trapezoid, jonswap
+from .spectra import _trapezoid, jonswap
 from .vessel import BoxBarge, default_barge
 
 
@@ -46,7 +49,6 @@ def resolve_vessel(vessel, speed: float, heading_deg: float, omega_max: float = 
         omega = np.linspace(0.02, max(omega_max, 3.0), 600)
         return ResolvedVessel(barge.name, barge.rao_table(omega, [heading_deg]), barge.natural_periods(), barge.zg)
     if isinstance(vessel, str) and vessel == "default-bem":
-        from .bem import load_default_bem_table
         vessel = load_default_bem_table()
     elif isinstance(vessel, (str, Path)):
         path = Path(vessel)
@@ -54,10 +56,8 @@ def resolve_vessel(vessel, speed: float, heading_deg: float, omega_max: float = 
             raise LiftplanError("no such file", file=str(path), key="vessel",
                                 valid="default, default-bem, or a RAO table (.csv, .nc)")
         if path.suffix.lower() == ".nc":
-            from .io import read_capytaine_netcdf
             vessel = read_capytaine_netcdf(path)
         else:
-            from .io import read_rao_csv
             vessel = read_rao_csv(path)
     if not isinstance(vessel, RAOTable):
         raise LiftplanError(f"cannot use {type(vessel).__name__} as a vessel", key="vessel",
@@ -241,7 +241,7 @@ def check_probability(probability: float, source: str | None = None, key: str = 
 
 
 def envelope_channels(hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 180.0, speed: float = 0.0,
-                      pedestal=(0.0, 0.0, 0.0), vessel=None, g: float = GRAVITY) -> tuple[dict, dict]:
+                      pedestal=(0.0, 0.0, 0.0), vessel=None, g: float = STANDARD_GRAVITY) -> tuple[dict, dict]:
     """Significant amplitudes 2 sqrt(m0) and zero-up-crossing periods T2 (eqs. 6.80-6.84) of every channel
     of the crane base motion (to first order, eqs. 6.11, 6.14)."""
     pedestal = _check_point(pedestal)
@@ -274,7 +274,7 @@ def envelope_channels(hs: float, tp: float, gamma: float = 3.3, heading_deg: flo
 
 def design_envelope(hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 180.0, speed: float = 0.0,
                     pedestal=(0.0, 0.0, 0.0), duration: float = 3 * 3600.0, vessel=None,
-                    g: float = GRAVITY, probability: float = 0.99) -> MotionEnvelope:
+                    g: float = STANDARD_GRAVITY, probability: float = 0.99) -> MotionEnvelope:
     """Design envelope of the crane base motion for a sea state, an exposure ``duration`` (s) and a
     non-exceedance probability of the whole box (`MotionEnvelope`)."""
     if not np.isfinite(duration) or duration <= 0:

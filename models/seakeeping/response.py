@@ -13,9 +13,10 @@ import numpy as np
 import scipy.fft
 
 from ..basemotion import BaseMotion
+from ..constants import STANDARD_GRAVITY
 from ..errors import LiftplanError
 from .rao import DOFS, RAOTable, encounter_frequency
-from .spectra import GRAVITY, WaveSpectrum, _trapezoid
+from .spectra import WaveSpectrum, _trapezoid
 
 AXES = ("x", "y", "z")
 
@@ -164,7 +165,7 @@ def _energy_band(spectrum: WaveSpectrum, tail: float = 1e-4) -> tuple[float, flo
 
 
 def wave_components(spectrum: WaveSpectrum, heading_deg: float, duration: float, dt: float, seed: int,
-                    n_components: int = 300, speed: float = 0.0, g: float = GRAVITY) -> WaveComponents:
+                    n_components: int = 300, speed: float = 0.0, g: float = STANDARD_GRAVITY) -> WaveComponents:
     """Random-phase components of a long-crested irregular sea (Journee & Massie 6.3.6, Fig. 6.17).
 
     The band holding all but 1e-4 of m0 is split into ``n_components`` equal sub-bands; in each one
@@ -194,7 +195,7 @@ def wave_components(spectrum: WaveSpectrum, heading_deg: float, duration: float,
 
 
 def snap_to_bins(omega, amplitude, phase, heading_deg: float, speed: float, n_fft: int, dt: float, seed: int,
-                 g: float = GRAVITY) -> WaveComponents:
+                 g: float = STANDARD_GRAVITY) -> WaveComponents:
     """Components at wave frequencies ``omega`` with their frequency of encounter (deep water, eq. 6.7)
     moved to the nearest multiple of 2 pi / (n_fft dt) and the wave frequency solved back on the same
     branch of eq. 6.7, so the pair stays exact (no move at zero speed when omega lies on a bin)."""

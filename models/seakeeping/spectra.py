@@ -14,8 +14,6 @@ import numpy as np
 
 from ..errors import LiftplanError
 
-GRAVITY = 9.81  # m/s^2, used for the dispersion relation throughout the seakeeping package
-
 
 def _trapezoid(y, x, axis=-1):
     return np.trapezoid(y, x, axis=axis) if hasattr(np, "trapezoid") else np.trapz(y, x, axis=axis)

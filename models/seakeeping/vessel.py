@@ -43,11 +43,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..constants import SEA_WATER_DENSITY, STANDARD_GRAVITY
 from ..errors import LiftplanError
 from .rao import RAOTable, encounter_frequency, wave_number
-from .spectra import GRAVITY
-
-RHO_SEA = 1025.0  # kg/m^3
 
 
 def plate_added_mass_coefficient(aspect: float) -> float:
@@ -128,8 +126,8 @@ class BoxBarge:
     roll_quadratic_damping: float = 0.0
     roll_amplitude: float = 0.05
     speed: float = 0.0
-    rho: float = RHO_SEA
-    g: float = GRAVITY
+    rho: float = SEA_WATER_DENSITY
+    g: float = STANDARD_GRAVITY
     name: str = "default box barge 80 x 18 x 5 m"
 
     def __post_init__(self):
