@@ -3,8 +3,9 @@ same motion for every consumer, one wave field for two vessels, and the envelope
 against simulated windows."""
 from __future__ import annotations
 
-import dataclasses
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -165,4 +166,54 @@ def test_wave_field_for_a_speed_keeps_omega_and_omega_e_paired():
     field = wave_field(2.0, 8.0, 3.3, 180.0, 3.0, 2)
     c = field.components
     assert np.allclose(c.omega_e, c.omega + 3.0 * c.omega ** 2 / STANDARD_GRAVITY, rtol=1e-9)   # head seas, eq. 6.7
-    assert dataclasses.is_dataclass(field)
+
+
+def test_significant_motions_of_the_record_follow_the_response_spectrum(record):
+    """Over one record period the significant heave of G from the time series, 4 std, equals 4 sqrt(m0) of the
+    RAO-weighted spectrum m0 = int |H_heave|^2 S d omega (eqs. 6.80-6.82), integrated here on a fine grid of the
+    vessel's RAO table and JONSWAP; roll and pitch likewise (2 sqrt(m0)). On one whole period the variance holds
+    no sampling error (the components sit on the record's bins); what remains is the quadrature, well below 1 %."""
+    r = record.realisation()
+    v = resolve_vessel(None, 0.0, SEA["heading_deg"])
+    fine = np.linspace(0.05, 4.0, 40001)
+    s = jonswap(SEA["hs"], SEA["tp"], SEA["gamma"], omega=fine).density
+    H = v.rao.interpolate(fine, [SEA["heading_deg"]])[:, 0, :]
+    m0 = {j: np.trapezoid(np.abs(H[:, j]) ** 2 * s, fine) for j in (2, 3, 4)}
+    assert 4 * np.std(r.motions[:, 2]) == pytest.approx(4 * np.sqrt(m0[2]), rel=0.005)
+    assert 2 * np.std(r.motions[:, 3]) == pytest.approx(2 * np.sqrt(m0[3]), rel=0.005)
+    assert 2 * np.std(r.motions[:, 4]) == pytest.approx(2 * np.sqrt(m0[4]), rel=0.005)
+    assert 4 * np.std(r.elevation) == pytest.approx(SEA["hs"], rel=0.005)     # the wave itself, Hs = 4 sqrt(m0)
+
+
+def _window_in_a_new_process(tmp_path, seed, start, times):
+    """The same window computed by a fresh Python process (its own caches): an independent reference."""
+    out = tmp_path / "window.npz"
+    code = ("import numpy as np, sys\n"
+            "from liftplan.models.seakeeping.record import sea_record\n"
+            f"w = sea_record(**{SEA!r}, pedestal={PEDESTAL!r}, seed={seed}).window({start!r}, np.array({times.tolist()!r}))\n"
+            f"np.savez({str(out)!r}, position=w.position, rotation=w.rotation, velocity=w.velocity, "
+            "acceleration=w.acceleration)\n")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=300)
+    return dict(np.load(out))
+
+
+def test_writing_into_a_window_or_the_record_leaves_the_sea_unchanged(tmp_path):
+    """The record is cached per sea. A window's arrays are the caller's own: writing into them leaves the next
+    window of the same sea as a fresh process computes it. The whole-record views (`realisation`) and the cached
+    wave components are read-only: writing into them raises."""
+    seed, times = 23, np.arange(0.0, 5.0, 0.05)
+    rec = sea_record(**SEA, pedestal=PEDESTAL, seed=seed)
+    first = rec.window(40.0, times)
+    for key in ("position", "rotation", "velocity", "acceleration"):
+        getattr(first, key)[...] = 7.0
+    r = rec.realisation()
+    for arr in (r.motions, r.velocities, r.accelerations, r.elevation, r.t, rec.samples,
+                r.components.phase, r.components.amplitude, rec.field.components.omega_e):
+        with pytest.raises(ValueError):
+            arr[0] = 7.0
+    again = sea_record(**SEA, pedestal=PEDESTAL, seed=seed)
+    assert again is rec                      # the cached record, written into above
+    reference = _window_in_a_new_process(tmp_path, seed, 40.0, times)
+    nxt = again.window(40.0, times)
+    for key, want in reference.items():
+        np.testing.assert_array_equal(getattr(nxt, key), want, err_msg=key)

@@ -122,3 +122,38 @@ def test_forward_speed_statistics_in_encounter_frequency():
     assert 2 * z.std() == pytest.approx(st.significant[2], rel=0.05)
     still = response.response_statistics(s, default_barge().rao_table(np.linspace(0.05, 3.0, 300), [180.0]), 180.0)
     assert st.t2[2] < 0.9 * still.t2[2]
+
+
+@pytest.mark.parametrize("speed", [0.0, 3.0])
+def test_regular_wave_motions_lead_the_elevation_by_the_rao_phase(speed):
+    """One regular wave through a RAO table of known complex values: every motion of G is
+    x_j(t) = |H_j| zeta_a cos(omega_e t + eps + eps_Hj), leading the elevation at G,
+    zeta(t) = zeta_a cos(omega_e t + eps), by the RAO's phase eps_Hj (Journee & Massie eqs. 6.9-6.11, phase leads,
+    docs/design.md); its velocity and acceleration are the closed-form derivatives. omega_e from eq. 6.7 (head seas)."""
+    from liftplan.models.seakeeping.record import SeaRecord, WaveField
+
+    heading, zeta_a, eps = 160.0, 1.3, 0.9
+    H = np.array([0.30 * np.exp(0.4j), 0.20 * np.exp(-1.1j), 0.90 * np.exp(0.7j), 0.020 * np.exp(-1.3j),
+                  0.015 * np.exp(2.0j), 0.005 * np.exp(0.2j)])
+    rao = RAOTable([0.05, 4.0], [heading], np.tile(H, (2, 1, 1)), speed=speed, source="constant RAOs")
+    n_fft, dt = 4000, 0.05
+    delta = 2 * np.pi / (n_fft * dt)
+    comps = response.snap_to_bins(np.array([40 * delta]), np.array([zeta_a]), np.array([eps]), heading, speed, n_fft,
+                                  dt, 0)
+    w, we = comps.omega[0], comps.omega_e[0]
+    assert we == pytest.approx(w - w ** 2 * speed * np.cos(np.radians(heading)) / STANDARD_GRAVITY, rel=1e-12)
+    field = WaveField(comps, 1.0, 10.0, 1.0, heading, speed, 0, n_fft * dt)
+    r = SeaRecord(field, rao, 0.0, (0.0, 0.0, 0.0)).realisation()
+    t = r.t
+    np.testing.assert_allclose(r.elevation, zeta_a * np.cos(we * t + eps), atol=1e-12)
+    for j in range(6):
+        arg = we * t + eps + np.angle(H[j])
+        amp = np.abs(H[j]) * zeta_a
+        np.testing.assert_allclose(r.motions[:, j], amp * np.cos(arg), atol=1e-12 * amp + 1e-15)
+        np.testing.assert_allclose(r.velocities[:, j], -we * amp * np.sin(arg), atol=1e-12 * amp + 1e-15)
+        np.testing.assert_allclose(r.accelerations[:, j], -we ** 2 * amp * np.cos(arg), atol=1e-12 * amp + 1e-15)
+    # a lead: heave (eps_H = 0.7 rad) peaks 0.7 / omega_e before the elevation does
+    first_wave_peak = (2 * np.pi - eps) / we
+    one_period = t < 2 * np.pi / we
+    heave_peak = t[one_period][np.argmax(r.motions[one_period, 2])]
+    assert heave_peak == pytest.approx(first_wave_peak - 0.7 / we, abs=dt)

@@ -70,6 +70,13 @@ class WaveField:
         return np.cos(np.outer(t, c.omega_e) + phase) @ c.amplitude
 
 
+def _read_only(*arrays: np.ndarray) -> None:
+    """Mark arrays that a cache shares between callers read-only: a caller writing into one raises instead of
+    changing every later caller's sea."""
+    for a in arrays:
+        a.setflags(write=False)
+
+
 @functools.lru_cache(maxsize=8)
 def wave_field(hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 180.0, speed: float = 0.0,
                seed: int = 0, period: float | None = None) -> WaveField:
@@ -88,6 +95,7 @@ def wave_field(hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 18
     rng = np.random.default_rng(seed)
     phase = rng.random(omega.size) * 2.0 * np.pi
     comps = snap_to_bins(omega, np.sqrt(2.0 * density * delta), phase, heading_deg, speed, n_fft, RECORD_DT, seed)
+    _read_only(comps.omega, comps.omega_e, comps.amplitude, comps.phase, comps.bins)   # cached: shared by every caller
     return WaveField(comps, float(hs), float(tp), float(gamma), float(heading_deg), float(speed), int(seed),
                      float(period))
 
@@ -103,7 +111,7 @@ class SeaRecord:
     def __init__(self, field: WaveField, rao, zg: float, pedestal, *, position=(0.0, 0.0), yaw_deg: float = 0.0,
                  name: str = "vessel"):
         self.field, self.rao, self.zg, self.name = field, rao, float(zg), name
-        self.pedestal = _check_point(pedestal)
+        self.pedestal = np.array(_check_point(pedestal))
         self.position = tuple(float(x) for x in position)
         self.yaw_deg = float(yaw_deg)
         c = field.components
@@ -121,6 +129,7 @@ class SeaRecord:
                        f"seed {field.seed}, record {self.period:g} s, {name}")
         cy, sy = math.cos(math.radians(self.yaw_deg)), math.sin(math.radians(self.yaw_deg))
         self._yaw = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+        _read_only(self.samples, self.grid, self._yaw, self.pedestal)   # a record is cached (`sea_record`)
 
     def channels(self, t0: float, times) -> np.ndarray:
         """(M, 19) elevation at G, motions, velocities, accelerations at t0 + times (periodic in the record)."""
@@ -135,7 +144,8 @@ class SeaRecord:
 
     def window(self, t0: float, times) -> BaseMotion:
         """The crane base frame at t0 + times (`response.base_motion` of the interpolated motions), its time
-        axis ``times``; in O, shifted to the vessel's (X, Y) and turned by its yaw."""
+        axis ``times``; in O, shifted to the vessel's (X, Y) and turned by its yaw. Its arrays are new, the
+        caller's own: writing into them leaves the record unchanged."""
         times = np.atleast_1d(np.asarray(times, dtype=float))
         if not (math.isfinite(float(t0)) and np.all(np.isfinite(times))):
             raise LiftplanError("window times must be finite", file=self.source, key="start_time_s")
@@ -153,7 +163,8 @@ class SeaRecord:
         return BaseMotion(times, p, R, bm.velocity, bm.acceleration, source=self.source)
 
     def realisation(self) -> SeaRealisation:
-        """The whole record (one period) as a `SeaRealisation` on its own grid."""
+        """The whole record (one period) as a `SeaRealisation` on its own grid: read-only views of the cached
+        samples (copy them to change them)."""
         y = self.samples[:-1]
         return SeaRealisation(self.grid[:-1], y[:, 0], y[:, 1:7], y[:, 7:13], y[:, 13:19], self.field.components)
 
