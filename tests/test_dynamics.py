@@ -174,3 +174,43 @@ def test_symbolic_cylinder_kinematics_equals_pinocchio_jacobians(crane):
             row = cyl.transmission(crane, data, q)
             assert abs(trans[i, 0] - row[cyl.joint_index]) < 1e-12
             assert np.allclose(exact[i], row, atol=1e-12)
+
+
+@pytest.mark.parametrize("roll, pitch, yaw", [(0.2, 0.0, 0.0), (0.0, -0.15, 0.0), (0.12, 0.09, 0.7)])
+def test_gravity_in_the_axes_of_a_tilted_base(crane, roll, pitch, yaw):
+    """A base rolled by phi about x, pitched by theta about y and turned by psi about z (R = Rz Ry Rx, x_E = R x_B)
+    feels gravity g_B = R^T (0, 0, -g). Worked by hand: Rz^T leaves e_z alone (yaw does not tilt), Ry^T e_z is
+    Ry's third row (-sin theta, 0, cos theta), and Rx^T turns that into (-sin theta, sin phi cos theta,
+    cos phi cos theta): g_B = -g (-sin theta, sin phi cos theta, cos phi cos theta). Roll alone: the base's
+    y axis R e_y = (0, cos phi, sin phi) rises, so gravity along it is -g sin phi; a bow-down pitch (theta > 0)
+    pulls forward, +g sin theta along x. The static joint torques on that base (numeric and symbolic dynamics,
+    each fed by `BaseMotion.gravity_in_base` / `BaseState`) equal Pinocchio's own RNEA of the fixed-base model
+    whose gravity vector was set to g_B by hand."""
+    g = STANDARD_GRAVITY
+    cf, sf, ct, st, cp, sp = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
+    Rx = np.array([[1, 0, 0], [0, cf, -sf], [0, sf, cf]])
+    Ry = np.array([[ct, 0, st], [0, 1, 0], [-st, 0, ct]])
+    Rz = np.array([[cp, -sp, 0], [sp, cp, 0], [0, 0, 1]])
+    R = Rz @ Ry @ Rx
+    by_hand = -g * np.array([-st, sf * ct, cf * ct])
+    state = BaseState(rotation=R)
+    level = BaseState()
+    motion = BaseMotion([0.0, 1.0], np.zeros((2, 3)), [np.eye(3), R], np.zeros((2, 6)), np.zeros((2, 6)))
+    np.testing.assert_allclose(state.gravity_in_base(), by_hand, atol=1e-12)
+    np.testing.assert_allclose(motion.gravity_in_base()[1], by_hand, atol=1e-12)
+    np.testing.assert_allclose(motion.gravity_in_base()[0], level.gravity_in_base(), atol=1e-12)
+    np.testing.assert_allclose(level.gravity_in_base(), [0.0, 0.0, -g], atol=0)
+
+    rotated = pin.Model(crane.model)
+    rotated.gravity = pin.Motion(np.concatenate([by_hand, np.zeros(3)]))
+    data = rotated.createData()
+    f = symbolic_inverse_dynamics(crane)
+    rng = np.random.default_rng(4)
+    for q, _, _, _ in random_states(crane, rng, 5):
+        zero = np.zeros(crane.nq)
+        reference = pin.rnea(rotated, data, q, zero, zero)
+        assert relative_error(inverse_dynamics(crane, q, zero, zero, state), reference) < 1e-10
+        tau_sym = np.array(f(q, zero, zero, np.zeros(6), np.zeros(6), motion.gravity_in_base()[1])).ravel()
+        assert relative_error(tau_sym, reference) < 1e-10
+        tau_state = np.array(f(q, zero, zero, np.zeros(6), np.zeros(6), state.gravity_in_base())).ravel()
+        assert relative_error(tau_state, reference) < 1e-10
