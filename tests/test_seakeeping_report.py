@@ -6,8 +6,7 @@ from liftplan.models.basemotion import BaseMotion
 from liftplan.models.errors import LiftplanError
 from liftplan.models.seakeeping import io
 from liftplan.models.seakeeping.rao import RAOTable
-from liftplan.models.seakeeping.report import (base_motion_for_sea_state, design_envelope, format_sea_report,
-                                      most_probable_maximum, sea_report)
+from liftplan.models.seakeeping.report import base_motion_for_sea_state, design_envelope, format_sea_report, sea_report
 from liftplan.models.seakeeping.spectra import jonswap
 
 
@@ -81,6 +80,10 @@ def test_envelope_against_simulated_maxima():
         z = bm.position[:, 2] - bm.position[:, 2].mean()
         zmax.append(np.abs(z).max())
         rmax.append(np.abs(np.arcsin(bm.rotation[:, 2, 1] / np.cos(np.arcsin(-bm.rotation[:, 2, 0])))).max())
+    def most_probable_maximum(significant, t2, duration):
+        # the most probable largest of N = duration / T2 Rayleigh amplitudes: sigma sqrt(2 ln N), sigma = x_1/3 / 2
+        return significant / 2.0 * np.sqrt(2.0 * np.log(duration / t2))
+
     mpm_z = most_probable_maximum(env.significant["z"], env.t2["z"], 3 * 3600.0)
     mpm_roll = most_probable_maximum(env.significant["roll"], env.t2["roll"], 3 * 3600.0)
     assert np.median(zmax) == pytest.approx(mpm_z, rel=0.15)
@@ -88,6 +91,5 @@ def test_envelope_against_simulated_maxima():
     assert env.vertical_displacement > max(zmax) and env.roll > max(rmax)
     assert env.tilt >= max(env.roll, env.pitch)
     assert env.specific_force[2] == pytest.approx(env.linear_acceleration[2])
-    assert most_probable_maximum(2.0, 10.0, 10.0 * np.exp(2.0)) == pytest.approx(2.0)   # sigma sqrt(2 ln N) = 1*2
     with pytest.raises(LiftplanError, match="probability"):
         design_envelope(3.0, 10.0, probability=1.0)

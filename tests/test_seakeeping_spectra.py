@@ -29,7 +29,7 @@ def test_jonswap_matches_independent_formula_and_m0():
     assert exact == pytest.approx([ref(w) for w in ws], rel=1e-4)
     assert s.m0 == pytest.approx(hs ** 2 / 16, rel=1e-3)
     assert s.hs == pytest.approx(hs, rel=5e-4)
-    assert s.peak_period == pytest.approx(tp, rel=0.01)
+    assert 2 * np.pi / s.omega[np.argmax(s.density)] == pytest.approx(tp, rel=0.01)   # the peak at Tp
 
 
 def test_pierson_moskowitz_area_and_period_relations():

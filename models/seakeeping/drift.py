@@ -34,13 +34,6 @@ def beam_sea_drift_force(hs: float, length: float, rho: float = SEA_WATER_DENSIT
     return -wall_drift_force_irregular(hs, rho, g) * length
 
 
-def drift_force_regular(zeta_a: float, reflection: float, rho: float = SEA_WATER_DENSITY, g: float = STANDARD_GRAVITY) -> float:
-    """Mean drift force per metre of a long cylinder: F' = 1/2 rho g (R zeta_a)^2 (eq. 6.115), N/m."""
-    _positive(zeta_a, "zeta_a")
-    _positive(reflection, "reflection")
-    return 0.5 * rho * g * (reflection * zeta_a) ** 2
-
-
 def drift_force_spectrum(spectrum: WaveSpectrum, reflection=None, length: float = 1.0, rho: float = SEA_WATER_DENSITY,
                          g: float = STANDARD_GRAVITY) -> float:
     """Mean drift force in irregular waves by superposition of eq. 6.115 over the components

@@ -96,10 +96,6 @@ class RAOTable:
     def amplitude(self) -> np.ndarray:
         return np.abs(self.values)
 
-    @property
-    def phase_lead_rad(self) -> np.ndarray:
-        return np.angle(self.values)
-
     def interpolate(self, omega, heading_deg) -> np.ndarray:
         """Complex RAOs (len(omega), len(heading_deg), 6), linear in omega and (periodically) in heading,
         interpolating the complex values themselves (not amplitude and phase separately: near a

@@ -225,13 +225,6 @@ def extreme_value(significant: float, t2: float, exposure: float, probability: f
                           xtol=1e-12, rtol=1e-12)
 
 
-def most_probable_maximum(significant, t2, duration: float):
-    """Most probable largest amplitude of a Rayleigh process of significant amplitude x_1/3 over
-    N = duration / T2 cycles: (x_1/3 / 2) sqrt(2 ln N) (N < e gives the significant value's sigma)."""
-    n = np.maximum(duration / np.asarray(t2, dtype=float), np.e)
-    return np.asarray(significant, dtype=float) / 2.0 * np.sqrt(2.0 * np.log(n))
-
-
 def check_probability(probability: float, source: str | None = None, key: str = "probability") -> float:
     """A non-exceedance probability within 0.5 .. 0.999999."""
     if isinstance(probability, bool) or not isinstance(probability, (int, float)) or \

@@ -86,10 +86,6 @@ class WaveSpectrum:
         """Mean zero-crossing period T2 = 2 pi sqrt(m0 / m2) (Journee & Massie eq. 6.84)."""
         return 2.0 * np.pi * np.sqrt(self.m0 / self.moment(2))
 
-    @property
-    def peak_period(self) -> float:
-        return 2.0 * np.pi / float(self.omega[np.argmax(self.density)])
-
     def in_hertz(self) -> tuple[np.ndarray, np.ndarray]:
         """The same spectrum on a frequency axis f (Hz): (f, S(f)) with S(f) = 2 pi S(omega) (eq. 6.85)."""
         return self.omega / (2.0 * np.pi), 2.0 * np.pi * self.density
