@@ -47,28 +47,6 @@ def test_other_conventions_read_back_to_the_same_raos(table, tmp_path):
     assert np.allclose(back.values, table.values, rtol=1e-9, atol=1e-12)
 
 
-def test_orcaflex_style(table, tmp_path):
-    cols = ["heading", "period_s"] + [f"{d}_{p}" for d in DOFS for p in ("amp", "phase")]
-    lines = [",".join(cols)]
-    for h, mu in enumerate(table.heading_deg):
-        for i in range(table.omega.size):
-            cells = [f"{mu:g}", f"{2 * np.pi / table.omega[i]:.12g}"]
-            for j in range(6):
-                v = table.values[i, h, j]
-                cells += [f"{abs(v) * (180 / np.pi if j >= 3 else 1):.12g}", f"{-np.degrees(np.angle(v)):.12g}"]
-            lines.append(",".join(cells))
-    p = tmp_path / "ofx.csv"
-    p.write_text("\n".join(lines) + "\n")
-    back = io.read_orcaflex_style(p, phase_convention="lag", phase_units="deg", heading_origin="following",
-                                  rotation_units="deg/m")
-    assert np.allclose(back.values, table.values, rtol=1e-9, atol=1e-12)
-    with pytest.raises(LiftplanError, match="phase convention"):
-        io.read_orcaflex_style(p, phase_convention="behind", phase_units="deg", heading_origin="following",
-                               rotation_units="deg/m")
-    with pytest.raises(TypeError):
-        io.read_orcaflex_style(p)     # conventions must be stated
-
-
 def _bad(tmp_path, table, edit):
     p = tmp_path / "bad.csv"
     lines = _write_lag_period_deg(table, p)
@@ -118,15 +96,3 @@ def test_bad_files_name_file_and_line(table, tmp_path):
              + ls[21:])
     with pytest.raises(LiftplanError, match=r"bad.csv:21: key 'dof'"):
         io.read_rao_csv(p)
-
-
-def test_spectrum_csv(tmp_path):
-    p = tmp_path / "s.csv"
-    f = np.linspace(0.03, 0.5, 200)
-    s_hz = np.exp(-((f - 0.1) / 0.02) ** 2)
-    p.write_text("frequency_hz,density_m2_hz\n" + "\n".join(f"{a},{b}" for a, b in zip(f, s_hz)) + "\n")
-    spec = io.read_spectrum_csv(p)
-    assert spec.m0 == pytest.approx(np.trapezoid(s_hz, f), rel=1e-9)       # eq. 6.85 keeps the energy
-    p.write_text("frequency_hz,density_m2_hz\n0.1,1\n0.09,1\n0.2,1\n")
-    with pytest.raises(LiftplanError, match=r"s.csv:3"):
-        io.read_spectrum_csv(p)

@@ -44,14 +44,6 @@ def test_pierson_moskowitz_area_and_period_relations():
     assert s.t2 == pytest.approx(2 * np.pi / np.sqrt(m2_over_m0), rel=2e-3)
 
 
-def test_hertz_axis_transformation_keeps_energy():
-    s = jonswap(3.0, 10.0)
-    f, sf = s.in_hertz()
-    assert np.trapezoid(sf, f) == pytest.approx(np.trapezoid(s.density, s.omega), rel=1e-12)   # the sampled part
-    back = WaveSpectrum.from_hertz(f, sf)
-    assert np.allclose(back.density, s.density) and np.allclose(back.omega, s.omega)
-
-
 def test_long_realisation_statistics():
     hs, tp, gamma = 3.0, 10.0, 3.3
     s = jonswap(hs, tp, gamma)

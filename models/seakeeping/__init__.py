@@ -9,13 +9,12 @@ amplitudes per metre of wave amplitude (m/m, rad/m).
 
 Modules: `spectra` (wave spectra, moments), `rao` (RAO tables, frequency of encounter),
 `vessel` (analytic box barge), `response` (motion of a point, response spectra, realisations ->
-`BaseMotion`), `decay` (free-decay analysis), `drift` (mean drift forces), `io` (RAO CSV, OrcaFlex-style
-tables, spectrum CSV), `bem` (Capytaine solves and its NetCDF datasets, optional extra ``liftplan[hydro]``), `report` (the
-``liftplan sea`` report, base motion for a sea state, design envelope, the vessel argument resolved),
-`record` (one seeded record per sea and its windows), `benchmark`.
+`BaseMotion`), `io` (the RAO CSV), `bem` (Capytaine solves and its NetCDF datasets, optional extra
+``liftplan[hydro]``), `report` (the ``liftplan sea`` report, base motion for a sea state, design envelope,
+the vessel argument resolved), `record` (one seeded record per sea and its windows), `benchmark`.
 
 Imports run one way, each module importing only those on its left (checked by
-tests/test_seakeeping_layers.py): spectra -> rao -> vessel, io, response, decay, drift -> bem -> report ->
+tests/test_seakeeping_layers.py): spectra -> rao -> vessel, io, response -> bem -> report ->
 record -> benchmark. Capytaine, xarray and scipy submodules are imported where they are used, for
 start-up time.
 """

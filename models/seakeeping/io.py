@@ -1,19 +1,14 @@
-"""Reading and writing RAO tables and wave spectra.
+"""Reading and writing RAO tables.
 
-The bottom reader and writer of the package (it imports only `rao` and `spectra`); a Capytaine dataset
-in NetCDF is read by `bem.read_capytaine_netcdf`, which solves its RAOs. Formats:
+The bottom reader and writer of the package (it imports only `rao`); a Capytaine dataset in NetCDF is read
+by `bem.read_capytaine_netcdf`, which solves its RAOs. The format:
 
 * liftplan RAO CSV (`write_rao_csv` / `read_rao_csv`): one row per (frequency, heading, dof),
   columns ``omega_rad_s`` (or ``frequency_hz`` or ``period_s``), ``heading_deg``, ``dof``,
   ``amplitude``, ``phase_deg`` (or ``phase_rad``); ``# key: value`` header lines state the
   conventions, ``phase_convention`` (lead | lag) and ``heading_convention`` (mu | following | head |
   head_clockwise, see `rao.heading_to_mu`) being required, ``rotation_units`` (rad/m | deg/m)
-  optional (default rad/m);
-* OrcaFlex-style wide tables (`read_orcaflex_style`): one row per (heading, period or frequency),
-  columns ``<dof>_amp`` and ``<dof>_phase`` for the six DOFs; every convention must be given
-  explicitly as a keyword (no silent default);
-* a wave spectrum CSV (`read_spectrum_csv`): ``omega_rad_s`` with ``density_m2s_rad``, or
-  ``frequency_hz`` with ``density_m2_hz`` (converted by eq. 6.85).
+  optional (default rad/m).
 """
 from __future__ import annotations
 
@@ -26,7 +21,6 @@ import numpy as np
 from ..errors import LiftplanError
 from ..files import read_text, write_atomic
 from .rao import DOFS, ROTATIONAL, RAOTable, heading_to_mu, phase_to_lead
-from .spectra import WaveSpectrum
 
 FREQUENCY_COLUMNS = {"omega_rad_s": "omega", "frequency_hz": "hz", "period_s": "period"}
 RAO_FORMAT = "liftplan.rao/1"
@@ -104,10 +98,9 @@ def _read_header_and_rows(path: Path):
 
 # stated ranges of the table's numbers, wide enough for any vessel (a response of 100 m or rad per metre of wave
 # is a typo), so that no value overflows the spectra downstream
-_COLUMN_RANGES = {"amplitude": (0.0, 100.0), "*_amp": (0.0, 100.0), "omega_rad_s": (1e-6, 100.0),
-                  "frequency_hz": (1e-6, 20.0), "period_s": (0.05, 1e4), "heading_deg": (-720.0, 720.0),
-                  "heading": (-720.0, 720.0), "phase_deg": (-1e4, 1e4), "phase_rad": (-200.0, 200.0),
-                  "*_phase": (-1e4, 1e4), "density_m2s_rad": (0.0, 1e4), "density_m2_hz": (0.0, 1e5)}
+_COLUMN_RANGES = {"amplitude": (0.0, 100.0), "omega_rad_s": (1e-6, 100.0), "frequency_hz": (1e-6, 20.0),
+                  "period_s": (0.05, 1e4), "heading_deg": (-720.0, 720.0), "phase_deg": (-1e4, 1e4),
+                  "phase_rad": (-200.0, 200.0)}
 # header lines read as numbers downstream, with their stated ranges (SI)
 _NUMERIC_META = {"speed_m_s": (-30.0, 30.0), "zg_m": (-1000.0, 1000.0), "natural_period_*": (0.0, 1e4)}
 
@@ -119,7 +112,7 @@ def _float(cell: str, path, lineno: int | None, key: str) -> float:
         raise LiftplanError(f"'{cell}' is not a number", file=str(path), line=lineno, key=key) from None
     if not math.isfinite(v):
         raise LiftplanError(f"{key} is {cell}", file=str(path), line=lineno, key=key, valid="a finite number")
-    lo, hi = _COLUMN_RANGES.get(key) or _COLUMN_RANGES.get("*" + key[key.rfind("_"):], (-math.inf, math.inf))
+    lo, hi = _COLUMN_RANGES.get(key, (-math.inf, math.inf))
     if not lo <= v <= hi:
         raise LiftplanError(f"{key} {cell} is out of range", file=str(path), line=lineno, key=key,
                             valid=f"{lo:g} .. {hi:g}")
@@ -245,83 +238,3 @@ def read_rao_csv(path) -> RAOTable:
                                     valid=f"{lo:g} .. {hi:g}")
     keep = {k: v for k, v in meta.items() if k.startswith(("natural_period", "vessel", "method", "mesh", "computed", "zg_m"))}
     return _assemble(path, entries, speed, keep)
-
-
-def read_orcaflex_style(path, *, phase_convention: str, phase_units: str, heading_origin: str,
-                        rotation_units: str, frequency_column: str = "period_s", speed: float = 0.0) -> RAOTable:
-    """Read a wide OrcaFlex-style displacement RAO table: one row per heading and period (or frequency),
-    columns ``heading``, the frequency column (``period_s``, ``frequency_hz`` or ``omega_rad_s``), and
-    ``<dof>_amp``, ``<dof>_phase`` for surge ... yaw. OrcaFlex itself writes phase lags in degrees,
-    headings as the direction the waves travel to (0 = towards the bow: following, = mu) and rotations
-    in deg/m, i.e. phase_convention="lag", phase_units="deg", heading_origin="following",
-    rotation_units="deg/m"; they must all be stated here."""
-    path = Path(path)
-    phase_to_lead(0.0, phase_convention, phase_units, str(path))
-    heading_to_mu(0.0, heading_origin, str(path))
-    rot = _rotation_scale(rotation_units, path)
-    if frequency_column not in FREQUENCY_COLUMNS:
-        raise LiftplanError(f"unknown frequency column '{frequency_column}'", file=str(path), key="frequency_column",
-                            valid=", ".join(FREQUENCY_COLUMNS))
-    _meta, header, hline, rows = _read_header_and_rows(path)
-    required = ["heading", frequency_column] + [f"{d}_{p}" for d in DOFS for p in ("amp", "phase")]
-    _require_columns(header, required, path, hline)
-    col = {c: header.index(c) for c in header}
-    entries, blocks = {}, {}
-    for lineno, cells in rows:
-        if len(cells) != len(header):
-            raise LiftplanError(f"{len(cells)} cells, the header has {len(header)}", file=str(path), line=lineno)
-        heading = _float(cells[col["heading"]], path, lineno, "heading")
-        f = _float(cells[col[frequency_column]], path, lineno, frequency_column)
-        if f <= 0:
-            raise LiftplanError(f"{frequency_column} = {f:g} must be positive", file=str(path), line=lineno,
-                                key=frequency_column)
-        w = float(_to_omega(np.array(f), FREQUENCY_COLUMNS[frequency_column]))
-        mu = _wrap_mu(float(heading_to_mu(heading, heading_origin, str(path))))
-        for j, dof in enumerate(DOFS):
-            amp = _float(cells[col[f"{dof}_amp"]], path, lineno, f"{dof}_amp") * (rot if ROTATIONAL[j] else 1.0)
-            lead = float(phase_to_lead(_float(cells[col[f"{dof}_phase"]], path, lineno, f"{dof}_phase"),
-                                       phase_convention, phase_units, str(path)))
-            key = (w, mu, dof)
-            if key in entries:
-                raise LiftplanError(f"duplicate row for heading {heading:g}, {frequency_column} {f:g}",
-                                    file=str(path), line=lineno)
-            entries[key] = (amp * np.exp(1j * lead), lineno)
-        blocks.setdefault(heading, []).append((f, lineno))
-    if not entries:
-        raise LiftplanError("no data rows", file=str(path))
-    for heading, lst in blocks.items():
-        _check_monotonic(np.array([x[0] for x in lst]), [x[1] for x in lst], path, f"heading {heading:g}")
-    return _assemble(path, entries, speed, {"method": f"OrcaFlex-style table {path.name}"})
-
-
-def read_spectrum_csv(path) -> WaveSpectrum:
-    """Read a wave spectrum table: ``omega_rad_s`` with ``density_m2s_rad``, or ``frequency_hz`` with
-    ``density_m2_hz`` (S(omega) = S(f) / (2 pi), Journee & Massie eq. 6.85)."""
-    path = Path(path)
-    _meta, header, hline, rows = _read_header_and_rows(path)
-    if "omega_rad_s" in header:
-        fcol, dcol = "omega_rad_s", "density_m2s_rad"
-    elif "frequency_hz" in header:
-        fcol, dcol = "frequency_hz", "density_m2_hz"
-    else:
-        raise LiftplanError("missing frequency column", file=str(path), line=hline, key="omega_rad_s",
-                            valid="omega_rad_s with density_m2s_rad, or frequency_hz with density_m2_hz")
-    _require_columns(header, [fcol, dcol], path, hline)
-    f, s, lines = [], [], []
-    for lineno, cells in rows:
-        f.append(_float(cells[header.index(fcol)], path, lineno, fcol))
-        s.append(_float(cells[header.index(dcol)], path, lineno, dcol))
-        lines.append(lineno)
-        if s[-1] < 0:
-            raise LiftplanError("negative spectral density", file=str(path), line=lineno, key=dcol)
-    f = np.array(f)
-    if f.size < 2:
-        raise LiftplanError("need at least two rows", file=str(path))
-    d = np.diff(f)
-    if np.any(d <= 0):
-        i = int(np.argmax(d <= 0))
-        raise LiftplanError(f"frequencies must increase strictly ({f[i]:g} then {f[i + 1]:g})", file=str(path),
-                            line=lines[i + 1], key=fcol)
-    if fcol == "frequency_hz":
-        return WaveSpectrum.from_hertz(f, np.array(s), name=str(path))
-    return WaveSpectrum(f, np.array(s), name=str(path))

@@ -86,16 +86,6 @@ class WaveSpectrum:
         """Mean zero-crossing period T2 = 2 pi sqrt(m0 / m2) (Journee & Massie eq. 6.84)."""
         return 2.0 * np.pi * np.sqrt(self.m0 / self.moment(2))
 
-    def in_hertz(self) -> tuple[np.ndarray, np.ndarray]:
-        """The same spectrum on a frequency axis f (Hz): (f, S(f)) with S(f) = 2 pi S(omega) (eq. 6.85)."""
-        return self.omega / (2.0 * np.pi), 2.0 * np.pi * self.density
-
-    @classmethod
-    def from_hertz(cls, f, density_hz, name: str = "spectrum") -> "WaveSpectrum":
-        """A spectrum given on f (Hz) with S(f) in m^2/Hz: S(omega) = S(f) / (2 pi) (Journee & Massie eq. 6.85)."""
-        return cls(2.0 * np.pi * np.asarray(f, dtype=float), np.asarray(density_hz, dtype=float) / (2.0 * np.pi),
-                   name=name)
-
     def resampled(self, omega) -> "WaveSpectrum":
         """The density interpolated linearly onto another axis (zero outside this one)."""
         omega = np.asarray(omega, dtype=float)
