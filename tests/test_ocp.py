@@ -14,6 +14,7 @@ from liftplan.models.errors import LiftplanError
 from liftplan.planner.lift import plan_lift_ocp, plan_lift_toppra, read_lift, sea_motion
 from liftplan.planner.check import check_trajectory
 from liftplan.planner.ocp import LiftOCP, pareto
+from liftplan.models.constants import STANDARD_GRAVITY
 from liftplan.planner.path import KeepOutBox, synchronous_lift
 from liftplan.planner.planfile import read_plan, write_plan
 from liftplan.planner.timing import PLANNING_SHARE, plan_time_optimal
@@ -187,7 +188,7 @@ def test_energy_objective_and_pareto_front(calm, calm_ocp):
     # centres of gravity, computed here from Pinocchio's centre of mass at both poses)
     data = calm.crane.model.createData()
     rise = [pin.centerOfMass(calm.crane.model, data, q)[2] for q in (calm.pickup, calm.transport)]
-    potential = calm.crane.total_mass() * 9.80665 * (rise[1] - rise[0])
+    potential = calm.crane.total_mass() * STANDARD_GRAVITY * (rise[1] - rise[0])
     assert slow.energy >= potential
     front = pareto(ocp, fastest, factors=(1.1, 1.4, 2.0))
     assert all(r.success for r in front)

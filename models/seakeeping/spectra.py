@@ -14,8 +14,6 @@ import numpy as np
 
 from ..errors import LiftplanError
 
-GRAVITY = 9.81  # m/s^2, used for the dispersion relation throughout the seakeeping package
-
 
 def _trapezoid(y, x, axis=-1):
     return np.trapezoid(y, x, axis=axis) if hasattr(np, "trapezoid") else np.trapz(y, x, axis=axis)
@@ -87,20 +85,6 @@ class WaveSpectrum:
     def t2(self) -> float:
         """Mean zero-crossing period T2 = 2 pi sqrt(m0 / m2) (Journee & Massie eq. 6.84)."""
         return 2.0 * np.pi * np.sqrt(self.m0 / self.moment(2))
-
-    @property
-    def peak_period(self) -> float:
-        return 2.0 * np.pi / float(self.omega[np.argmax(self.density)])
-
-    def in_hertz(self) -> tuple[np.ndarray, np.ndarray]:
-        """The same spectrum on a frequency axis f (Hz): (f, S(f)) with S(f) = 2 pi S(omega) (eq. 6.85)."""
-        return self.omega / (2.0 * np.pi), 2.0 * np.pi * self.density
-
-    @classmethod
-    def from_hertz(cls, f, density_hz, name: str = "spectrum") -> "WaveSpectrum":
-        """A spectrum given on f (Hz) with S(f) in m^2/Hz: S(omega) = S(f) / (2 pi) (Journee & Massie eq. 6.85)."""
-        return cls(2.0 * np.pi * np.asarray(f, dtype=float), np.asarray(density_hz, dtype=float) / (2.0 * np.pi),
-                   name=name)
 
     def resampled(self, omega) -> "WaveSpectrum":
         """The density interpolated linearly onto another axis (zero outside this one)."""
