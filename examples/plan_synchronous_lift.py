@@ -19,7 +19,8 @@ from pathlib import Path
 from liftplan.planner.lift import compare_methods, plan_lift_toppra, read_lift
 from liftplan.planner.loads import check_plan, format_report
 from liftplan.planner.planfile import report_markdown, write_plan
-from liftplan.planner.visual import export_html, write_plots
+from liftplan.planner.html import export_html
+from liftplan.planner.plots import write_plots
 from liftplan.models.crane import write_atomic
 
 

@@ -249,7 +249,7 @@ def cmd_sea(args) -> int:
     report = sea_report(args.hs, args.tp, args.gamma, args.heading, args.speed, tuple(args.pedestal),
                         vessel=args.vessel)
     if args.plot:
-        from liftplan.planner.visual import write_sea_plot
+        from liftplan.planner.plots import write_sea_plot
 
         write_sea_plot(args.plot, args.hs, args.tp, args.gamma, args.heading, args.speed, tuple(args.pedestal),
                        vessel=args.vessel)
@@ -287,7 +287,8 @@ def cmd_demo(args) -> int:
         print(_plan_summary(planned))
         print(f"wrote {out / 'plan.json'} and {out / 'report.md'}")
         from liftplan.planner.progress import step
-        from liftplan.planner.visual import export_html, write_plots
+        from liftplan.planner.html import export_html
+        from liftplan.planner.plots import write_plots
 
         with step("demo: drawing the plots and plan.html"):
             plots = write_plots(out / "plan.json", out)
@@ -300,7 +301,7 @@ def cmd_view(args) -> int:
     """`liftplan view PLAN.json [--html FILE | --open]`: the animated meshcat scene of a plan, as a
     self-contained HTML file or on a live meshcat server."""
     from liftplan.planner.loads import read_plan
-    from liftplan.planner.visual import export_html, serve
+    from liftplan.planner.html import export_html, serve
 
     if args.html:
         _writable_file(args.html)

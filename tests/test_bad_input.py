@@ -268,7 +268,7 @@ def test_stale_temporary_files_cleaned(tmp_path):
 
 def test_plan_html_ids_from_content(tmp_path, crane):
     """plan.html embedded meshcat's time-based uuid1s: two exports of one plan differed; now byte-identical."""
-    from liftplan.planner.visual import export_html
+    from liftplan.planner.html import export_html
 
     plan = write(tmp_path, "p.json", small_plan_text(crane))
     a, b = export_html(plan, tmp_path / "a.html"), export_html(plan, tmp_path / "b.html")

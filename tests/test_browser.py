@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from liftplan.planner import visual
+from liftplan.planner.html import empty_scene_html, export_html
+from liftplan.planner.scene import DEFAULT_FPS
 
 
 def _browser() -> str | None:
@@ -112,8 +113,8 @@ def pages(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("browser")
     planned = plan_lift_toppra(read_lift())
     write_plan(tmp / "plan.json", planned.doc)
-    visual.export_html(tmp / "plan.json", tmp / "plan.html")
-    (tmp / "empty.html").write_text(visual.empty_scene_html())
+    export_html(tmp / "plan.json", tmp / "plan.html")
+    (tmp / "empty.html").write_text(empty_scene_html())
     return tmp
 
 
@@ -154,7 +155,7 @@ def test_overlay_shows_the_time_and_utilisation_as_the_animation_runs(pages):
 
     from liftplan.planner.loads import check_plan
 
-    fps, frame = visual.DEFAULT_FPS, 150
+    fps, frame = DEFAULT_FPS, 150
     text = (pages / "plan.html").read_text()
     probed = pages / "overlay.html"
     probed.write_text(text.replace("<head>", "<head>" + OVERLAY_PROBE.replace("SEEK_S", repr(frame / fps)), 1))

@@ -78,7 +78,7 @@ def test_with_the_vessel_moving_one_sea_for_both_planners(lift, tmp_path):
     from liftplan.planner.lift import plan_lift_ocp, plan_lift_toppra
     from liftplan.planner.loads import read_plan
     from liftplan.planner.planfile import write_plan
-    from liftplan.planner.visual import vessel_poses
+    from liftplan.planner.plan_series import vessel_poses
 
     toppra = plan_lift_toppra(lift)
     assert toppra.ok
