@@ -92,7 +92,7 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 <script type="application/json" id="liftplan-scene">{metadata}</script>
 <div id="liftplan-overlay"><div id="liftplan-time"></div><table id="liftplan-utilisation"></table></div>
 <script>
-// the plan time and each cylinder's utilisation at the animation's current time (planner.visual.overlay_data)
+// the plan time and each cylinder's utilisation at the animation's current time (planner.html.overlay_data)
 (function () {{
   var o = JSON.parse(document.getElementById("liftplan-scene").textContent).overlay;
   var box = document.getElementById("liftplan-overlay");
