@@ -127,6 +127,12 @@ class BaseMotion:
         """Gravity (M, 3) in the base frame at each sample: R^T (0, 0, -g), the third rows of R times -g."""
         return -g * np.asarray(self.rotation, float)[:, 2, :]
 
+    def specific_force(self, g: float = STANDARD_GRAVITY) -> np.ndarray:
+        """Specific force (M, 3) at the base origin in base axes, what an accelerometer there reads:
+        f = R^T (d2p/dt2 - (0, 0, -g)) = acceleration[:3] + w x v - R^T (0, 0, -g); (0, 0, g) at rest."""
+        v, w = self.velocity[:, :3], self.velocity[:, 3:]
+        return self.acceleration[:, :3] + np.cross(w, v) - self.gravity_in_base(g)
+
     def to_dict(self) -> dict:
         """The `base_motion` block of plan.json (SI units, quaternions as x, y, z, w)."""
         return {"t": self.t.tolist(), "position": self.position.tolist(),

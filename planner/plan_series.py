@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from liftplan.models.errors import LiftplanError
+from liftplan.models.files import number_array
 from liftplan.models.hydraulics import CylinderSizes, allowed_push, buckling_options, lengths_and_transmissions
 from liftplan.models.seakeeping.vessel import default_barge
 
@@ -53,6 +54,26 @@ def pedestal_of(plan) -> np.ndarray:
     return p
 
 
+def sea_envelope(plan) -> dict[str, np.ndarray] | None:
+    """The half-widths (3,) of the sea's envelope the plan was planned against (`sea_state.envelope`, base
+    axes: `specific_force_m_s2` of the specific force about its still value, `angular_acceleration_rad_s2`),
+    or None when the plan states none (calm, the OCP)."""
+    sea = sea_state_of(plan)
+    env = sea.get("envelope") if sea else None
+    if env is None:
+        return None
+    if not isinstance(env, dict):
+        raise LiftplanError("must be an object or null", file=plan.path, key="sea_state.envelope")
+    out = {}
+    for name in ("specific_force_m_s2", "angular_acceleration_rad_s2"):
+        key = f"sea_state.envelope.{name}"
+        h = number_array(env.get(name), plan.path, key)
+        if h.shape != (3,) or np.any(h < 0):
+            raise LiftplanError(f"= {h.tolist()!r}", file=plan.path, key=key, valid="three numbers >= 0 (x, y, z)")
+        out[name] = h
+    return out
+
+
 @dataclass(frozen=True)
 class Hull:
     """The hull drawn: the default barge's box (a RAO table carries no hull geometry), SI."""
@@ -66,6 +87,7 @@ class Hull:
 
 
 def hull_of(plan) -> Hull:
+    """The hull drawn: the default barge with its deck at the pedestal's height (at least 1 m of freeboard)."""
     b = default_barge()
     deck = float(pedestal_of(plan)[2])
     keel = -(b.draft + b.zg)

@@ -20,15 +20,17 @@ import numpy as np
 from matplotlib.figure import Figure
 from scipy.spatial.transform import Rotation
 
+from liftplan.models.basemotion import STANDARD_GRAVITY
 from liftplan.models.crane import is_prismatic
 from liftplan.models.errors import LiftplanError
 from liftplan.models.files import atomic_path
+from liftplan.models.limits import Limits
 from liftplan.models.seakeeping.report import resolve_vessel
 from liftplan.models.seakeeping.response import point_translation_rao
 from liftplan.models.seakeeping.spectra import jonswap
 
-from .plan_series import (as_plan, buckling_allowance, cylinder_series, plan_segments, pump_series, sea_state_of,
-                          vessel_poses)
+from .plan_series import (as_plan, buckling_allowance, cylinder_series, plan_segments, pump_series, sea_envelope,
+                          sea_state_of, vessel_poses)
 
 
 def _save(fig, path: Path) -> Path:
@@ -40,6 +42,7 @@ def _save(fig, path: Path) -> Path:
 
 KN = 1e-3      # N -> kN
 LPM = 6e4      # m^3/s -> l/min
+BUCKLING_IN_SCALE = 2.5   # a buckling line up to this many times the force scale is drawn inside the axes
 # one style per line of a panel: colour, dash pattern and marker all differ, and the markers of
 # neighbouring lines sit at different samples, so lines that coincide (the two telescopes retracting
 # together) stay distinguishable
@@ -132,20 +135,24 @@ def _time_axis(ax) -> None:
 
 
 def joints_figure(plan):
-    """Joint angles (deg) and telescope extensions (mm) in separate rows, positions left, speeds right."""
+    """Joint angles (deg) and telescope extensions (mm) in separate rows, positions left, speeds right, with
+    each joint's speed limit (`models.limits.Limits.speed_limit`, the `<joint>.speed` limit) drawn at +- its
+    value; joints of one limit share its lines."""
     crane = plan.crane
+    speed_limit = Limits.of(crane).speed_limit
     groups = [([i for i in range(crane.nq) if not is_prismatic(crane, i)], 180.0 / math.pi,
-               "joint angle (deg)", "angular speed (deg/s)"),
+               "joint angle (deg)", "angular speed (deg/s)", "deg/s"),
               ([i for i in range(crane.nq) if is_prismatic(crane, i)], 1e3,
-               "extension (mm)", "extension speed (mm/s)")]
+               "extension (mm)", "extension speed (mm/s)", "mm/s")]
     groups = [g for g in groups if g[0]]
     fig, axes = _figure(len(groups), 2, 2.9 * len(groups) + 1.0, width=12.0, sharex=True)
-    for row, (idx, scale, q_label, v_label) in zip(axes, groups):
+    for row, (idx, scale, q_label, v_label, v_unit) in zip(axes, groups):
         aq, av = row
         for n, i in enumerate(idx):
             style = _line_style(n, plan.t.size, len(idx))
             aq.plot(plan.t, plan.q[:, i] * scale, label=crane.joint_names[i], **style)
             av.plot(plan.t, plan.v[:, i] * scale, label=crane.joint_names[i], **style)
+        _speed_limits(av, [(n, crane.joint_names[i], speed_limit[i] * scale) for n, i in enumerate(idx)], v_unit)
         aq.set_ylabel(q_label)
         av.set_ylabel(v_label)
         _legend_outside(av)
@@ -156,9 +163,32 @@ def joints_figure(plan):
     return fig
 
 
+def _speed_limits(ax, joints, unit: str) -> None:
+    """Horizontal lines at +- each finite speed limit (gid "speed-limit"), in the joint's colour, or grey for a
+    limit several joints share; `joints`: (line number in the panel, name, limit in the panel's unit)."""
+    shared: list[tuple[float, list]] = []
+    for n, name, limit in joints:
+        if not math.isfinite(limit):
+            continue
+        for value, members in shared:
+            if math.isclose(value, limit, rel_tol=1e-9):
+                members.append((n, name))
+                break
+        else:
+            shared.append((limit, [(n, name)]))
+    for limit, members in shared:
+        colour = f"C{members[0][0] % 10}" if len(members) == 1 else "0.35"
+        names = ", ".join(name for _, name in members)
+        for sign, label in ((1.0, f"{names} speed limit +-{limit:.4g} {unit}"), (-1.0, "_nolegend_")):
+            ax.axhline(sign * limit, color=colour, ls=(0, (7, 3)), lw=1.1, alpha=0.85, label=label,
+                       gid="speed-limit")
+
+
 def cylinder_forces_figure(plan):
     """Each cylinder's rod force (kN, + push, - pull) against its push and pull capacity and against the
-    buckling allowance at the rod's actual length (`buckling_allowance`)."""
+    buckling allowance at the rod's actual length (`buckling_allowance`). The axes hold every limit line; only a
+    buckling allowance above BUCKLING_IN_SCALE times the larger of the push capacity and the force (a short
+    rod, far from binding) leaves the axes, and a label in the panel states its highest value."""
     series = cylinder_series(plan)
     allowance = buckling_allowance(plan) if series else {}
     n = max(1, len(series))
@@ -169,12 +199,19 @@ def cylinder_forces_figure(plan):
         ax.plot(plan.t, force, color="C0", lw=1.8, label="rod force", gid="force")
         ax.axhline(push, color="C3", ls="--", lw=1.2, label="push capacity (+)", gid="push")
         ax.axhline(-pull, color="C1", ls="--", lw=1.2, label="pull capacity (-)", gid="pull")
+        top = max(push, float(np.max(force)))
         if name in allowance:
-            ax.plot(plan.t, allowance[name] * KN, color="C4", ls="-.", lw=1.4,
-                    label="buckling limit at the rod's length (+)", gid="buckling")
-        # a short rod's buckling allowance far exceeds the push capacity: the capacities and the force set
-        # the scale, an allowance above them (not the binding limit) runs off the top
-        ax.set_ylim(-1.15 * max(pull, float(np.max(-force))), 1.15 * max(push, float(np.max(force))))
+            buckling = allowance[name] * KN
+            ax.plot(plan.t, buckling, color="C4", ls="-.", lw=1.4, label="buckling limit at the rod's length (+)",
+                    gid="buckling")
+            highest = float(np.max(buckling))
+            if highest <= BUCKLING_IN_SCALE * top:
+                top = max(top, highest)       # the whole limit line inside the axes
+            else:                             # a short rod's allowance far above the capacity: say where it runs
+                ax.annotate(f"buckling limit above the axes, up to {highest:.4g} kN", xy=(0.99, 0.97),
+                            xycoords="axes fraction", ha="right", va="top", fontsize=8, color="C4",
+                            gid="buckling-off-scale")
+        ax.set_ylim(-1.15 * max(pull, float(np.max(-force))), 1.15 * top)
         ax.set_ylabel(f"{name}\nforce (kN), + push")
         title = f"{name}: max {100 * c.utilisation_max:.0f} % of capacity" if c.utilisation_max is not None else name
         if c.buckling_utilisation_max is not None:
@@ -219,28 +256,53 @@ def base_heave_roll_pitch(base, times) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return s.position[:, 2], zyx[:, 2], zyx[:, 1]
 
 
+def base_accelerations(base, times) -> tuple[np.ndarray, np.ndarray]:
+    """The crane base's specific force (`models.basemotion.BaseMotion.specific_force`, m/s^2) and angular
+    acceleration (rad/s^2), (N, 3) each in base axes: what the sea adds to the crane's loads."""
+    s = base.sample(np.clip(times, base.t[0], base.t[-1])) if len(base.t) > 1 else base.sample(times)
+    return s.specific_force(), s.acceleration[:, 3:]
+
+
 def base_motion_figure(plan):
-    """The vessel's heave (G's vertical motion) and the crane base's vertical motion, each about its mean
-    over the plan (m), and roll and pitch (deg)."""
+    """Left, the displacements: the vessel's heave (G's vertical motion) and the crane base's vertical motion,
+    each about its mean over the plan (m), and roll and pitch (deg). Right, the accelerations that load the
+    crane, in base axes: the specific force less its still value (0, 0, g) (m/s^2) and the angular acceleration
+    (rad/s^2), with the +- half-widths of the sea's envelope the plan was planned against, when it states one."""
     height, roll, pitch = base_heave_roll_pitch(plan.base, plan.t)
+    force, angular = base_accelerations(plan.base, plan.t)
     heave_g = vessel_poses(plan, plan.t)[:, 2, 3]
-    fig, axes = _figure(2, 1, 5.8, sharex=True)
-    a1, a2 = axes[:, 0]
+    envelope = sea_envelope(plan)
+    fig, axes = _figure(2, 2, 5.8, width=14.0, sharex=True)
+    (a1, f1), (a2, f2) = axes
     a1.plot(plan.t, heave_g - heave_g.mean(), color="C0", lw=1.6, label="heave of G")
     a1.plot(plan.t, height - height.mean(), color="C2", ls="--", lw=1.4, label="crane base (pedestal)")
     a1.set_ylabel("vertical motion about\nthe mean (m)")
     a2.plot(plan.t, np.degrees(roll), color="C1", lw=1.4, label="roll")
     a2.plot(plan.t, np.degrees(pitch), color="C4", ls="--", lw=1.4, label="pitch")
     a2.set_ylabel("angle (deg)")
+    still = np.array([0.0, 0.0, STANDARD_GRAVITY])
+    for ax, values, key, label, unit in (
+            (f1, force - still, "specific_force_m_s2", ("f_x", "f_y", "f_z - g"), "m/s^2"),
+            (f2, angular, "angular_acceleration_rad_s2", ("about x", "about y", "about z"), "rad/s^2")):
+        for i in range(3):
+            ax.plot(plan.t, values[:, i], color=f"C{i}", ls=("-", "--", "-.")[i], lw=1.4, label=label[i],
+                    gid=f"{key}.{'xyz'[i]}")
+            if envelope is not None:
+                h = float(envelope[key][i])
+                for sign, text in ((1.0, f"{label[i]} envelope +-{h:.3g} {unit}"), (-1.0, "_nolegend_")):
+                    ax.axhline(sign * h, color=f"C{i}", ls=(0, (7, 3)), lw=1.0, alpha=0.8, label=text,
+                               gid=f"envelope.{key}.{'xyz'[i]}")
+    f1.set_ylabel("specific force less g e_z,\nbase axes (m/s^2)")
+    f2.set_ylabel("angular acceleration,\nbase axes (rad/s^2)")
     sea = sea_state_of(plan)
     title = "vessel and crane base motion" + (
         f": Hs {sea['hs_m']:g} m, Tp {sea['tp_s']:g} s, wave direction {sea['heading_deg']:g} deg, "
         f"seed {sea['seed']}" if sea else "")
     fig.suptitle(title)
-    for k, ax in enumerate((a1, a2)):
+    for k, ax in enumerate((a1, f1, a2, f2)):
         _time_axis(ax)
-        _segments(ax, plan, names=k == 0)
-    _place_legends(fig, [a1, a2])
+        _segments(ax, plan, names=k < 2)
+    _place_legends(fig, [a1, f1, a2, f2])
     return _settle_legends(fig)
 
 
@@ -298,7 +360,10 @@ def sea_figure(hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 18
     fig = Figure(figsize=(11, 9), layout="constrained")
     ax = fig.subplot_mosaic([["wave", "wave"], ["rao_m", "rao_deg"], ["sr_m", "sr_deg"]], sharex=True)
     where = f"pedestal z at {list(map(float, pedestal))} m"
-    ax["wave"].plot(omega, S, color="k")
+    peak = 2.0 * math.pi / tp          # the spectrum peaks at omega_p, Tp = 2 pi / omega_p
+    ax["wave"].plot(omega, S, color="k", label="S_zeta", gid="spectrum")
+    ax["wave"].axvline(peak, color="C3", ls=":", lw=1.2, label=f"peak omega_p = 2 pi / Tp = {peak:.3f} rad/s",
+                       gid="peak")
     ax["wave"].set_ylabel("S_zeta (m^2 s/rad)")
     ax["wave"].set_title(f"wave spectrum: JONSWAP Hs {hs:g} m, Tp {tp:g} s, gamma {gamma:g}", fontsize=10)
     ax["rao_m"].plot(omega, np.abs(H[:, 2]), color="C0", label="heave")
@@ -319,7 +384,11 @@ def sea_figure(hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 18
     fig.suptitle("response spectra S_r = |H|^2 S_zeta (Journee & Massie eq. 6.80)")
     for a in ax.values():
         _x_label(a, "wave frequency omega (rad/s)")
-    _place_legends(fig, [a for key, a in ax.items() if key != "wave"])
+    # the spectrum spans both columns: it reads against its own frequency ticks, not those of the half-width
+    # panels below (whose scale is twice as fine)
+    ax["wave"].tick_params(axis="x", labelbottom=True)
+    ax["wave"].set_xlabel("wave frequency omega (rad/s)")
+    _place_legends(fig, list(ax.values()))
     return _settle_legends(fig)
 
 

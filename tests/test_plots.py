@@ -99,12 +99,40 @@ def test_joints_figure_separates_angles_and_extensions(plan, figures):
     # lines that coincide (both telescopes retract together) differ in dash pattern and marker, and their
     # markers sit at different samples
     for ax in axes:
-        lines = [ln for ln in ax.get_lines() if not ln.get_label().startswith("_")]
+        lines = [ln for ln in ax.get_lines() if not ln.get_label().startswith("_") and ln.get_gid() != "speed-limit"]
         styles = [(str(ln.get_linestyle()), ln.get_marker()) for ln in lines]
         assert len(set(styles)) == len(styles), styles
         starts = [ln.get_markevery()[0] for ln in lines]
         assert len(set(starts)) == len(starts), starts
     np.testing.assert_allclose(_line(ext[0], "tele_middle").get_ydata(), tele)     # they do coincide
+
+
+def test_joints_figure_draws_each_speed_limit(figures):
+    """Each joint's speed limit, from the crane file's own numbers (urdf/default_crane.toml: slew 25, alpha 15,
+    phi 20 deg/s, both telescopes 0.5 m/s), at + and - on its speed axes, inside the axes; the telescopes retract
+    at their limit, so their lines meet it."""
+    import tomllib
+
+    from liftplan.models.crane import default_crane_path
+
+    toml = tomllib.loads(default_crane_path().read_text())
+    deg_s = {"slew": toml["rotary_support"]["slew_speed_deg_s"], "alpha": toml["column"]["alpha_speed_deg_s"],
+             "phi": toml["boom"]["phi_speed_deg_s"]}
+    mm_s = 1e3 * toml["boom"]["middle"]["speed_m_s"]
+    assert deg_s == {"slew": 25.0, "alpha": 15.0, "phi": 20.0} and mm_s == 500.0 == 1e3 * toml["boom"]["inner"]["speed_m_s"]
+    by_label = {ax.get_ylabel(): ax for ax in figures["joints"].axes}
+    for label, want in (("angular speed (deg/s)", deg_s), ("extension speed (mm/s)", {"tele_middle, tele_inner": mm_s})):
+        ax = by_label[label]
+        limits = [ln for ln in ax.get_lines() if ln.get_gid() == "speed-limit"]
+        assert sorted(ln.get_ydata()[0] for ln in limits) == pytest.approx(sorted(s * v for v in want.values()
+                                                                                   for s in (-1, 1)))
+        for name, v in want.items():        # the legend entry names the joint(s) and the value
+            (entry,) = [ln for ln in limits if ln.get_label().startswith(f"{name} speed limit")]
+            assert entry.get_ydata()[0] == pytest.approx(v) and f"+-{v:g} " in entry.get_label()
+        lo, hi = ax.get_ylim()
+        assert lo < -max(want.values()) and hi > max(want.values())
+    ext = by_label["extension speed (mm/s)"]
+    assert _line(ext, "tele_inner").get_ydata().min() == pytest.approx(-mm_s, rel=1e-6)
 
 
 def _segment_names(ax):
@@ -162,6 +190,46 @@ def test_cylinder_forces_show_push_pull_and_buckling_limits(figures, report):
         0.5 * report.sizes.push_capacity[k] / 1e3
 
 
+def test_force_axes_hold_every_limit_line(figures, report):
+    """Each panel's y range holds the force and every limit line drawn: push and pull capacity and the buckling
+    allowance (the column cylinder's, 204 to 314 kN against a 268 kN push capacity, ran off the top before).
+    The allowance's extremes come from the load check: force / buckling utilisation where the rod pushes."""
+    fig = figures["forces"]
+    ld = report.loads
+    for k, name in enumerate(ld.names):
+        ax = next(ax for ax in fig.axes if ax.get_ylabel().startswith(name))
+        lo, hi = ax.get_ylim()
+        for line in ax.get_lines():
+            if line.get_gid() in ("force", "push", "pull", "buckling"):
+                y = np.asarray(line.get_ydata(), dtype=float)
+                assert lo <= y.min() and y.max() <= hi, (name, line.get_gid(), y.min(), y.max(), lo, hi)
+        pushing = ld.force[:, k] > 1e3
+        allowance = ld.force[pushing, k] / ld.buckling_utilisation[pushing, k] / 1e3
+        assert hi >= allowance.max()
+        assert not [t for t in ax.texts if t.get_gid() == "buckling-off-scale"]
+    # the case that ran off the top: the column cylinder's allowance rises above its push capacity (its worst
+    # sample, where the push force is largest, lies at the allowance's top)
+    column = next(ax for ax in fig.axes if ax.get_ylabel().startswith("column_cylinder"))
+    k = ld.names.index("column_cylinder")
+    assert report.sizes.push_capacity[k] < report.limit("column_cylinder.buckling").limit <= 1e3 * column.get_ylim()[1]
+
+
+def test_a_buckling_line_far_above_the_scale_is_labelled(plan, monkeypatch):
+    """A short rod's allowance many times its push capacity would flatten the force: the axes keep the force's
+    scale and a label in the panel states the allowance's highest value."""
+    real = plan_series.buckling_allowance(plan)
+    monkeypatch.setattr(plots, "buckling_allowance", lambda p: {n: 20.0 * a for n, a in real.items()})
+    fig = _drawn(plots.cylinder_forces_figure(plan))
+    series = plan_series.cylinder_series(plan)
+    for name, c in series.items():
+        ax = next(ax for ax in fig.axes if ax.get_ylabel().startswith(name))
+        (label,) = [t for t in ax.texts if t.get_gid() == "buckling-off-scale"]
+        highest = 20.0 * real[name].max() / 1e3
+        assert f"up to {highest:.4g} kN" in label.get_text()
+        assert ax.get_ylim()[1] == pytest.approx(1.15 * max(c.push, c.force.max()) / 1e3)
+        assert ax.bbox.contains(*label.get_window_extent().get_points().mean(axis=0))
+
+
 def _legend_free(ax) -> bool:
     """No line of the axes (as drawn, segments between samples included) enters the legend's box."""
     legend = ax.get_legend()
@@ -192,11 +260,13 @@ def test_no_legend_covers_the_data(figures, report):
         assert ax.bbox.contains(*ax.get_legend().get_window_extent().get_points().mean(axis=0))
 
 
+def _base_axes(fig) -> dict:
+    return {ax.get_ylabel().replace("\n", " "): ax for ax in fig.axes if ax.get_gid() != "segment-names"}
+
+
 def test_base_motion_is_heave_about_the_mean(plan, figures):
-    fig = figures["base"]
-    top, bottom = [ax for ax in fig.axes if ax.get_gid() != "segment-names"]
-    assert top.get_ylabel().replace("\n", " ") == "vertical motion about the mean (m)"
-    assert bottom.get_ylabel() == "angle (deg)"
+    axes = _base_axes(figures["base"])
+    top, bottom = axes["vertical motion about the mean (m)"], axes["angle (deg)"]
     # heave of G: the base origin less R P (eq. 6.14), about its mean
     P = np.asarray(plan.raw["sea_state"]["pedestal_m"])
     zg = plan.base.position[:, 2] - np.einsum("mij,j->mi", plan.base.rotation, P)[:, 2]
@@ -211,7 +281,47 @@ def test_base_motion_is_heave_about_the_mean(plan, figures):
     np.testing.assert_allclose(_line(bottom, "pitch").get_ydata(), np.degrees(-np.arcsin(R[:, 2, 0])), atol=1e-9)
 
 
-UNIT = re.compile(r"\((m|mm|deg|kN|s|l/min|m/m|deg/m|deg/s|mm/s|rad/s|m\^2 s/rad|deg\^2 s/rad)\)")
+def test_base_accelerations_beside_the_displacements(plan, figures):
+    """The right column: the crane base's specific force less (0, 0, g) and its angular acceleration, in base
+    axes. Both from the base's poses alone, by finite differences of the plan's base_motion samples: the
+    specific force f = R^T (d2p/dt2 + g e_z) (what an accelerometer on the pedestal reads, g = 9.80665 m/s^2),
+    the angular velocity from [w]x = R^T dR/dt and its derivative. The sea's envelope the plan was planned
+    against is drawn at +- its half-widths (plan.json's sea_state.envelope)."""
+    axes = _base_axes(figures["base"])
+    force = axes["specific force less g e_z, base axes (m/s^2)"]
+    angular = axes["angular acceleration, base axes (rad/s^2)"]
+    h, g = 0.2, 9.80665                      # central differences 0.2 s apart (a wave period is 8 s)
+    t = np.arange(plan.t[0] + 2 * h, plan.t[-1] - 2 * h, h / 4)
+    pose = {k: plan.base.sample(t + k * h) for k in (-2, -1, 0, 1, 2)}
+    a = (pose[1].position - 2 * pose[0].position + pose[-1].position) / h ** 2
+    R = pose[0].rotation
+    f = np.einsum("mji,mj->mi", R, a + [0.0, 0.0, g]) - [0.0, 0.0, g]
+
+    def body_rate(k):                        # [w]x = R^T dR/dt at t + k h
+        W = np.einsum("mji,mjk->mik", pose[k].rotation, (pose[k + 1].rotation - pose[k - 1].rotation) / (2 * h))
+        return np.stack([W[:, 2, 1], W[:, 0, 2], W[:, 1, 0]], axis=1)
+
+    dw = (body_rate(1) - body_rate(-1)) / (2 * h)
+    for i, (fl, wl) in enumerate(zip(("f_x", "f_y", "f_z - g"), ("about x", "about y", "about z"))):
+        drawn = np.interp(t, plan.t, _line(force, fl).get_ydata())
+        assert np.abs(drawn - f[:, i]).max() < 0.03 * np.abs(f[:, i]).max() + 2e-3, fl
+        drawn = np.interp(t, plan.t, _line(angular, wl).get_ydata())
+        assert np.abs(drawn - dw[:, i]).max() < 0.03 * np.abs(dw[:, i]).max() + 5e-5, wl
+    assert np.ptp(f[:, 2]) > 0.2 and np.abs(dw[:, 1]).max() > 5e-3     # the sea moves the base
+    env = plan.raw["sea_state"]["envelope"]
+    for ax, key in ((force, "specific_force_m_s2"), (angular, "angular_acceleration_rad_s2")):
+        lo, hi = ax.get_ylim()
+        for i, axis in enumerate("xyz"):
+            lines = [ln for ln in ax.get_lines() if ln.get_gid() == f"envelope.{key}.{axis}"]
+            assert sorted(ln.get_ydata()[0] for ln in lines) == pytest.approx([-env[key][i], env[key][i]])
+            assert lo < -env[key][i] and env[key][i] < hi
+    # beside the displacements: the same rows, the accelerations to the right
+    disp = axes["vertical motion about the mean (m)"]
+    assert disp.get_position().y0 == pytest.approx(force.get_position().y0)
+    assert disp.get_position().x1 < force.get_position().x0
+
+
+UNIT = re.compile(r"\((m|mm|deg|kN|s|l/min|m/m|deg/m|deg/s|mm/s|rad/s|m/s\^2|rad/s\^2|m\^2 s/rad|deg\^2 s/rad)\)")
 
 
 def test_every_axis_has_units(figures):
@@ -223,6 +333,30 @@ def test_every_axis_has_units(figures):
             shows_ticks = any(t.get_visible() and t.get_text() for t in ax.get_xticklabels())
             if shows_ticks:
                 assert UNIT.search(ax.get_xlabel()), (fig.get_suptitle(), ax.get_ylabel(), ax.get_xlabel())
+
+
+def test_sea_plot_spectrum_reads_its_peak_at_2_pi_over_tp(figures):
+    """The spectrum spans both columns: read against its own frequency ticks (as a reader does: the tick
+    labels' numbers at their positions), its peak sits at omega_p = 2 pi / Tp = 0.785 rad/s for Tp 8 s, not at
+    the 1.65 rad/s the half-width panels' ticks below gave. The drawn spectrum's largest value and the marked
+    peak both lie there (within the spectrum's frequency step)."""
+    fig = figures["sea"]
+    wave = next(ax for ax in fig.axes if ax.get_ylabel() == "S_zeta (m^2 s/rad)")
+    omega_p = 2 * math.pi / 8.0
+    omega, density = _line(wave, "S_zeta").get_xydata().T
+    step = np.diff(omega).max()
+    assert abs(omega[np.argmax(density)] - omega_p) <= step
+    (peak,) = [ln for ln in wave.get_lines() if ln.get_gid() == "peak"]
+    assert peak.get_xdata()[0] == pytest.approx(omega_p) and "0.785 rad/s" in peak.get_label()
+    assert UNIT.search(wave.get_xlabel()) and "omega" in wave.get_xlabel()
+    ticks = [(t.get_loc(), t.label1.get_text()) for t in wave.xaxis.get_major_ticks()
+             if t.label1.get_visible() and t.label1.get_text()]
+    assert len(ticks) >= 4, "the spectrum panel shows no frequency tick labels"
+    lo, hi = wave.get_xlim()
+    ticks = [(loc, float(text.replace("\u2212", "-"))) for loc, text in ticks if lo <= loc <= hi]
+    at = [wave.transData.transform((loc, 0.0))[0] for loc, _ in ticks]
+    read = np.interp(wave.transData.transform((omega[np.argmax(density)], 0.0))[0], at, [v for _, v in ticks])
+    assert read == pytest.approx(omega_p, abs=step)
 
 
 def test_sea_plot_rao_translations_and_rotations_on_separate_axes(figures):
