@@ -304,7 +304,7 @@ def test_base_accelerations_beside_the_displacements(plan, figures):
     dw = (body_rate(1) - body_rate(-1)) / (2 * h)
     for i, (fl, wl) in enumerate(zip(("f_x", "f_y", "f_z - g"), ("about x", "about y", "about z"))):
         drawn = np.interp(t, plan.t, _line(force, fl).get_ydata())
-        assert np.abs(drawn - f[:, i]).max() < 0.03 * np.abs(f[:, i]).max() + 2e-3, fl
+        assert np.abs(drawn - f[:, i]).max() < 0.01 * np.abs(f[:, i]).max() + 1.5e-3, fl   # w x v: up to 6e-3
         drawn = np.interp(t, plan.t, _line(angular, wl).get_ydata())
         assert np.abs(drawn - dw[:, i]).max() < 0.03 * np.abs(dw[:, i]).max() + 5e-5, wl
     assert np.ptp(f[:, 2]) > 0.2 and np.abs(dw[:, 1]).max() > 5e-3     # the sea moves the base
