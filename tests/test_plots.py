@@ -390,9 +390,12 @@ _json = st.recursive(st.none() | st.booleans() | st.integers(-10**6, 10**6) | st
 @given(key=st.sampled_from(["force_N", "capacity_push_N", "capacity_pull_N", "flow_m3s", "utilisation_max",
                             "buckling_utilisation_max"]), value=_json | st.lists(st.floats(), min_size=1, max_size=3),
        pump=_json, segments=_json, edit=st.sampled_from(["replace", "resize", "poke"]),
-       x=st.sampled_from([math.nan, math.inf, -math.inf]) | st.floats())
-def test_plot_inputs_from_any_plan_json_are_read_or_refused(plan, key, value, pump, segments, edit, x):
-    """What the plots read from a user's plan.json (cylinder and pump blocks, segments): valid data as written,
+       x=st.sampled_from([math.nan, math.inf, -math.inf]) | st.floats(),
+       envelope=_json | st.fixed_dictionaries({"specific_force_m_s2": st.lists(st.floats(), max_size=4),
+                                                "angular_acceleration_rad_s2": st.lists(st.floats(), max_size=4)}))
+def test_plot_inputs_from_any_plan_json_are_read_or_refused(plan, key, value, pump, segments, edit, x, envelope):
+    """What the plots read from a user's plan.json (cylinder and pump blocks, segments, the sea's envelope): valid
+    data as written,
     anything else a LiftplanError naming the key, never another exception or a NaN let through."""
     import copy
     import dataclasses
@@ -404,6 +407,7 @@ def test_plot_inputs_from_any_plan_json_are_read_or_refused(plan, key, value, pu
     else:
         block[key] = value
     raw["pump"], raw["segments"] = pump, segments
+    raw["sea_state"] = dict(raw["sea_state"], envelope=envelope)
     edited = dataclasses.replace(plan, raw=raw)
     try:
         series = plan_series.cylinder_series(edited)
@@ -426,3 +430,9 @@ def test_plot_inputs_from_any_plan_json_are_read_or_refused(plan, key, value, pu
         assert "segments" in str(err)
     else:
         assert all(isinstance(name, str) and math.isfinite(t0) and math.isfinite(t1) for name, t0, t1 in found)
+    try:
+        env = plan_series.sea_envelope(edited)
+    except LiftplanError as err:
+        assert "sea_state.envelope" in str(err)
+    else:
+        assert env is None or all(h.shape == (3,) and np.all(np.isfinite(h)) and np.all(h >= 0) for h in env.values())
