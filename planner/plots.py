@@ -292,6 +292,9 @@ def base_motion_figure(plan):
                 for sign, text in ((1.0, f"{label[i]} envelope +-{h:.3g} {unit}"), (-1.0, "_nolegend_")):
                     ax.axhline(sign * h, color=f"C{i}", ls=(0, (7, 3)), lw=1.0, alpha=0.8, label=text,
                                gid=f"envelope.{key}.{'xyz'[i]}")
+    a1.set_title("displacements", loc="left", fontsize=9)
+    f1.set_title("accelerations at the crane base: what loads the crane" +
+                 (" (envelope: the sea's, planned against)" if envelope is not None else ""), loc="left", fontsize=9)
     f1.set_ylabel("specific force less g e_z,\nbase axes (m/s^2)")
     f2.set_ylabel("angular acceleration,\nbase axes (rad/s^2)")
     sea = sea_state_of(plan)
