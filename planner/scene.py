@@ -21,7 +21,7 @@ the mean position of G, x forward, y to port, z up), all of it played as one mes
   the barrel coloured by its governing utilisation at that instant (green 0, yellow 0.5, orange 0.85,
   red 1 and beyond): the larger of force over capacity (`cylinders.<name>.force_N` and the push/pull
   capacities of plan.json) and push force over the buckling allowance at the rod's length
-  (`buckling_allowance`, models.hydraulics).
+  (`planner.plan_series.buckling_allowance`, models.hydraulics).
 
 `build_scene` draws into a live meshcat visualizer or into a `SceneRecording`, a stand-in for meshcat's
 window that keeps the scene in memory; `planner.html` writes a recording as one self-contained HTML page
