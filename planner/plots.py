@@ -3,12 +3,14 @@
 Each `*_figure` returns the Figure, `write_plots` and `write_sea_plot` write PNGs atomically: joint
 angles (deg) and telescope extensions (mm) in separate rows, positions and speeds, every line its own
 colour, dash and marker, each joint's speed limit drawn; rod forces (+ push) against the push and pull
-capacity and the buckling limit at the rod's length; flows against the pump capacity; the vessel's
-heave and the crane base's vertical motion about their means, roll and pitch, beside the crane base's
-specific force and angular acceleration (what loads the crane). Segment names sit on the segment
-boundaries, every axis states its unit, and a legend goes in a corner no line crosses or else outside
-the axes. `write_sea_plot` draws the wave spectrum, the RAOs (translations in m/m and rotations in deg/m
-on separate axes) and the response spectra for `liftplan sea --plot`.
+capacity and the buckling limit at the rod's length; flows against the pump capacity and the valve
+ratings; the vessel's heave and the crane base's vertical motion about their means, roll and pitch,
+beside the crane base's specific force and angular acceleration (what loads the crane) and the sea's
+envelope the plan was planned against. Every limit line lies inside its axes (a buckling allowance far
+above the force scale is stated in a label instead). Segment names sit on the segment boundaries, every
+axis states its unit, and a legend goes in a corner no line crosses or else outside the axes.
+`write_sea_plot` draws the wave spectrum with its peak omega_p = 2 pi / Tp, the RAOs (translations in
+m/m and rotations in deg/m on separate axes) and the response spectra for `liftplan sea --plot`.
 """
 from __future__ import annotations
 
@@ -225,16 +227,22 @@ def cylinder_forces_figure(plan):
 
 
 def flows_figure(plan):
-    """Each cylinder's flow and their sum (the pump's) against the pump capacity (l/min); the legend
+    """Each cylinder's flow and their sum (the pump's) against the pump capacity (l/min), and each cylinder's
+    valve rating where its crane gives one (the `<cylinder>.valve` limit of `models.limits`); the legend
     outside the axes, so it never covers a plateau where the pump limit binds."""
     fig, axes = _figure(1, 1, 4.8)
     ax = axes[0, 0]
     series = cylinder_series(plan)
+    valves = {a.name: a.valve_flow for a in Limits.of(plan.crane).actuators
+              if a.cylinder is not None and math.isfinite(a.valve_flow)}
     for i, (name, c) in enumerate(series.items()):
         if c.flow is not None:
             style = _line_style(i, plan.t.size, len(series))
             style["lw"] = 1.0
             ax.plot(plan.t, c.flow * LPM, label=name, **style)
+        if name in valves:
+            ax.axhline(valves[name] * LPM, color=f"C{i % 10}", ls=(0, (7, 3)), lw=1.0, alpha=0.85,
+                       label=f"{name} valve rating {valves[name] * LPM:.4g} l/min", gid="valve-rating")
     pump_flow, pump_capacity = pump_series(plan)
     if pump_flow is not None:
         ax.plot(plan.t, pump_flow * LPM, color="k", lw=2.2, label="pump flow (sum)", gid="pump-flow")

@@ -260,6 +260,27 @@ def test_no_legend_covers_the_data(figures, report):
         assert ax.bbox.contains(*ax.get_legend().get_window_extent().get_points().mean(axis=0))
 
 
+def test_flows_show_each_valve_rating_the_crane_gives(plan, figures, tmp_path):
+    """A crane file rating the middle telescope's valve section at 40 l/min (`valve_flow_lpm`): the flows plot
+    draws that rating, inside the axes, and no other (the other sections have none of their own)."""
+    import dataclasses
+
+    from liftplan.models.crane import default_crane_path, load_crane
+
+    text = default_crane_path().read_text()
+    header = "[cylinders.telescope_middle]"
+    assert text.count(header) == 1
+    path = tmp_path / "valve_crane.toml"
+    path.write_text(text.replace(header, header + "\nvalve_flow_lpm = 40.0", 1))
+    fig = _drawn(plots.flows_figure(dataclasses.replace(plan, crane=load_crane(path))))
+    ax = fig.axes[0]
+    (valve,) = [ln for ln in ax.get_lines() if ln.get_gid() == "valve-rating"]
+    assert valve.get_ydata()[0] == pytest.approx(40.0) and valve.get_label().startswith("telescope_middle valve")
+    lo, hi = ax.get_ylim()
+    assert lo < 40.0 < hi
+    assert not [ln for ln in figures["flows"].axes[0].get_lines() if ln.get_gid() == "valve-rating"]   # the default
+
+
 def _base_axes(fig) -> dict:
     return {ax.get_ylabel().replace("\n", " "): ax for ax in fig.axes if ax.get_gid() != "segment-names"}
 
