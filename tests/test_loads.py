@@ -1,4 +1,4 @@
-"""planner.loads: the trajectory check against independent computations, plan.json blocks, bad input, the CLI."""
+"""planner.check: the trajectory check against independent computations, plan.json blocks, bad input, the CLI."""
 from __future__ import annotations
 
 import json

@@ -18,7 +18,7 @@ from liftplan.models.constants import STANDARD_GRAVITY
 from liftplan.planner.path import KeepOutBox, synchronous_lift
 from liftplan.planner.planfile import read_plan, write_plan
 from liftplan.planner.timing import PLANNING_SHARE, plan_time_optimal
-from liftplan.planner.visual import vessel_poses
+from liftplan.planner.plan_series import vessel_poses
 
 
 @pytest.fixture(scope="module")
