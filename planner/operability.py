@@ -16,6 +16,7 @@ crane and vessel files it names) at the same absolute path; a worker whose lift 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import math
@@ -32,13 +33,14 @@ import numpy as np
 from liftplan.models.errors import LiftplanError
 from liftplan.models.files import json_text
 
-FORMAT = "liftplan.operability/1"
-DIMS = ("hs_m", "tp_s", "wave_direction_deg", "load_kg")
+from .operability_plots import operability_diagram, polar_limit
+from .operability_result import (AXIS_BOUNDS, DIMS, FORMAT, DirectionArc, grid_sha256, limit_reached,  # noqa: F401
+                                 not_monotone, operational_limit, read_dataset, summary)
+
+STORE_FORMAT = "liftplan.operability.cell/2"     # the cell store's records (part of every key)
 MAX_AXIS = 1000            # values per axis
 MAX_CELLS = 1_000_000      # cells per sweep
 MAX_MONTE_CARLO = 1000     # sea realisations per cell
-AXIS_BOUNDS = {"hs_m": (0.0, 30.0, False), "tp_s": (0.0, 40.0, False), "wave_direction_deg": (-360.0, 720.0, True),
-               "load_kg": (0.0, 1e6, True)}    # (lo, hi, lo allowed)
 OPTION = {"hs_m": "--hs", "tp_s": "--tp", "wave_direction_deg": "--wave-direction", "load_kg": "--load-kg"}
 
 
@@ -85,9 +87,11 @@ def parse_axis(text: str, dim: str) -> tuple[float, ...]:
             raise LiftplanError(f"value {x:g} in '{text}'", key=key, valid=valid)
     if len(set(values)) != len(values) or sorted(values) != values:
         raise LiftplanError(f"'{text}' is not strictly increasing", key=key, valid=valid)
-    if dim == "wave_direction_deg" and len({round(x % 360.0, 9) for x in values}) != len(values):
-        raise LiftplanError(f"'{text}' names one direction twice (e.g. 0 and 360)", key=key,
-                            valid="directions different modulo 360, e.g. 0:330:30")
+    if dim == "wave_direction_deg" and (len({round(x % 360.0, 9) for x in values}) != len(values)
+                                        or values[-1] - values[0] >= 360.0):
+        raise LiftplanError(f"'{text}' names one direction twice (e.g. 0 and 360) or spans a turn or more", key=key,
+                            valid="directions within one turn, e.g. 0:330:30 (the circle) or -30:30:30 (an arc "
+                                  "across 0)")
     return tuple(values)
 
 
@@ -141,25 +145,76 @@ def package_version() -> str:
         return "unknown"
 
 
+# The modules of the package that do not compute a cell: a change to them keeps the cell store's records.
+NOT_CELL_CODE = ("planner/cli.py", "planner/bench.py", "planner/visual.py", "planner/meshcat_server.py",
+                 "planner/windows.py", "planner/operability_plots.py", "planner/operability_result.py",
+                 "planner/progress.py")
+# the libraries whose numbers a cell's result depends on
+CELL_LIBRARIES = ("numpy", "scipy", "pin", "casadi", "toppra")
+
+
+@functools.lru_cache(maxsize=1)
+def code_sha256() -> str:
+    """sha256 of the code that computes a cell: the source of every module of liftplan.models (and
+    models/seakeeping) and liftplan.planner except `NOT_CELL_CODE`, the data files of models/data (the
+    built-in vessels' tables), and the versions of `CELL_LIBRARIES`. The cell store is keyed by it, so an
+    editable install whose code changed never reuses a stale cell."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    planner = Path(__file__).resolve().parent
+    models = Path(sys.modules[LiftplanError.__module__].__file__).resolve().parent
+    files = sorted([*models.glob("*.py"), *models.glob("seakeeping/*.py"), *models.glob("data/*"),
+                    *planner.glob("*.py")])
+    h = hashlib.sha256()
+    for f in files:
+        name = f"{f.parent.name}/{f.name}" if f.parent != models / "seakeeping" else f"seakeeping/{f.name}"
+        if name in NOT_CELL_CODE or not f.is_file():
+            continue
+        h.update(name.encode() + b"\0" + hashlib.sha256(f.read_bytes()).digest())
+    for lib in CELL_LIBRARIES:
+        try:
+            h.update(f"{lib}=={version(lib)}".encode())
+        except PackageNotFoundError:
+            h.update(f"{lib} absent".encode())
+    return h.hexdigest()
+
+
+def sea_definition(lift) -> dict:
+    """Everything of a cell's sea other than the cell's Hs, Tp and direction: the lift file's sea as the
+    template of every cell (`cell_lift`), or the calm lift's defaults."""
+    from .lift import SeaState
+
+    sea = lift.sea if lift.sea is not None else SeaState(1.0, 1.0)
+    return {"spectrum": "JONSWAP", "spreading": "none (long-crested)", "gamma": float(sea.gamma),
+            "speed_m_s": float(sea.speed), "pedestal_m": [float(x) for x in sea.pedestal], "seed": int(sea.seed),
+            "start_time_s": float(sea.start_time),
+            "exposure_s": "the lift's duration" if sea.exposure is None else float(sea.exposure),
+            "vessel": "built-in barge" if sea.vessel is None else str(sea.vessel),
+            "probability": float(sea.probability), "from_lift_file": lift.sea is not None}
+
+
 @dataclass(frozen=True)
 class SweepSpec:
-    """What every cell shares: the lift file (absolute path, content hash), the crane's hash, the method,
-    the number of extra sea realisations each plan is checked against, the package version."""
+    """What every cell shares: the lift file (absolute path, content hash), the crane's and the vessel's
+    hashes, the method, the number of extra sea realisations each plan is checked against, the package
+    version, the hash of the code that computes a cell and the sea's definition (JSON text)."""
 
     lift_path: str
     lift_sha256: str
     crane_sha256: str
     crane_source: str
-    vessel_sha256: str
+    vessel_sha256: str            # "" without a vessel file (the built-in barge: part of code_sha256)
     method: str = "toppra"
     monte_carlo: int = 0
     version: str = ""
     probability: float | None = None     # the lift's stated non-exceedance probability of its sea envelope
+    code_sha256: str = ""
+    sea: str = "{}"
 
     def key(self, cell) -> str:
         """The store key of one cell: every input its result depends on."""
-        text = json.dumps([FORMAT, self.lift_sha256, self.crane_sha256, self.vessel_sha256, self.method,
-                           self.monte_carlo, self.version, [float(x) for x in cell]])
+        text = json.dumps([STORE_FORMAT, self.lift_sha256, self.crane_sha256, self.vessel_sha256, self.method,
+                           self.monte_carlo, self.version, self.code_sha256, [float(x) for x in cell]])
         return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
@@ -174,21 +229,27 @@ def sweep_spec(lift_path, method: str = "toppra", monte_carlo: int = 0) -> Sweep
     path = Path(lift_path if lift_path is not None else default_lift_file()).resolve()
     lift = read_lift(path)
     vessel = lift.sea.vessel if lift.sea is not None else None
-    vessel_hash = _file_hash(vessel) if vessel and Path(vessel).is_file() else str(vessel)
+    # the built-in barge has no file (its tables are part of code_sha256); a missing file fails every cell
+    vessel_hash = _file_hash(vessel) if vessel is not None and Path(vessel).is_file() else ""
     return SweepSpec(str(path), _file_hash(path), crane_hash(lift.crane), lift.crane.source, vessel_hash, method,
-                     monte_carlo, package_version(), None if lift.sea is None else lift.sea.probability)
+                     monte_carlo, package_version(), None if lift.sea is None else lift.sea.probability,
+                     code_sha256(), json.dumps(sea_definition(lift), sort_keys=True))
 
 
 _LIFTS: dict = {}      # per worker process: (lift path, lift hash, crane hash) -> Lift, built once
 
 
 def cached_lift(spec: SweepSpec):
-    """The spec's lift, read once per process and kept while the files' contents stay the same."""
+    """The spec's lift, read once per process and kept while the files' contents (and the code) stay the
+    same."""
     from .lift import read_lift
 
     key = (spec.lift_path, spec.lift_sha256, spec.crane_sha256)
     lift = _LIFTS.get(key)
     if lift is None:
+        if spec.code_sha256 and spec.code_sha256 != code_sha256():
+            raise LiftplanError("the liftplan code on this worker differs from the code the sweep was started "
+                                "with (code_sha256)", file=__file__)
         path = Path(spec.lift_path)
         if not path.is_file() or _file_hash(path) != spec.lift_sha256:
             raise LiftplanError("the lift file on this worker is missing or differs from the one the sweep was "
@@ -472,10 +533,18 @@ class _NullStore:
 # ---------------------------------------------------------------------------------------------------
 # The Dataset
 
+def history(spec: SweepSpec, grid: Grid) -> str:
+    """The command that makes this result, from the inputs alone (no path, no clock: the bytes repeat)."""
+    axes = " ".join(f"{OPTION[d]} {','.join(f'{x:g}' for x in getattr(grid, d))}" for d in DIMS)
+    return (f"liftplan {spec.version}: liftplan operability LIFT {axes} --method {spec.method}"
+            + (f" --monte-carlo {spec.monte_carlo}" if spec.monte_carlo else ""))
+
+
 def to_dataset(spec: SweepSpec, grid: Grid, records: dict[str, dict]):
-    """The operability Dataset (docs/formats.md): dims hs_m, tp_s, wave_direction_deg, load_kg (and limit for
-    utilisation); variables feasible, duration_s, energy_J, utilisation, binding_limit, error (and
-    exceeded_fraction with Monte Carlo)."""
+    """The operability Dataset (docs/formats.md), CF 1.8: dims hs_m, tp_s, wave_direction_deg, load_kg (and
+    limit for utilisation); variables feasible, duration_s, energy_J, utilisation, binding_limit, error (and
+    exceeded_fraction with Monte Carlo); the sweep's inputs, their hashes and the sea's definition in the
+    attributes."""
     import xarray as xr
 
     cells = grid.cells()
@@ -493,15 +562,20 @@ def to_dataset(spec: SweepSpec, grid: Grid, records: dict[str, dict]):
 
     util = np.array([[nan if r["utilisation"].get(n) is None else r["utilisation"][n] for n in limits]
                      for r in recs], dtype=float).reshape(shape + (len(limits),))
-    coords = {d: (d, np.asarray(getattr(grid, d), dtype=float), {"units": u, "long_name": ln}) for d, u, ln in (
-        ("hs_m", "m", "significant wave height"), ("tp_s", "s", "peak period"),
-        ("wave_direction_deg", "degree", "wave direction mu (Journee & Massie Fig. 6.1: 0 following, 180 head seas)"),
-        ("load_kg", "kg", "payload"))}
+    coords = {d: (d, np.asarray(getattr(grid, d), dtype=float), attrs) for d, attrs in (
+        ("hs_m", {"units": "m", "long_name": "significant wave height",
+                  "standard_name": "sea_surface_wave_significant_height"}),
+        ("tp_s", {"units": "s", "long_name": "peak period",
+                  "standard_name": "sea_surface_wave_period_at_variance_spectral_density_maximum"}),
+        ("wave_direction_deg", {"units": "degree", "long_name": "wave direction mu relative to the vessel "
+                                "(Journee & Massie Fig. 6.1: 0 following, 90 travelling to port, 180 head seas)"}),
+        ("load_kg", {"units": "kg", "long_name": "payload"}))}
     coords["limit"] = ("limit", np.array(limits, dtype=str), {"long_name": "limit name (docs/design.md vocabulary)"})
     dims = DIMS
     data = {
         "feasible": (dims, np.array([bool(r["feasible"]) for r in recs]).reshape(shape),
-                     {"long_name": "planned and every limit holds in the check"}),
+                     {"long_name": "planned and every limit holds in the check", "flag_values": np.array([0, 1], "i1"),
+                      "flag_meanings": "infeasible feasible"}),
         "duration_s": (dims, field_("duration_s"), {"units": "s", "long_name": "lift duration"}),
         "energy_J": (dims, field_("energy_J"), {"units": "J", "long_name": "pump energy over the lift"}),
         "utilisation": (dims + ("limit",), util, {"units": "1", "long_name": "peak utilisation of each limit"}),
@@ -516,86 +590,40 @@ def to_dataset(spec: SweepSpec, grid: Grid, records: dict[str, dict]):
                                        "the check (liftplan check --monte-carlo)"})
         data["exceeded_upper"] = (dims, field_("exceeded_upper"), {
             "units": "1", "long_name": "upper end of the exceeded fraction's 95 % Clopper-Pearson interval"})
-    attrs = {"format": FORMAT, "lift": spec.lift_path, "lift_sha256": spec.lift_sha256, "crane": spec.crane_source,
-             "crane_sha256": spec.crane_sha256, "vessel_sha256": spec.vessel_sha256, "method": spec.method,
-             "monte_carlo": int(spec.monte_carlo), "liftplan_version": spec.version,
+    sea = json.loads(spec.sea)
+    attrs = {"Conventions": "CF-1.8",
+             "title": f"Operability of the lift {Path(spec.lift_path).name} ({spec.method}) over sea states, wave "
+                      "directions and loads",
+             "source": f"liftplan {spec.version} (planner.operability, {spec.method})",
+             "history": history(spec, grid),
+             "references": "wave direction mu: Journee & Massie, Offshore Hydromechanics (2001), ch. 6, Fig. 6.1",
+             "format": FORMAT, "grid_sha256": grid_sha256({d: getattr(grid, d) for d in DIMS}),
+             "code_sha256": spec.code_sha256, "lift": spec.lift_path, "lift_sha256": spec.lift_sha256,
+             "crane": spec.crane_source, "crane_sha256": spec.crane_sha256, "vessel": sea.get("vessel", ""),
+             "method": spec.method, "monte_carlo": int(spec.monte_carlo), "liftplan_version": spec.version,
              "sea_probability": "none" if spec.probability is None else float(spec.probability)}
+    if spec.vessel_sha256:       # the built-in barge has no file: its tables are part of code_sha256
+        attrs["vessel_sha256"] = spec.vessel_sha256
+    for k, v in sea.items():
+        if k == "vessel":
+            continue
+        # NetCDF 3 has no booleans and no 64-bit integers: a flag as text, the seed (up to 2^63) as text
+        attrs[f"sea_{k}"] = (("yes" if v else "no") if isinstance(v, bool) else str(v) if k == "seed"
+                             else np.asarray(v, dtype=float) if isinstance(v, list) else v)
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
 def write_dataset(ds, path) -> Path:
-    """NetCDF-3 (scipy's writer) through a temporary file and a rename."""
+    """NetCDF-3 (scipy's writer) through a temporary file and a rename; no fill value on the coordinates
+    (CF 2.5.1: a coordinate variable has no missing values)."""
     from liftplan.models.files import atomic_path
 
     path = Path(path)
-    data = bytes(ds.to_netcdf(None, engine="scipy", format="NETCDF3_64BIT"))
+    encoding = {d: {"_FillValue": None} for d in DIMS}
+    data = bytes(ds.to_netcdf(None, engine="scipy", format="NETCDF3_64BIT", encoding=encoding))
     with atomic_path(path) as tmp, open(tmp, "wb") as fh:
         fh.write(data)
     return path
-
-
-def read_dataset(path):
-    """An operability result from NetCDF; anything else is a `LiftplanError` naming the file."""
-    import xarray as xr
-
-    try:
-        with xr.open_dataset(path) as ds:
-            ds = ds.load()
-    except FileNotFoundError:
-        raise LiftplanError("no such file", file=str(path)) from None
-    except Exception as err:    # noqa: BLE001 - xarray raises many types for a file that is not NetCDF
-        raise LiftplanError(f"not a NetCDF file xarray can read ({type(err).__name__})", file=str(path),
-                            valid="an operability result of `liftplan operability`") from None
-    missing = [v for v in ("feasible", "binding_limit") if v not in ds] + [d for d in DIMS if d not in ds.dims]
-    if ds.attrs.get("format") != FORMAT or missing:
-        raise LiftplanError("not an operability result" + (f" (missing {', '.join(missing)})" if missing else ""),
-                            file=str(path), valid=f"a NetCDF file with attribute format = {FORMAT}")
-    ds["feasible"] = ds["feasible"].astype(bool)
-    return ds
-
-
-# ---------------------------------------------------------------------------------------------------
-# The operational limit
-
-def operational_limit(ds):
-    """The operational limit Hs (m) per (tp_s, wave_direction_deg, load_kg): the largest swept Hs up to
-    which every cell is feasible (0 when even the smallest fails). Conservative where the limit is not
-    monotone: a feasible cell above an infeasible one does not count."""
-    import xarray as xr
-
-    feasible = ds["feasible"].transpose("hs_m", ...).values.astype(bool)
-    ok_prefix = np.cumprod(feasible, axis=0).astype(bool)
-    hs = ds["hs_m"].values
-    count = ok_prefix.sum(axis=0)
-    limit = np.where(count > 0, hs[np.maximum(count - 1, 0)], 0.0)
-    dims = ("tp_s", "wave_direction_deg", "load_kg")
-    return xr.DataArray(limit, dims=dims, coords={d: ds[d].values for d in dims}, name="hs_limit_m",
-                        attrs={"units": "m", "long_name": "operational limit Hs"})
-
-
-def not_monotone(ds) -> list[dict]:
-    """Cells feasible at some Hs but not at a smaller one of the same (Tp, direction, load)."""
-    f = ds["feasible"].transpose("hs_m", "tp_s", "wave_direction_deg", "load_kg").values.astype(bool)
-    out = []
-    for i in range(1, f.shape[0]):
-        bad = f[i] & ~np.all(f[:i], axis=0)
-        for j, k, m in zip(*np.nonzero(bad)):
-            out.append({"hs_m": float(ds.hs_m[i]), "tp_s": float(ds.tp_s[j]),
-                        "wave_direction_deg": float(ds.wave_direction_deg[k]), "load_kg": float(ds.load_kg[m])})
-    return out
-
-
-def summary(ds) -> dict:
-    """The `--json` summary: the operational limit Hs per (Tp, direction, load), the counts of cells."""
-    lim = operational_limit(ds)
-    rows = [{"tp_s": float(t), "wave_direction_deg": float(d), "load_kg": float(m),
-             "hs_limit_m": float(lim.sel(tp_s=t, wave_direction_deg=d, load_kg=m))}
-            for t in lim.tp_s.values for d in lim.wave_direction_deg.values for m in lim.load_kg.values]
-    errors = ds["error"].values.astype(str)
-    return {"format": FORMAT, "method": ds.attrs.get("method"), "cells": int(ds["feasible"].size),
-            "feasible": int(ds["feasible"].values.sum()),
-            "failed": int(sum(1 for e in errors.ravel() if e and not e.startswith("infeasible"))),
-            "operational_limit": rows}
 
 
 def sweep(lift_path, grid: Grid, output, *, method: str = "toppra", monte_carlo: int = 0, workers: int = 2,
@@ -617,12 +645,20 @@ def sweep(lift_path, grid: Grid, output, *, method: str = "toppra", monte_carlo:
 # ---------------------------------------------------------------------------------------------------
 # `liftplan operability`
 
+# a value of an option that starts with '-' and a digit (`--wave-direction -30:30:30`) is a value, not an
+# option: argparse's own test takes only plain negative numbers (-30), and no option here looks like one
+NEGATIVE_VALUE = re.compile(r"^-\.?\d")
+
+
 def add_arguments(p) -> None:
+    p._negative_number_matcher = NEGATIVE_VALUE     # argparse's hook (3.11 .. 3.14); tests/test_operability.py
     p.add_argument("lift", nargs="?", default=None, help="lift description (TOML); default: the built-in lift")
     p.add_argument("--hs", default="0.5:4:0.25", help="significant wave heights (m): start:stop:step or a,b,c")
     p.add_argument("--tp", default="4:14:1", help="peak periods (s)")
     p.add_argument("--wave-direction", default="0:330:30",
-                   help="wave directions mu (deg; 0 following, 90 waves travelling to port, 180 head seas)")
+                   help="wave directions mu (deg; 0 following, 90 waves travelling to port, 180 head seas); the "
+                        "swept arc runs from the first to the last (across 0: -30:30:30) and is the full circle "
+                        "only when its spacing closes it (0:330:30)")
     p.add_argument("--load-kg", default=None, help="payloads (kg); none: the lift file's")
     p.add_argument("--method", default="toppra", choices=["toppra", "ocp"], help="planner of every cell")
     p.add_argument("--monte-carlo", type=int, default=0, metavar="N",
@@ -637,6 +673,25 @@ def add_arguments(p) -> None:
     p.add_argument("--plots", default=None, metavar="FOLDER",
                    help="also draw operability.png and polar.png in this folder; none: no pictures")
     p.add_argument("--json", action="store_true", help="summary: the operational limit Hs per (Tp, direction, load)")
+
+
+def limit_text(ds) -> list[str]:
+    """The terminal's table of the operational limit per load: rows Tp, columns mu; '+' marks a limit not
+    reached within the swept Hs (at least that)."""
+    lim, reached = operational_limit(ds), limit_reached(ds)
+    lines = []
+    for load in lim.load_kg.values:
+        lines.append(f"operational limit Hs (m), load {load:g} kg; rows Tp (s), columns mu (deg), "
+                     f"{DirectionArc(tuple(float(x) for x in lim.wave_direction_deg.values)).describe()}:")
+        lines.append("  Tp \\ mu " + "".join(f"{m:>7g}" for m in lim.wave_direction_deg.values))
+        for tp in lim.tp_s.values:
+            row = lim.sel(tp_s=tp, load_kg=load).values
+            ok = reached.sel(tp_s=tp, load_kg=load).values
+            lines.append(f"  {tp:>7g} " + "".join(f"{x:>6.2f}{' ' if r else '+'}" for x, r in zip(row, ok)))
+    if not bool(reached.all()):
+        lines.append(f"  +: no failure up to the largest swept Hs ({float(ds.hs_m.max()):g} m): the limit is at "
+                     "least that (not reached)")
+    return lines
 
 
 def run_cli(args) -> int:
@@ -661,8 +716,6 @@ def run_cli(args) -> int:
                scheduler=args.scheduler, stats=stats)
     out = sys.stderr if args.json else sys.stdout
     if args.plots is not None:
-        from .operability_plots import operability_diagram, polar_limit
-
         for load in ds.load_kg.values:
             tag = "" if ds.load_kg.size == 1 else f"_{load:g}kg"
             a = operability_diagram(ds, Path(args.plots) / f"operability{tag}.png", float(load))
@@ -675,13 +728,6 @@ def run_cli(args) -> int:
     else:
         print(f"{s['cells']} cells ({stats.computed} computed, {stats.reused} from {store_path(args.output).name}) "
               f"in {stats.seconds:.1f} s: {s['feasible']} feasible, {s['failed']} failed with an error")
-        lim = operational_limit(ds)
-        for load in lim.load_kg.values:
-            print(f"operational limit Hs (m), load {load:g} kg; rows Tp (s), columns mu (deg):")
-            mus = lim.wave_direction_deg.values
-            print("  Tp \\ mu " + "".join(f"{m:>6g}" for m in mus))
-            for tp in lim.tp_s.values:
-                row = lim.sel(tp_s=tp, load_kg=load).values
-                print(f"  {tp:>7g} " + "".join(f"{x:>6.2f}" for x in row))
+        print("\n".join(limit_text(ds)))
         print(f"wrote {args.output}")
     return 0

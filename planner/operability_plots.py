@@ -1,24 +1,36 @@
-"""Pictures of an operability result and its weather windows (PNG, matplotlib's Agg backend)."""
+"""Pictures of an operability result and its weather windows (PNG, matplotlib's Agg backend).
+
+Reads the result through `planner.operability_result` only (imports run one way: the sweep and the windows
+call these, never the other way round). Each picture is built by a `*_figure` function (tests read its
+artists) and saved by the function of the picture's name.
+"""
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 
+from .operability_result import DirectionArc, limit_reached, operational_limit
 
-def _figure(*args, **kwargs):
+# the four states of a hindcast step (planner.windows.STATES), in the order of the monthly bars
+STATE_COLOURS = {"operable": "tab:green", "above_limit": "tab:red", "not_judged": "0.6", "missing": "black"}
+
+
+def _pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    return plt, plt.figure(*args, **kwargs)
+    return plt
 
 
-def _save(plt, fig, path) -> Path:
+def _save(fig, path) -> Path:
     """Through a temporary file and a rename; no timestamp in the PNG, so the bytes repeat."""
     from liftplan.models.files import atomic_path
 
+    plt = _pyplot()
     path = Path(path)
     try:
         with atomic_path(path) as tmp:
@@ -28,78 +40,204 @@ def _save(plt, fig, path) -> Path:
     return path
 
 
-def operability_diagram(ds, path, load_kg: float | None = None) -> Path:
-    """The operational limit Hs against Tp, one line per wave direction; every cell a dot coloured by its
-    binding limit (a cross where the cell is not feasible)."""
-    from .operability import operational_limit
+def _load_index(ds, load_kg) -> int:
+    return 0 if load_kg is None else int(np.argmin(np.abs(ds.load_kg.values - load_kg)))
 
-    plt, fig = _figure(figsize=(9, 5.5))
-    ax = fig.add_subplot(1, 1, 1)
-    k = 0 if load_kg is None else int(np.argmin(np.abs(ds.load_kg.values - load_kg)))
+
+# ---------------------------------------------------------------------------------------------------
+# The operational limit against Tp: one panel per direction
+
+def operability_figure(ds, load_kg: float | None = None):
+    """One panel per swept direction (so none hides another): every cell a marker at its swept (Tp, Hs),
+    coloured by its binding limit (a cross where it is not feasible); the operational limit a line through
+    the swept Tp only, a triangle where it is not reached within the swept Hs (the limit is at least that)."""
+    plt = _pyplot()
+    k = _load_index(ds, load_kg)
     sub = ds.isel(load_kg=k)
     lim = operational_limit(ds).isel(load_kg=k)
+    reached = limit_reached(ds).isel(load_kg=k)
+    mus = sub.wave_direction_deg.values
+    ncol = min(4, len(mus))
+    nrow = math.ceil(len(mus) / ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(3.2 * ncol + 2.6, 2.6 * nrow + 0.8), sharex=True, sharey=True,
+                             squeeze=False)
     names = sorted({str(x) for x in sub.binding_limit.values.ravel()} - {""})
     cmap = plt.get_cmap("tab10")
     colour = {n: cmap(i % 10) for i, n in enumerate(names)}
     hs, tp = sub.hs_m.values, sub.tp_s.values
-    offsets = np.linspace(-0.25, 0.25, len(sub.wave_direction_deg)) * (np.min(np.diff(tp)) if len(tp) > 1 else 1.0)
-    for j, mu in enumerate(sub.wave_direction_deg.values):
-        ax.plot(tp, lim.sel(wave_direction_deg=mu).values, "-", lw=1.2, label=f"mu {mu:g} deg")
-        cell = sub.sel(wave_direction_deg=mu)
-        for i, h in enumerate(hs):
-            for t_i, t in enumerate(tp):
-                name = str(cell.binding_limit.values[i, t_i])
-                ok = bool(cell.feasible.values[i, t_i])
-                ax.plot(t + offsets[j], h, "o" if ok else "x", ms=3, color=colour.get(name, "0.5"))
-    for n in names:
-        ax.plot([], [], "o", color=colour[n], label=f"binding: {n}")
-    ax.plot([], [], "x", color="0.3", label="not feasible")
-    ax.set_xlabel("peak period Tp (s)")
-    ax.set_ylabel("Hs (m)")
-    ax.set_title(f"operational limit, {ds.attrs.get('method')}, load {float(sub.load_kg):g} kg")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, ncol=2, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    for j, mu in enumerate(mus):
+        ax = axes.flat[j]
+        cell = sub.sel(wave_direction_deg=mu).transpose("hs_m", "tp_s")
+        binding, feasible = cell.binding_limit.values.astype(str), cell.feasible.values.astype(bool)
+        for name in names + [""]:
+            for ok, marker in ((True, "o"), (False, "x")):
+                sel = (binding == name) & (feasible == ok)
+                if sel.any():
+                    ii, tt = np.nonzero(sel)
+                    ax.plot(tp[tt], hs[ii], marker, ls="none", ms=4, color=colour.get(name, "0.5"))
+        line = lim.sel(wave_direction_deg=mu).values
+        ax.plot(tp, line, "-", lw=1.4, color="k")
+        top = ~reached.sel(wave_direction_deg=mu).values
+        if top.any():
+            ax.plot(tp[top], line[top], "^", ls="none", ms=7, mfc="none", color="k")
+        ax.set_title(f"mu {mu:g} deg", fontsize=9)
+        ax.grid(True, alpha=0.3)
+        ax.set_xticks(tp)
+        ax.tick_params(labelsize=7)
+    for ax in axes.flat[len(mus):]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("peak period Tp (s)", fontsize=8)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("Hs (m)", fontsize=8)
+    handles = [plt.Line2D([], [], marker="o", ls="none", color=colour[n], label=f"binding: {n}") for n in names]
+    handles += [plt.Line2D([], [], marker="x", ls="none", color="0.3", label="not feasible"),
+                plt.Line2D([], [], ls="-", color="k", label="operational limit"),
+                plt.Line2D([], [], marker="^", ls="none", mfc="none", color="k",
+                           label=f"not reached: at least {float(hs.max()):g} m")]
+    fig.legend(handles=handles, fontsize=7, loc="upper right")
+    fig.suptitle(f"operational limit, {ds.attrs.get('method')}, load {float(sub.load_kg):g} kg "
+                 f"({DirectionArc(tuple(float(m) for m in mus)).describe()})", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1 - 2.4 / (3.2 * ncol + 2.6), 0.95))
+    return fig
+
+
+def operability_diagram(ds, path, load_kg: float | None = None) -> Path:
+    return _save(operability_figure(ds, load_kg), path)
+
+
+# ---------------------------------------------------------------------------------------------------
+# The operational limit against direction
+
+LINESTYLES = ("-", "--", ":", "-.")
+MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
+
+
+def polar_figure(ds, load_kg: float | None = None):
+    """Left: the operational limit Hs against mu (0 following at the top, 180 head seas), one line per Tp,
+    each with its own line style and marker, drawn widest first so that equal limits show as nested lines;
+    the line closed round only when the swept directions close the circle. Right: the same numbers as a
+    table (rows Tp, columns mu, '+' where not reached), so that no value hides behind another."""
+    plt = _pyplot()
+    k = _load_index(ds, load_kg)
+    lim = operational_limit(ds).isel(load_kg=k).transpose("tp_s", "wave_direction_deg")
+    reached = limit_reached(ds).isel(load_kg=k).transpose("tp_s", "wave_direction_deg")
+    mu = lim.wave_direction_deg.values.astype(float)
+    arc = DirectionArc(tuple(mu))
+    tps = lim.tp_s.values
+    fig = plt.figure(figsize=(12, 6))
+    ax = fig.add_subplot(1, 2, 1, projection="polar")
+    th = np.deg2rad(mu)
+    if arc.closed:
+        th = np.append(th, th[0] + 2 * np.pi)
+    n = len(tps)
+    for i, tp in enumerate(tps):
+        r = lim.sel(tp_s=tp).values
+        if arc.closed:
+            r = np.append(r, r[0])
+        ax.plot(th, r, LINESTYLES[i % 4], marker=MARKERS[i % len(MARKERS)], ms=3 + 5 * (n - i) / n,
+                lw=1 + 2.5 * (n - i) / n, mfc="none", zorder=2 + i, label=f"Tp {tp:g} s")
+    ax.set_theta_zero_location("N")       # bow up: mu = 0 (waves travelling forward) at the top
+    ax.set_title(f"operational limit Hs (m) against mu, load {float(lim.load_kg):g} kg\n{arc.describe()}",
+                 fontsize=9)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(-0.15, 1.12))
+    tab = fig.add_subplot(1, 2, 2)
+    values = lim.values
+    tab.imshow(values, cmap="viridis", aspect="auto", origin="lower", vmin=0.0,
+               vmax=max(float(np.max(values)), 1e-9))
+    for i in range(values.shape[0]):
+        for j in range(values.shape[1]):
+            tab.text(j, i, f"{values[i, j]:.2g}{'' if reached.values[i, j] else '+'}", ha="center", va="center",
+                     fontsize=7, color="w" if values[i, j] < 0.6 * np.max(values) else "k")
+    tab.set_xticks(range(len(mu)), [f"{m:g}" for m in mu], fontsize=7)
+    tab.set_yticks(range(len(tps)), [f"{t:g}" for t in tps], fontsize=7)
+    tab.set_xlabel("wave direction mu (deg)")
+    tab.set_ylabel("Tp (s)")
+    tab.set_title(f"Hs limit (m); +: not reached, at least {float(ds.hs_m.max()):g} m", fontsize=9)
     fig.tight_layout()
-    return _save(plt, fig, path)
+    return fig
 
 
 def polar_limit(ds, path, load_kg: float | None = None) -> Path:
-    """The operational limit Hs against wave direction mu (0 following, 180 head seas), one line per Tp."""
-    from .operability import operational_limit
-
-    plt, fig = _figure(figsize=(6.5, 6.5))
-    ax = fig.add_subplot(1, 1, 1, projection="polar")
-    k = 0 if load_kg is None else int(np.argmin(np.abs(ds.load_kg.values - load_kg)))
-    lim = operational_limit(ds).isel(load_kg=k)
-    mu = lim.wave_direction_deg.values
-    order = np.argsort(np.mod(mu, 360))
-    for tp in lim.tp_s.values:
-        r = lim.sel(tp_s=tp).values[order]
-        th = np.deg2rad(np.mod(mu, 360))[order]
-        ax.plot(np.append(th, th[:1]), np.append(r, r[:1]), "-o", ms=3, label=f"Tp {tp:g} s")
-    ax.set_theta_zero_location("N")       # bow up: mu = 0 (waves travelling forward) at the top
-    ax.set_title(f"operational limit Hs (m) against mu, load {float(lim.load_kg):g} kg", fontsize=9)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.05, 1.05))
-    fig.tight_layout()
-    return _save(plt, fig, path)
+    return _save(polar_figure(ds, load_kg), path)
 
 
-def hindcast_windows(hc, operable, limit, windows_s, path, alpha: float = 1.0) -> Path:
-    """The hindcast's Hs and the limit it was judged against, the weather windows shaded."""
-    plt, fig = _figure(figsize=(11, 4))
-    ax = fig.add_subplot(1, 1, 1)
-    t = hc.time.astype("datetime64[s]").astype("O")
+# ---------------------------------------------------------------------------------------------------
+# A hindcast and its weather windows
+
+def windows_title(report) -> str:
+    """What a windows picture was judged with: the heading, alpha, D, the swept Tp and arc, --extend."""
+    tp = report.swept_tp_s
+    return (f"{Path(report.source).name}: vessel heading {report.heading}, alpha {report.alpha:g}, "
+            f"D {report.duration_h:g} h, swept Tp {tp[0]:g}-{tp[1]:g} s"
+            + (" (edge limits held beyond it: --extend)" if report.extend else "")
+            + f", {report.directions}")
+
+
+def windows_figure(hc, operable, limit, windows_s, alpha: float = 1.0, report=None, state=None):
+    """Top: the hindcast's Hs and alpha x the limit it was judged against, the weather windows shaded (each
+    from its start to its end exactly), the steps not judged in grey. With a report (planner.windows'
+    `WindowReport`): the hindcast's Tp against the swept range, and per month the shares operable, above
+    the limit, not judged and missing; the title states heading, alpha, D and the swept Tp."""
+    plt = _pyplot()
+    rows = 3 if report is not None else 1
+    fig, axes = plt.subplots(rows, 1, figsize=(11, 3.2 * rows), squeeze=False,
+                             gridspec_kw={"height_ratios": [2, 1, 1.2][:rows]})
+    ax = axes[0, 0]
+    t = hc.time.astype("datetime64[s]")
+    step = np.timedelta64(int(round(hc.step_s)), "s")
     ax.plot(t, hc.hs, lw=0.8, color="C0", label="Hs (hindcast)")
-    ax.plot(t, alpha * np.asarray(limit), lw=0.8, color="C3", label=f"{alpha:g} x operational limit")
+    ax.plot(t, alpha * np.asarray(limit, dtype=float), lw=0.8, color="C3",
+            label=f"{alpha:g} x operational limit")
     t0 = hc.time[0]
     for a, b in windows_s:
-        ax.axvspan((t0 + np.timedelta64(int(a), "s")).astype("O"), (t0 + np.timedelta64(int(b), "s")).astype("O"),
-                   color="C2", alpha=0.25, lw=0)
-    ax.axvspan(t[0], t[0], color="C2", alpha=0.25, label="weather window")
+        ax.axvspan(t0 + np.timedelta64(int(round(a)), "s"), t0 + np.timedelta64(int(round(b)), "s"),
+                   color="tab:green", alpha=0.25, lw=0)
+    if state is not None:       # the runs of steps not judged, each step [t, t + step)
+        grey = np.concatenate([[0], (np.asarray(state) == list(STATE_COLOURS).index("not_judged")).astype(int), [0]])
+        for i, j in zip(np.nonzero(np.diff(grey) == 1)[0], np.nonzero(np.diff(grey) == -1)[0]):
+            ax.axvspan(t[i], t[j - 1] + step, color="0.85", lw=0, zorder=0)
+    handles, _ = ax.get_legend_handles_labels()
+    from matplotlib.patches import Patch
+
+    handles.append(Patch(color="tab:green", alpha=0.25, label="weather window"))
+    if state is not None:
+        handles.append(Patch(color="0.85", label="not judged (outside the sweep)"))
+    ax.legend(handles=handles, fontsize=8, loc="upper right")
     ax.set_ylabel("Hs (m)")
-    ax.set_title(f"{Path(hc.source).name}: operable {100 * float(np.mean(operable)):.1f} % of the time")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, loc="upper right")
-    fig.autofmt_xdate()
+    if report is None:
+        ax.set_title(f"{Path(hc.source).name}: operable {100 * float(np.mean(operable)):.1f} % of the steps")
+    else:
+        s = report.shares
+        ax.set_title(windows_title(report) + "\n" + ", ".join(
+            f"{k.replace('_', ' ')} {100 * v:.1f} %" for k, v in s.items()), fontsize=9)
+        tax = axes[1, 0]
+        tax.plot(t, hc.tp, lw=0.8, color="C1", label="Tp (hindcast)")
+        tax.axhspan(report.swept_tp_s[0], report.swept_tp_s[1], color="C1", alpha=0.15, lw=0, label="swept Tp")
+        tax.set_ylabel("Tp (s)")
+        tax.grid(True, alpha=0.3)
+        tax.legend(fontsize=8, loc="upper right")
+        tax.sharex(ax)
+        bax = axes[2, 0]
+        months = list(report.monthly_shares)
+        bottom = np.zeros(len(months))
+        for key, colour in STATE_COLOURS.items():
+            v = np.array([report.monthly_shares[m][key] for m in months])
+            bax.bar(range(len(months)), 100 * v, bottom=100 * bottom, color=colour, label=key.replace("_", " "))
+            bottom += v
+        bax.set_xticks(range(len(months)), months, fontsize=7)
+        bax.set_ylabel("share of the month (%)")
+        bax.set_ylim(0, 100)
+        bax.legend(fontsize=7, ncol=4, loc="lower right")
+    for a in axes[:2, 0]:
+        for label in a.get_xticklabels():
+            label.set_rotation(20)
+            label.set_horizontalalignment("right")
     fig.tight_layout()
-    return _save(plt, fig, path)
+    return fig
+
+
+def hindcast_windows(hc, operable, limit, windows_s, path, alpha: float = 1.0, report=None, state=None) -> Path:
+    """The picture of `windows_figure`, saved."""
+    return _save(windows_figure(hc, operable, limit, windows_s, alpha, report, state), path)

@@ -3,15 +3,29 @@
 A hindcast is a time series (time, hs_m, tp_s, dir_deg); its direction is where the waves come FROM, in
 nautical degrees (0 = from north, clockwise). With the vessel's heading (where the bow points, nautical
 degrees) it becomes the wave direction mu of Journee & Massie ch. 6 (Fig. 6.1; 0 following waves,
-90 waves travelling to port, 180 head seas) in `wave_direction_mu`, the one conversion. A step is
-operable when Hs <= alpha * Hs_limit(Tp, mu) (the forecast-uncertainty factor of DNV-ST-N001, OP_WF =
-alpha OP_LIM; alpha = 1: no allowance). A weather window is a run of operable steps of at least D hours;
-the waiting time from a start is the time to the first moment from which D hours are operable.
+90 waves travelling to port, 180 head seas) in `wave_direction_mu`, the one conversion. Every step
+of the record, and every step missing from it (a gap), is in one of four states:
+
+- operable: Hs <= alpha * Hs_limit(Tp, mu) (the forecast-uncertainty factor of DNV-ST-N001, OP_WF = alpha
+  OP_LIM; alpha = 1: no allowance), the limit interpolated inside the swept Tp range and the swept arc of
+  directions (`operability_result.LimitTable`);
+- above the limit: Hs above alpha times a limit the sweep reached (a failure found at a swept Hs);
+- not judged: the sea lies outside the sweep: Tp outside the swept range (unless `extend` holds the edge
+  limits beyond it), a direction outside the swept arc, or Hs above alpha times a limit not reached within
+  the swept Hs (the limit is only known to be at least that);
+- missing: the record has no value (NaN, out of range) or no step (a gap).
+
+Shares are of all four, per calendar month and for the whole record, so gaps stay in the denominator. A
+weather window is a run of operable steps of at least D hours; the waiting time from a start is the time
+to the first moment from which D hours are operable.
 """
 from __future__ import annotations
 
 import csv
 import math
+import os
+import re
+import sys
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +34,12 @@ import numpy as np
 
 from liftplan.models.errors import LiftplanError
 from liftplan.models.files import json_text, read_text
+
+from .operability_plots import hindcast_windows
+from .operability_result import LimitTable, interpolate_limit, limit_table, read_dataset  # noqa: F401
+
+STATES = ("operable", "above_limit", "not_judged", "missing")
+OPERABLE, ABOVE_LIMIT, NOT_JUDGED, MISSING = range(4)
 
 MAX_ROWS = 2_000_000
 MAX_DURATION_H = 24 * 366.0
@@ -42,12 +62,13 @@ class Hindcast:
     """Hourly (or any regular step) sea states; `warnings` say what was found wrong and how it was handled."""
 
     source: str
-    time: np.ndarray           # datetime64[s], strictly increasing
+    time: np.ndarray           # datetime64[s], UTC, strictly increasing
     hs: np.ndarray             # m; NaN where the record has no value
     tp: np.ndarray             # s
     dir_from: np.ndarray       # deg, nautical, coming from
     step_s: float              # the regular step (the median of the differences)
     warnings: list[str] = field(default_factory=list)
+    gap_time: np.ndarray = field(default_factory=lambda: np.zeros(0, "datetime64[s]"))   # the steps gaps lack
 
     @property
     def valid(self) -> np.ndarray:
@@ -61,11 +82,48 @@ def _float(text: str) -> float:
     return float(text)
 
 
+# ISO 8601: a date, a time (hours, minutes, seconds, a fraction) after T or a space, a zone (Z or +-HH[:MM])
+ISO_TIME = re.compile(r"(\d{4}-\d{2}-\d{2})(?:[T ](\d{2}(?::\d{2}(?::\d{2}(?:\.\d{1,9})?)?)?))?"
+                      r"\s*(Z|[+-]\d{2}(?::?\d{2})?)?")
+
+
+def parse_time(text: str) -> tuple[np.datetime64, int | None]:
+    """(the UTC time, the offset in s the text stated, None without one or with Z) of an ISO 8601 time;
+    a time without a zone is UTC. Anything else is a ValueError (never a numpy warning: numpy's time zone
+    parsing is deprecated and warns, so the offset is taken off here)."""
+    m = ISO_TIME.fullmatch(text.strip())
+    if m is None:
+        raise ValueError(text)
+    date, clock, zone = m.groups()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            t = np.datetime64(date + ("T" + clock if clock else ""), "s")
+        except Warning:
+            raise ValueError(text) from None
+    if np.isnat(t):
+        raise ValueError(text)
+    if zone is None or zone == "Z":
+        return t, None
+    digits = zone[1:].replace(":", "")
+    hours, minutes = int(digits[:2]), int(digits[2:] or 0)
+    if hours > 23 or minutes > 59:
+        raise ValueError(text)
+    offset = (1 if zone[0] == "+" else -1) * (3600 * hours + 60 * minutes)
+    return t - np.timedelta64(offset, "s"), offset
+
+
+def _offset_text(offset: int) -> str:
+    sign = "+" if offset >= 0 else "-"
+    return f"{sign}{abs(offset) // 3600:02d}:{abs(offset) % 3600 // 60:02d}"
+
+
 def read_hindcast(path) -> Hindcast:
     """Read a hindcast CSV: '#' comment lines (source, licence), a header naming time, hs_m, tp_s and
-    dir_deg (other columns ignored), one row per time step, times in ISO 8601 (UTC). Missing or NaN
-    values, unsorted or repeated times and gaps are reported in `warnings` with their counts: NaN steps are
-    not operable, times are sorted, repeats dropped, and a gap ends a window."""
+    dir_deg (other columns ignored), one row per time step, times in ISO 8601 (UTC unless a zone is given:
+    Z or +-HH:MM, converted to UTC). Missing or NaN values, unsorted or repeated times, gaps and time zones
+    are reported in `warnings`, each once per file with its count: NaN steps and the steps a gap lacks are
+    missing, times are sorted, repeats dropped, and a gap ends a window."""
     path = Path(path)
     file = str(path)
     lines = read_text(path, "hindcast").splitlines()
@@ -84,18 +142,17 @@ def read_hindcast(path) -> Hindcast:
     if len(rows) > MAX_ROWS:
         raise LiftplanError(f"{len(rows)} rows", file=file, valid=f"at most {MAX_ROWS}")
     col = {n: names.index(n) for n in need}
-    times, values = [], []
+    times, values, offsets = [], [], {}
     for (lineno, _), row in zip(rows, csv.reader([line for _, line in rows])):
         if len(row) < len(names):
             raise LiftplanError(f"{len(row)} fields, the header has {len(names)}", file=file, line=lineno)
-        stamp = row[col["time"]].strip().rstrip("Z")
         try:
-            t = np.datetime64(stamp, "s")
+            t, offset = parse_time(row[col["time"]])
         except ValueError:
             raise LiftplanError(f"time '{row[col['time']]}' is not ISO 8601", file=file, line=lineno, key="time",
-                                valid="e.g. 2022-10-01T00:00:00Z") from None
-        if np.isnat(t):
-            raise LiftplanError("time is missing", file=file, line=lineno, key="time")
+                                valid="e.g. 2022-10-01T00:00:00Z or 2022-10-01 01:00:00+01:00") from None
+        if offset is not None:
+            offsets[offset] = offsets.get(offset, 0) + 1
         try:
             vals = [_float(row[col[k]]) for k in ("hs_m", "tp_s", "dir_deg")]
         except ValueError:
@@ -105,16 +162,20 @@ def read_hindcast(path) -> Hindcast:
     time_ = np.array(times, dtype="datetime64[s]")
     hs, tp, dirs = np.array(values, dtype=float).T
     notes: list[str] = []
+    if offsets:
+        notes.append(f"{sum(offsets.values())} times state a UTC offset ("
+                     + ", ".join(_offset_text(o) for o in sorted(offsets)) + "): converted to UTC")
     # out-of-range values are treated like missing ones, never as operable
-    bad = np.isfinite(hs) & ((hs < 0) | (hs > 50)) | np.isfinite(tp) & ((tp <= 0) | (tp > 60)) \
-        | np.isfinite(dirs) & ((dirs < -360) | (dirs > 720))
+    with np.errstate(invalid="ignore"):
+        bad = np.isfinite(hs) & ((hs < 0) | (hs > 50)) | np.isfinite(tp) & ((tp <= 0) | (tp > 60)) \
+            | np.isfinite(dirs) & ((dirs < -360) | (dirs > 720))
     if bad.any():
         notes.append(f"{int(bad.sum())} steps with values out of range (hs_m 0..50, tp_s 0..60, dir_deg "
                         f"-360..720) treated as missing")
         hs, tp, dirs = (np.where(bad, np.nan, x) for x in (hs, tp, dirs))
     nan = ~(np.isfinite(hs) & np.isfinite(tp) & np.isfinite(dirs))
     if nan.any():
-        notes.append(f"{int(nan.sum())} steps with a missing or NaN value, judged not operable")
+        notes.append(f"{int(nan.sum())} steps with a missing or NaN value, counted as missing")
     backwards = int(np.sum(np.diff(time_.astype(np.int64)) < 0))
     if backwards:
         notes.append(f"times not sorted ({backwards} steps go back in time); sorted")
@@ -129,83 +190,74 @@ def read_hindcast(path) -> Hindcast:
     dt = np.diff(time_.astype(np.int64)).astype(float)
     step = float(np.median(dt))
     gaps = dt > step * 1.5
+    lacking = np.where(gaps, np.round(dt / step) - 1, 0).astype(np.int64)
+    if len(time_) + int(lacking.sum()) > MAX_ROWS:
+        raise LiftplanError(f"the record spans {len(time_) + int(lacking.sum())} steps of {step / 3600:g} h with "
+                            f"its gaps", file=file, valid=f"at most {MAX_ROWS} steps from the first time to the last")
+    gap_time = np.zeros(0, "datetime64[s]")
     if gaps.any():
-        lost = int(np.sum(np.round(dt[gaps] / step) - 1))
-        notes.append(f"{int(gaps.sum())} gaps in time ({lost} missing steps of {step / 3600:g} h); a gap ends a "
-                        f"window and is not counted as operable")
+        notes.append(f"{int(gaps.sum())} gaps in time ({int(lacking.sum())} missing steps of {step / 3600:g} h); a "
+                     f"gap ends a window and its steps count as missing")
+        starts = np.repeat(time_[:-1], lacking)
+        k = np.arange(1, lacking.sum() + 1) - np.repeat(np.cumsum(lacking) - lacking, lacking)
+        gap_time = starts + np.round(k * step).astype(np.int64).astype("timedelta64[s]")
     irregular = ~gaps & (np.abs(dt - step) > 1e-6 * step)
     if irregular.any():
         notes.append(f"{int(irregular.sum())} steps differ from the regular step {step / 3600:g} h")
-    return Hindcast(file, time_, hs, tp, dirs, step, notes)
+    return Hindcast(file, time_, hs, tp, dirs, step, notes, gap_time)
 
 
 # ---------------------------------------------------------------------------------------------------
-# The limit at any (Tp, mu)
+# Every step judged
 
-def limit_table(ds, load_kg: float | None = None):
-    """(tp (n,), mu (m,), Hs limit (n, m)) of an operability result at one load."""
-    from .operability import operational_limit
+@dataclass
+class Judged:
+    """Per step of the record: `state` (OPERABLE, ABOVE_LIMIT, NOT_JUDGED, MISSING), the limit judged
+    against (m, before alpha; NaN where none), whether it was an edge limit held beyond the swept Tp
+    (`extended`), and the counts of why steps were not judged."""
 
-    lim = operational_limit(ds)
-    loads = lim.load_kg.values
-    if load_kg is None:
-        if len(loads) != 1:
-            raise LiftplanError(f"the operability result has {len(loads)} loads", key="--load-kg",
-                                valid=", ".join(f"{x:g}" for x in loads))
-        load_kg = float(loads[0])
-    match = np.nonzero(np.isclose(loads, load_kg))[0]
-    if not match.size:
-        raise LiftplanError(f"no load {load_kg:g} kg in the operability result", key="--load-kg",
-                            valid=", ".join(f"{x:g}" for x in loads))
-    lim = lim.isel(load_kg=int(match[0])).transpose("tp_s", "wave_direction_deg")
-    return lim.tp_s.values.astype(float), lim.wave_direction_deg.values.astype(float), lim.values.astype(float)
+    state: np.ndarray
+    limit: np.ndarray
+    extended: np.ndarray
+    reasons: dict
+
+    @property
+    def operable(self) -> np.ndarray:
+        return self.state == OPERABLE
 
 
-def interpolate_limit(tp_grid, mu_grid, table, tp, mu):
-    """Hs limit at (tp, mu): bilinear, periodic in mu when the swept directions go round the circle (the
-    gap from the last to the first plus 360 no wider than the widest step), NaN outside the swept Tp (or
-    the swept arc): no extrapolation, so an unswept sea is never operable."""
-    tp, mu = np.broadcast_arrays(np.asarray(tp, dtype=float), np.asarray(mu, dtype=float))
-    mu_grid = np.mod(np.asarray(mu_grid, dtype=float), 360.0)
-    order = np.argsort(mu_grid)
-    mu_grid, table = mu_grid[order], np.asarray(table, dtype=float)[:, order]
-    mu = np.mod(mu, 360.0)
-    if len(mu_grid) > 1:
-        steps = np.diff(mu_grid)
-        if mu_grid[0] + 360.0 - mu_grid[-1] <= steps.max() + 1e-9:
-            mu_grid = np.concatenate([mu_grid, [mu_grid[0] + 360.0]])
-            table = np.concatenate([table, table[:, :1]], axis=1)
-            mu = np.where(mu < mu_grid[0], mu + 360.0, mu)
-    # per direction column, linear in Tp; then linear in mu
-    def along(grid, x):
-        if len(grid) == 1:
-            i = np.zeros(x.shape, int)
-            return i, i, np.zeros(x.shape), np.isclose(x, grid[0])
-        i = np.clip(np.searchsorted(grid, x, side="right") - 1, 0, len(grid) - 2)
-        w = (x - grid[i]) / (grid[i + 1] - grid[i])
-        inside = (x >= grid[0] - 1e-9) & (x <= grid[-1] + 1e-9)
-        return i, i + 1, np.clip(w, 0.0, 1.0), inside
-
-    i0, i1, wt, in_t = along(np.asarray(tp_grid, dtype=float), tp)
-    j0, j1, wm, in_m = along(mu_grid, mu)
-    v = ((1 - wt) * (1 - wm) * table[i0, j0] + wt * (1 - wm) * table[i1, j0]
-         + (1 - wt) * wm * table[i0, j1] + wt * wm * table[i1, j1])
-    return np.where(in_t & in_m, v, np.nan)
-
-
-def operable_steps(hc: Hindcast, tp_grid, mu_grid, table, heading_deg: float | None = None, alpha: float = 1.0):
-    """(operable (N,) bool, Hs limit used (N,)): heading None = the best heading the vessel can take at
+def judge_steps(hc: Hindcast, limits: LimitTable, heading_deg: float | None = None, alpha: float = 1.0,
+                extend: bool = False) -> Judged:
+    """Every step's state against the limit table: heading None = the best heading the vessel can take at
     each step (the largest limit over the swept directions at that Tp)."""
     if heading_deg is None:
-        with warnings.catch_warnings():     # all-NaN steps (outside the swept Tp) stay NaN: not operable
-            warnings.simplefilter("ignore", RuntimeWarning)
-            limit = np.nanmax(np.stack([interpolate_limit(tp_grid, mu_grid, table, hc.tp, np.full_like(hc.tp, m))
-                                        for m in mu_grid]), axis=0)
+        limit, reached = limits.best(hc.tp, extend)
+        inside_arc = np.ones(hc.tp.shape, bool)
     else:
-        limit = interpolate_limit(tp_grid, mu_grid, table, hc.tp, wave_direction_mu(hc.dir_from, heading_deg))
+        mu = wave_direction_mu(hc.dir_from, heading_deg)
+        limit, reached = limits.at(hc.tp, mu, extend)
+        inside_arc = limits.arc.unwrap(mu)[1]
+    valid = hc.valid
     with np.errstate(invalid="ignore"):
-        ok = hc.valid & np.isfinite(limit) & (hc.hs <= alpha * limit)
-    return ok, limit
+        outside_tp = valid & ((hc.tp < limits.tp[0] - 1e-9) | (hc.tp > limits.tp[-1] + 1e-9))
+        finite = valid & np.isfinite(limit)
+        ok = finite & (hc.hs <= alpha * limit)
+    above = finite & ~ok & reached
+    state = np.full(hc.hs.shape, MISSING, np.int8)
+    state[valid] = NOT_JUDGED
+    state[above] = ABOVE_LIMIT
+    state[ok] = OPERABLE
+    reasons = {"tp_outside_sweep": int(np.sum(outside_tp & ~finite)),
+               "direction_outside_arc": int(np.sum(valid & ~outside_tp & ~inside_arc)),
+               "hs_above_swept_without_failure": int(np.sum(finite & ~ok & ~reached))}
+    return Judged(state, np.where(valid, limit, np.nan), outside_tp & extend & finite, reasons)
+
+
+def operable_steps(hc: Hindcast, limits: LimitTable, heading_deg: float | None = None, alpha: float = 1.0,
+                   extend: bool = False):
+    """(operable (N,) bool, Hs limit used (N,)) of `judge_steps`."""
+    j = judge_steps(hc, limits, heading_deg, alpha, extend)
+    return j.operable, j.limit
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -255,14 +307,24 @@ def waiting_times(time_s, operable, step_s, duration_s):
     return np.array(waits), censored
 
 
-def monthly_fraction(time_, operable) -> dict[str, float]:
-    """Fraction of the record's steps operable per calendar month ("YYYY-MM"); missing steps count."""
-    months = np.asarray(time_).astype("datetime64[M]").astype(str)
-    out = {}
-    for m in sorted(set(months)):
-        sel = months == m
-        out[str(m)] = float(np.mean(np.asarray(operable)[sel]))
-    return out
+def shares(state, time_, gap_time=None) -> tuple[dict, dict]:
+    """(whole record, per calendar month "YYYY-MM"): the share of the steps in each of the four STATES,
+    the steps gaps lack counted as missing (in the denominator)."""
+    gap_time = np.zeros(0, "datetime64[s]") if gap_time is None else np.asarray(gap_time, "datetime64[s]")
+    state = np.concatenate([np.asarray(state, np.int8), np.full(gap_time.size, MISSING, np.int8)])
+    months = np.concatenate([np.asarray(time_, "datetime64[s]"), gap_time]).astype("datetime64[M]").astype(str)
+
+    def share(sel):
+        counts = np.bincount(state[sel], minlength=len(STATES))
+        return {name: float(c / counts.sum()) for name, c in zip(STATES, counts)}
+
+    return share(np.ones(state.size, bool)), {str(m): share(months == m) for m in sorted(set(months))}
+
+
+def monthly_fraction(time_, operable, gap_time=None) -> dict[str, float]:
+    """Fraction of the steps operable per calendar month ("YYYY-MM"); missing steps and gaps count."""
+    state = np.where(np.asarray(operable, bool), OPERABLE, NOT_JUDGED)
+    return {m: s["operable"] for m, s in shares(state, time_, gap_time)[1].items()}
 
 
 @dataclass
@@ -273,22 +335,33 @@ class WindowReport:
     duration_h: float
     steps: int
     operable_fraction: float
-    monthly: dict
+    monthly: dict            # month -> operable share
     windows: list            # (start ISO, end ISO, hours)
     mean_wait_h: float
     p90_wait_h: float
     censored_starts: int
     outside_sweep: int
     warnings: list
+    shares: dict = field(default_factory=dict)            # state -> share of the whole record
+    monthly_shares: dict = field(default_factory=dict)    # month -> state -> share
+    steps_in_gaps: int = 0
+    swept_tp_s: tuple = (math.nan, math.nan)
+    directions: str = ""
+    extend: bool = False
+    steps_extended: int = 0
+    not_judged_because: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
-        return {"format": "liftplan.windows/1", "hindcast": self.source, "vessel_heading": self.heading,
+        return {"format": "liftplan.windows/2", "hindcast": self.source, "vessel_heading": self.heading,
                 "alpha": self.alpha, "duration_h": self.duration_h, "steps": self.steps,
+                "steps_in_gaps": self.steps_in_gaps, "swept_tp_s": list(self.swept_tp_s),
+                "directions": self.directions, "extend": self.extend, "steps_extended": self.steps_extended,
                 "operable_fraction": self.operable_fraction, "operable_fraction_per_month": self.monthly,
+                "shares": self.shares, "shares_per_month": self.monthly_shares,
                 "windows": [{"start": a, "end": b, "hours": h} for a, b, h in self.windows],
                 "mean_wait_h": _json_number(self.mean_wait_h), "p90_wait_h": _json_number(self.p90_wait_h),
                 "starts_without_window": self.censored_starts, "steps_outside_sweep": self.outside_sweep,
-                "warnings": self.warnings}
+                "not_judged_because": self.not_judged_because, "warnings": self.warnings}
 
 
 def _json_number(x: float) -> float | None:
@@ -305,29 +378,41 @@ def check_options(alpha: float, duration_h: float, heading_deg: float | None) ->
         raise LiftplanError(f"--vessel-heading-deg {heading_deg}", key="--vessel-heading-deg", valid="-360 .. 720")
 
 
-def window_report(hc: Hindcast, tp_grid, mu_grid, table, *, heading_deg: float | None = None, alpha: float = 1.0,
-                  duration_h: float = 6.0):
-    """Everything `liftplan windows` reports for one hindcast; also returns (operable, limit) per step."""
+def window_report(hc: Hindcast, limits: LimitTable, *, heading_deg: float | None = None, alpha: float = 1.0,
+                  duration_h: float = 6.0, extend: bool = False):
+    """Everything `liftplan windows` reports for one hindcast; also returns the judged steps (`Judged`)."""
     check_options(alpha, duration_h, heading_deg)
-    ok, limit = operable_steps(hc, tp_grid, mu_grid, table, heading_deg, alpha)
+    judged = judge_steps(hc, limits, heading_deg, alpha, extend)
+    ok = judged.operable
     t = (hc.time - hc.time[0]).astype(np.int64).astype(float)
     D = duration_h * 3600.0
     wins = weather_windows(t, ok, hc.step_s, D)
     waits, censored = waiting_times(t, ok, hc.step_s, D)
-    outside = int(np.sum(hc.valid & ~np.isfinite(limit)))
+    whole, monthly = shares(judged.state, hc.time, hc.gap_time)
+    outside = int(np.sum(judged.state == NOT_JUDGED))
     notes = list(hc.warnings)
     if outside:
-        notes.append(f"{outside} steps lie outside the swept Tp (or directions) and are judged not operable")
+        why = judged.reasons
+        notes.append(f"{outside} steps are not judged: the sea lies outside the sweep (Tp outside "
+                     f"{limits.tp[0]:g}-{limits.tp[-1]:g} s: {why['tp_outside_sweep']}, direction outside "
+                     f"{limits.arc.describe()}: {why['direction_outside_arc']}, Hs above a limit not reached within "
+                     f"the swept Hs: {why['hs_above_swept_without_failure']})")
+    if judged.extended.any():
+        notes.append(f"{int(judged.extended.sum())} steps with Tp outside the swept {limits.tp[0]:g}-"
+                     f"{limits.tp[-1]:g} s judged against the edge limit held beyond it (--extend)")
     if censored:
         notes.append(f"{censored} starts have no window of {duration_h:g} h before the record ends; left out "
                         f"of the waiting times")
     iso = lambda s: str(hc.time[0] + np.timedelta64(int(round(s)), "s")) + "Z"   # noqa: E731
-    return WindowReport(hc.source, "best" if heading_deg is None else f"{heading_deg:g}", alpha, duration_h, len(t),
-                        float(np.mean(ok)), monthly_fraction(hc.time, ok),
-                        [(iso(a), iso(b), (b - a) / 3600.0) for a, b in wins],
-                        float(np.mean(waits) / 3600.0) if waits.size else math.nan,
-                        float(np.quantile(waits, 0.9) / 3600.0) if waits.size else math.nan,
-                        censored, outside, notes), ok, limit
+    report = WindowReport(hc.source, "best" if heading_deg is None else f"{heading_deg:g}", alpha, duration_h,
+                          len(t), whole["operable"], {m: v["operable"] for m, v in monthly.items()},
+                          [(iso(a), iso(b), (b - a) / 3600.0) for a, b in wins],
+                          float(np.mean(waits) / 3600.0) if waits.size else math.nan,
+                          float(np.quantile(waits, 0.9) / 3600.0) if waits.size else math.nan,
+                          censored, outside, notes, whole, monthly, int(hc.gap_time.size),
+                          (float(limits.tp[0]), float(limits.tp[-1])), limits.arc.describe(), bool(extend),
+                          int(judged.extended.sum()), dict(judged.reasons))
+    return report, ok, judged
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -359,13 +444,14 @@ def read_scatter(path):
     return hs, tp, occ
 
 
-def scatter_operability(hs, tp, occ, tp_grid, mu_grid, table, *, best_heading: bool, alpha: float = 1.0) -> float:
+def scatter_operability(hs, tp, occ, limits: LimitTable, *, best_heading: bool, alpha: float = 1.0,
+                        extend: bool = False) -> float:
     """Long-term operability: the share of the occurrences with Hs <= alpha Hs_limit(Tp). A scatter
-    diagram has no direction: the best swept direction with `best_heading`, else the worst."""
-    per_mu = np.stack([interpolate_limit(tp_grid, mu_grid, table, tp, np.full(len(tp), m)) for m in mu_grid])
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        lim = np.nanmax(per_mu, axis=0) if best_heading else np.min(per_mu, axis=0)   # min: NaN stays NaN
+    diagram has no direction: the best swept direction with `best_heading`, else the worst (a Tp outside
+    the sweep is not operable, unless `extend`)."""
+    tp = np.asarray(tp, dtype=float)
+    per_mu = np.stack([limits.at(tp, np.full(tp.shape, m), extend)[0] for m in limits.arc.values])
+    lim = limits.best(tp, extend)[0] if best_heading else np.min(per_mu, axis=0)   # min: NaN stays NaN
     lim = np.where(np.isfinite(lim), lim, -np.inf)
     ok = np.asarray(hs)[:, None] <= alpha * lim[None, :]
     return float(np.sum(occ * ok) / np.sum(occ))
@@ -386,15 +472,25 @@ def add_arguments(p) -> None:
     p.add_argument("--duration-h", type=float, default=6.0, help="the lift's window length D (h)")
     p.add_argument("--alpha", type=float, default=1.0, help="forecast-uncertainty factor: OP_WF = alpha OP_LIM")
     p.add_argument("--load-kg", type=float, default=None, help="the load (kg); none: the result's only load")
+    p.add_argument("--extend", action="store_true",
+                   help="hold the limits at the smallest and largest swept Tp beyond the swept range (stated in the "
+                        "output); without it a Tp outside the sweep is not judged")
     p.add_argument("--plot", default=None, metavar="FILE", help="the hindcast with its windows shaded (PNG); none: no picture")
     p.add_argument("--json", action="store_true", help="machine-readable result")
 
 
+def _writable(path) -> None:
+    parent = Path(path).resolve().parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK):
+        raise LiftplanError("cannot write here: the folder does not exist or is not writable", file=str(path),
+                            key="--plot")
+
+
+def _pct(shares: dict) -> str:
+    return ", ".join(f"{name.replace('_', ' ')} {100 * shares[name]:.1f} %" for name in STATES)
+
+
 def run_cli(args) -> int:
-    import sys
-
-    from .operability import read_dataset
-
     if args.hindcast is None and args.scatter is None:
         raise LiftplanError("nothing to judge", key="--hindcast/--scatter", valid="a hindcast CSV or a scatter CSV")
     if args.hindcast is not None and args.vessel_heading_deg is None and not args.best_heading:
@@ -402,43 +498,41 @@ def run_cli(args) -> int:
                             valid="--vessel-heading-deg H or --best-heading")
     check_options(args.alpha, args.duration_h, args.vessel_heading_deg)
     if args.plot is not None:
-        import os
-
-        parent = Path(args.plot).resolve().parent
-        if not parent.is_dir() or not os.access(parent, os.W_OK):
-            raise LiftplanError("cannot write here: the folder does not exist or is not writable",
-                                file=str(args.plot), key="--plot")
-    ds = read_dataset(args.operability)
-    grid = limit_table(ds, args.load_kg)
+        _writable(args.plot)
+    limits = limit_table(read_dataset(args.operability), args.load_kg)
     out: dict = {}
     if args.hindcast is not None:
         hc = read_hindcast(args.hindcast)
-        report, ok, limit = window_report(hc, *grid, heading_deg=args.vessel_heading_deg, alpha=args.alpha,
-                                          duration_h=args.duration_h)
-        for note in report.warnings:
-            print(f"liftplan: warning: {args.hindcast}: {note}", file=sys.stderr)
+        report, ok, judged = window_report(hc, limits, heading_deg=args.vessel_heading_deg, alpha=args.alpha,
+                                           duration_h=args.duration_h, extend=args.extend)
+        if not getattr(args, "quiet", False):      # -q: the notes only in --json's "warnings"
+            for note in report.warnings:
+                print(f"liftplan: warning: {args.hindcast}: {note}", file=sys.stderr)
         out["hindcast"] = report.to_dict()
         if args.plot is not None:
-            from .operability_plots import hindcast_windows
-
             t = (hc.time - hc.time[0]).astype(np.int64).astype(float)
-            hindcast_windows(hc, ok, limit, weather_windows(t, ok, hc.step_s, args.duration_h * 3600.0), args.plot,
-                             args.alpha)
+            hindcast_windows(hc, ok, judged.limit, weather_windows(t, ok, hc.step_s, args.duration_h * 3600.0),
+                             args.plot, args.alpha, report=report, state=judged.state)
     if args.scatter is not None:
         hs, tp, occ = read_scatter(args.scatter)
         out["scatter"] = {"file": str(args.scatter), "best_heading": bool(args.best_heading), "alpha": args.alpha,
-                          "long_term_operability": scatter_operability(hs, tp, occ, *grid,
+                          "extend": bool(args.extend),
+                          "long_term_operability": scatter_operability(hs, tp, occ, limits,
                                                                        best_heading=bool(args.best_heading),
-                                                                       alpha=args.alpha)}
+                                                                       alpha=args.alpha, extend=args.extend)}
     if args.json:
         print(json_text(out))
         return 0
     if "hindcast" in out:
         r = out["hindcast"]
-        print(f"{r['hindcast']}: {r['steps']} steps, heading {r['vessel_heading']}, alpha {r['alpha']:g}: operable "
-              f"{100 * r['operable_fraction']:.1f} % of the time")
-        for month, share in r["operable_fraction_per_month"].items():
-            print(f"  {month}: {100 * share:5.1f} %")
+        tp = r["swept_tp_s"]
+        print(f"{r['hindcast']}: {r['steps']} steps" + (f" and {r['steps_in_gaps']} missing in gaps" if
+                                                         r["steps_in_gaps"] else "")
+              + f", heading {r['vessel_heading']}, alpha {r['alpha']:g}, swept Tp {tp[0]:g}-{tp[1]:g} s"
+              + (" (edge limits held beyond it: --extend)" if r["extend"] else "") + f", {r['directions']}")
+        print(f"  whole record: {_pct(r['shares'])}")
+        for month, share in r["shares_per_month"].items():
+            print(f"  {month}: {_pct(share)}")
         waits = (f"mean {r['mean_wait_h']:.1f} h, 90 % {r['p90_wait_h']:.1f} h" if r["mean_wait_h"] is not None
                  else "none (no window in the record)")
         print(f"  {len(r['windows'])} windows of at least {r['duration_h']:g} h; waiting time for the next from a "
