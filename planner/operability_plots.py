@@ -192,11 +192,16 @@ def windows_figure(hc, operable, limit, windows_s, alpha: float = 1.0, report=No
     t0 = hc.time[0]
     for a, b in windows_s:
         ax.axvspan(t0 + np.timedelta64(int(round(a)), "s"), t0 + np.timedelta64(int(round(b)), "s"),
-                   color="tab:green", alpha=0.25, lw=0)
-    if state is not None:       # the runs of steps not judged, each step [t, t + step)
-        grey = np.concatenate([[0], (np.asarray(state) == list(STATE_COLOURS).index("not_judged")).astype(int), [0]])
-        for i, j in zip(np.nonzero(np.diff(grey) == 1)[0], np.nonzero(np.diff(grey) == -1)[0]):
-            ax.axvspan(t[i], t[j - 1] + step, color="0.85", lw=0, zorder=0)
+                   color="tab:green", alpha=0.25, lw=0, gid="weather window")
+    if state is not None:       # the runs of steps not judged, each step [t, t + step), a gap ending a run
+        grey = np.asarray(state) == list(STATE_COLOURS).index("not_judged")
+        joined = np.concatenate([[False], np.diff(t.astype(np.int64)) <= 1.5 * hc.step_s])
+        first = np.nonzero(grey & ~(np.concatenate([[False], grey[:-1]]) & joined))[0]
+        for i in first:
+            j = i
+            while j + 1 < len(t) and grey[j + 1] and joined[j + 1]:
+                j += 1
+            ax.axvspan(t[i], t[j] + step, color="0.85", lw=0, zorder=0, gid="not judged")
     handles, _ = ax.get_legend_handles_labels()
     from matplotlib.patches import Patch
 
@@ -224,7 +229,8 @@ def windows_figure(hc, operable, limit, windows_s, alpha: float = 1.0, report=No
         bottom = np.zeros(len(months))
         for key, colour in STATE_COLOURS.items():
             v = np.array([report.monthly_shares[m][key] for m in months])
-            bax.bar(range(len(months)), 100 * v, bottom=100 * bottom, color=colour, label=key.replace("_", " "))
+            bax.bar(range(len(months)), 100 * v, bottom=100 * bottom, color=colour, label=key.replace("_", " "),
+                    gid=key)
             bottom += v
         bax.set_xticks(range(len(months)), months, fontsize=7)
         bax.set_ylabel("share of the month (%)")

@@ -67,7 +67,7 @@ class DirectionArc:
     @property
     def closed(self) -> bool:
         v = np.asarray(self.values, dtype=float)
-        return v.size > 1 and v[0] + 360.0 - v[-1] <= np.diff(v).max() + DIRECTION_TOL_DEG
+        return bool(v.size > 1 and v[0] + 360.0 - v[-1] <= np.diff(v).max() + DIRECTION_TOL_DEG)
 
     def axis(self) -> np.ndarray:
         """The interpolation axis: the values, and the first again plus 360 when the arc is the circle."""

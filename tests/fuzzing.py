@@ -7,6 +7,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import tempfile
 import tomllib
 import warnings
 from pathlib import Path
@@ -81,14 +82,16 @@ upper_mm = [1000.0, 1000.0, -2000.0]
 """
 
 
-def seeds(crane) -> dict[str, tuple[str, str]]:
-    """reader -> (file name, valid text)."""
+def seeds(crane) -> dict[str, tuple[str, str | bytes]]:
+    """reader -> (file name, valid text; bytes for the NetCDF operability result)."""
     return {"crane": ("crane.toml", default_crane_path().read_text()),
             "urdf": ("crane.urdf", default_crane_path().with_suffix(".urdf").read_text()),
             "lift": ("lift.toml", lift_text()),
             "cases": ("cases.toml", CASES_FILE.read_text()),
             "rao": ("rao.csv", small_rao_text()),
-            "plan": ("plan.json", small_plan_text(crane))}
+            "plan": ("plan.json", small_plan_text(crane)),
+            "hindcast": ("hindcast.csv", hindcast_text()),
+            "operability": ("op.nc", hand_result_bytes(hand_result_seed()))}
 
 
 # ----------------------------------------------------------------------------------------------
@@ -100,10 +103,13 @@ def reader(kind: str, crane):
     from liftplan.models.seakeeping.io import read_rao_csv
     from liftplan.planner.lift import read_lift
     from liftplan.planner.loads import read_cases, read_plan
+    from liftplan.planner.operability_result import read_dataset
+    from liftplan.planner.windows import read_hindcast
 
     return {"crane": load_crane, "urdf": load_crane, "lift": read_lift,
             "cases": lambda p: read_cases(p, crane), "rao": read_rao_csv,
-            "plan": read_plan}[kind]      # the plan's own (embedded) crane: that reader too
+            "plan": read_plan,      # the plan's own (embedded) crane: that reader too
+            "hindcast": read_hindcast, "operability": read_dataset}[kind]
 
 
 def run_reader(kind: str, path: Path, crane) -> tuple[int, str]:
@@ -215,18 +221,20 @@ def byte_mutation(draw, data: bytes):
     return bytes(data)
 
 
-def mutations(kind: str, text: str, structured_only: bool = False):
+def mutations(kind: str, text: str | bytes, structured_only: bool = False):
     """A strategy of file contents (bytes) for one reader: arbitrary bytes, byte mutations of the valid
     file, and (TOML, JSON) structured mutations of its parsed content re-serialised (or line mutations of
     the CSV and URDF); `structured_only`: only the last kind, which mostly parses and so reaches deepest."""
-    data = text.encode()
+    data = text if isinstance(text, bytes) else text.encode()
     options = [] if structured_only else [st.binary(max_size=200), byte_mutation(data)]
+    if kind == "operability":
+        options.append(dataset_mutation(hand_result_seed()))
     if kind in ("crane", "lift", "cases"):
         options.append(structured_mutation(tomllib.loads(text), ODD_VALUES).map(lambda d: toml_text(d).encode()))
     if kind == "plan":
         options.append(structured_mutation(json.loads(text), JSON_ODD).map(
             lambda d: json.dumps(d, allow_nan=True).encode()))
-    if kind in ("rao", "urdf"):
+    if kind in ("rao", "urdf", "hindcast"):
         options.append(line_mutation(text))
     return st.one_of(*options)
 
@@ -254,4 +262,94 @@ def line_mutation(draw, text: str):
 
 
 def kind_of(text: str) -> str:
-    return ".csv" if text.lstrip().startswith("# liftplan RAO") else ".urdf"
+    return ".csv" if text.lstrip().startswith(("# liftplan RAO", "# hand-made hindcast")) else ".urdf"
+
+
+# ----------------------------------------------------------------------------------------------
+# Hindcasts and operability results (planner.windows, planner.operability_result)
+# ----------------------------------------------------------------------------------------------
+
+NORA3 = ROOT / "examples" / "data" / "nora3_north_sea_2022q4.csv"
+
+
+def hand_result(hs, tp, mu, feasible, load_kg=(1000.0,), binding="pump.flow"):
+    """A valid operability result made by hand (no sweep): `feasible` (hs, tp, mu) or (hs, tp, mu, load)
+    booleans, every other variable as the sweep writes it, the attributes a reader checks."""
+    import xarray as xr
+
+    from liftplan.planner.operability_result import DIMS, FORMAT, grid_sha256
+
+    f = np.asarray(feasible, dtype=bool)
+    if f.ndim == 3:
+        f = np.repeat(f[..., None], len(load_kg), axis=3)
+    axes = {"hs_m": hs, "tp_s": tp, "wave_direction_deg": mu, "load_kg": load_kg}
+    coords = {d: (d, np.asarray(v, dtype=float), {"units": u}) for (d, v), u in
+              zip(axes.items(), ("m", "s", "degree", "kg"))}
+    text = np.full(f.shape, binding, dtype=object).astype(str)
+    ds = xr.Dataset({"feasible": (DIMS, f), "binding_limit": (DIMS, text),
+                     "error": (DIMS, np.full(f.shape, "", dtype=object).astype(str))}, coords=coords,
+                    attrs={"format": FORMAT, "grid_sha256": grid_sha256(axes), "method": "hand"})
+    return ds
+
+
+def hand_result_bytes(ds) -> bytes:
+    """NetCDF 3 bytes of a Dataset, as the sweep writes them."""
+    from liftplan.planner.operability import write_dataset
+
+    with tempfile.TemporaryDirectory() as d:
+        path = write_dataset(ds, Path(d) / "op.nc")
+        return path.read_bytes()
+
+
+def hindcast_text() -> str:
+    """Two days of hourly sea states (some in a UTC offset, one NaN), the swept Tp and directions of
+    `hand_result_seed` and outside them."""
+    lines = ["# hand-made hindcast", "time,hs_m,tp_s,dir_deg"]
+    for h in range(48):
+        stamp = f"2022-01-0{1 + h // 24}T{h % 24:02d}:00:00" + ("Z" if h % 3 else "+00:00")
+        lines.append(f"{stamp},{0.5 + (h % 7) * 0.4:.1f},{5 + h % 6},{(h * 37) % 360}")
+    lines[10] = lines[10].split(",")[0] + ",nan,7,10"
+    return "\n".join(lines) + "\n"
+
+
+def hand_result_seed() -> "xr.Dataset":
+    hs, tp, mu = (1.0, 2.0, 3.0), (6.0, 8.0, 10.0), (0.0, 90.0, 180.0, 270.0)
+    f = np.ones((3, 3, 4), bool)
+    f[2, :, 1] = False
+    f[1:, 0, 2] = False
+    return hand_result(hs, tp, mu, f)
+
+
+@st.composite
+def dataset_mutation(draw, ds):
+    """A valid result's Dataset with 1 or 2 of: dimensions transposed, an axis reversed or a value of it
+    changed, NaN (or 0.5) in feasible, a variable or attribute dropped, the format changed; as NetCDF bytes."""
+    ds = ds.copy(deep=True)
+    for _ in range(draw(st.integers(1, 2))):
+        action = draw(st.sampled_from(["transpose", "reverse", "axis_value", "nan", "half", "drop_var",
+                                       "drop_attr", "format"]))
+        dims = [d for d in ("hs_m", "tp_s", "wave_direction_deg", "load_kg")]
+        if action in ("nan", "half") and "feasible" not in ds:
+            continue
+        if action == "transpose":
+            ds = ds.transpose(*draw(st.permutations(dims)))
+        elif action == "reverse":
+            d = draw(st.sampled_from(dims))
+            ds = ds.isel({d: slice(None, None, -1)})
+        elif action == "axis_value":
+            d = draw(st.sampled_from(dims))
+            values = ds[d].values.copy()
+            values[draw(st.integers(0, values.size - 1))] = draw(st.sampled_from([math.nan, -1.0, 0.0, 1e9, 360.0,
+                                                                                   values[0]]))
+            ds = ds.assign_coords({d: values})
+        elif action in ("nan", "half"):
+            f = ds.feasible.values.astype(float)
+            f.flat[draw(st.integers(0, f.size - 1))] = math.nan if action == "nan" else 0.5
+            ds["feasible"] = (ds.feasible.dims, f)
+        elif action == "drop_var":
+            ds = ds.drop_vars([v for v in [draw(st.sampled_from(["feasible", "binding_limit", "error"]))] if v in ds])
+        elif action == "drop_attr":
+            ds.attrs.pop(draw(st.sampled_from(["format", "grid_sha256"])), None)
+        else:
+            ds.attrs["format"] = draw(st.sampled_from(["liftplan.operability/9", "", "x"]))
+    return hand_result_bytes(ds)

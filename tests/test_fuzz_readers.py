@@ -1,6 +1,6 @@
 """Property-based fuzz of every reader of a user file (issue 14, item 6): any byte string, byte-level
 mutations and structured mutations of the valid files (crane parameter TOML, URDF, lift TOML, sizing
-cases TOML, RAO CSV, plan.json) end as read (0) or as one LiftplanError (2): never another exception
+cases TOML, RAO CSV, plan.json, hindcast CSV, operability NetCDF) end as read (0) or as one LiftplanError (2): never another exception
 (3, an internal error), never a warning reaching the user, never longer than EXAMPLE_BOUND_S, never a
 partial output file.
 
@@ -32,7 +32,7 @@ settings.register_profile("long", max_examples=5000, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                                  HealthCheck.function_scoped_fixture])
 PROFILE = os.environ.get("LIFTPLAN_FUZZ", "ci")
-KINDS = ("crane", "urdf", "lift", "cases", "rao", "plan")
+KINDS = ("crane", "urdf", "lift", "cases", "rao", "plan", "hindcast", "operability")
 EXAMPLE_BOUND_S = 20        # one reader call on one input; the valid files take 0.001 .. 0.1 s
 
 
@@ -64,7 +64,7 @@ def seed_files(crane):
 def test_seed_file_is_read(kind, seed_files, crane, tmp_path):
     """The unmutated seed of each reader is valid: the mutations start from a file that reads."""
     name, text = seed_files[kind]
-    (tmp_path / name).write_text(text)
+    (tmp_path / name).write_bytes(text if isinstance(text, bytes) else text.encode())
     assert run_reader(kind, tmp_path / name, crane) == (0, "")
 
 
@@ -99,12 +99,17 @@ def test_reader_never_crashes(kind, seed_files, crane):
 COMMANDS = {"crane": ["urdf", "{path}", "-o", "{out}"], "urdf": ["info", "{path}", "--json"],
             "lift": ["plan", "{path}", "-o", "{out}", "--json"], "cases": ["size", "--cases", "{path}", "--json"],
             "rao": ["sea", "--hs", "2", "--tp", "8", "--vessel", "{path}", "--json"],
-            "plan": ["check", "{path}", "--json"]}
+            "plan": ["check", "{path}", "--json"],
+            "hindcast": ["windows", "{op}", "--hindcast", "{path}", "--best-heading", "--json"],
+            "operability": ["windows", "{path}", "--hindcast", "{hindcast}", "--best-heading", "--json"]}
 
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_cli_exit_status(kind, seed_files, tmp_path):
     name, text = seed_files[kind]
+    # the other file of `liftplan windows`, valid
+    (tmp_path / "seed_op.nc").write_bytes(seed_files["operability"][1])
+    (tmp_path / "seed_hindcast.csv").write_text(seed_files["hindcast"][1])
 
     @settings(settings.get_profile(PROFILE), max_examples=1 if PROFILE == "ci" else 50)
     @given(data=mutations(kind, text, structured_only=True))
@@ -113,7 +118,8 @@ def test_cli_exit_status(kind, seed_files, tmp_path):
         path.write_bytes(data)
         if out.exists():
             out.unlink()
-        args = [a.format(path=path, out=out) for a in COMMANDS[kind]]
+        args = [a.format(path=path, out=out, op=tmp_path / "seed_op.nc", hindcast=tmp_path / "seed_hindcast.csv")
+                for a in COMMANDS[kind]]
         r = subprocess.run([sys.executable, "-m", "liftplan", *args], capture_output=True, text=True,
                            timeout=300, cwd=tmp_path)
         assert r.returncode in (0, 1, 2), (r.returncode, r.stderr)

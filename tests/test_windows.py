@@ -15,8 +15,11 @@ from hypothesis import strategies as st
 from liftplan.models.errors import LiftplanError
 from liftplan.models.seakeeping.rao import heading_to_mu
 from liftplan.planner import operability as op
+from liftplan.planner import operability_result as res
 from liftplan.planner import windows as w
 from liftplan.planner.cli import main
+from liftplan.planner.operability_result import LimitTable
+from fuzzing import NORA3 as _NORA3, hand_result, hand_result_bytes  # noqa: F401
 
 NORA3 = Path(__file__).resolve().parent.parent / "examples" / "data" / "nora3_north_sea_2022q4.csv"
 
@@ -54,6 +57,7 @@ def test_mu_agrees_with_the_rao_reader_convention(dir_from, heading):
 OPERABLE_HOURS = {2, 3, 4, 5, 7, 8, 15, 16, 17, 18, 19, 20}
 TP_GRID, MU_GRID = np.array([4.0, 12.0]), np.array([0.0, 90.0, 180.0, 270.0])
 TABLE = np.full((2, 4), 2.0)             # Hs limit 2 m everywhere
+LIMITS = LimitTable.from_arrays(TP_GRID, MU_GRID, TABLE)
 
 
 def hand_series(tmp_path, rows=None, name="hand.csv"):
@@ -71,7 +75,7 @@ def hand_series(tmp_path, rows=None, name="hand.csv"):
 def test_hand_made_windows_waits_and_months(tmp_path):
     hc = w.read_hindcast(hand_series(tmp_path))
     assert hc.warnings == [] and hc.step_s == 3600.0
-    report, ok, _ = w.window_report(hc, TP_GRID, MU_GRID, TABLE, heading_deg=0.0, duration_h=3.0)
+    report, ok, _ = w.window_report(hc, LIMITS, heading_deg=0.0, duration_h=3.0)
     assert [h for h in range(24) if ok[h]] == sorted(OPERABLE_HOURS)
     assert [(a, b, h) for a, b, h in report.windows] == [
         ("2022-01-31T12:00:00Z", "2022-01-31T16:00:00Z", 4.0), ("2022-02-01T01:00:00Z", "2022-02-01T07:00:00Z", 6.0)]
@@ -88,9 +92,9 @@ def test_hand_made_windows_waits_and_months(tmp_path):
 
 def test_alpha_scales_the_limit(tmp_path):
     hc = w.read_hindcast(hand_series(tmp_path))
-    at_half = w.window_report(hc, TP_GRID, MU_GRID, TABLE, heading_deg=0.0, alpha=0.5)[0]
+    at_half = w.window_report(hc, LIMITS, heading_deg=0.0, alpha=0.5)[0]
     assert at_half.operable_fraction == pytest.approx(12 / 24)          # 1.0 <= 0.5 * 2.0: on the limit holds
-    below = w.window_report(hc, TP_GRID, MU_GRID, TABLE, heading_deg=0.0, alpha=0.49)[0]
+    below = w.window_report(hc, LIMITS, heading_deg=0.0, alpha=0.49)[0]
     assert below.operable_fraction == 0.0 and below.windows == [] and below.censored_starts == 24
     assert json.loads(json.dumps(below.to_dict(), allow_nan=False))["mean_wait_h"] is None
 
@@ -127,7 +131,7 @@ def test_gap_nan_unsorted_and_repeats_are_warned_with_counts(tmp_path):
     assert "times not sorted (2 steps go back in time)" in text
     assert "1 repeated times" in text
     assert "1 gaps in time (1 missing steps of 1 h)" in text
-    report, ok, _ = w.window_report(hc, TP_GRID, MU_GRID, TABLE, heading_deg=0.0, duration_h=3.0)
+    report, ok, _ = w.window_report(hc, LIMITS, heading_deg=0.0, duration_h=3.0)
     # the NaN splits 2-5 into 2 and 4-5, the gap splits 15-20 into 15 and 17-20: one window of 4 h is left
     assert [h for _, _, h in report.windows] == [4.0]
     assert report.windows[0][0] == "2022-02-01T03:00:00Z"
@@ -241,10 +245,10 @@ def test_scatter_long_term_operability(tmp_path):
     path.write_text("# made by hand\nhs_m,6,10\n1,10,30\n3,20,40\n")
     hs, tp, occ = w.read_scatter(path)
     table = np.array([[2.0, 0.5], [4.0, 0.5]])
-    grid = (np.array([6.0, 10.0]), np.array([0.0, 180.0]), table)
-    assert w.scatter_operability(hs, tp, occ, *grid, best_heading=True) == pytest.approx(0.8)
-    assert w.scatter_operability(hs, tp, occ, *grid, best_heading=False) == 0.0
-    assert w.scatter_operability(hs, tp, occ, *grid, best_heading=True, alpha=0.5) == pytest.approx(0.4)
+    grid = LimitTable.from_arrays([6.0, 10.0], [0.0, 180.0], table)
+    assert w.scatter_operability(hs, tp, occ, grid, best_heading=True) == pytest.approx(0.8)
+    assert w.scatter_operability(hs, tp, occ, grid, best_heading=False) == 0.0
+    assert w.scatter_operability(hs, tp, occ, grid, best_heading=True, alpha=0.5) == pytest.approx(0.4)
     for bad in ("hs_m,6\n1,-1\n", "hs_m,6,10\n1,2\n", "hs_m\n", "hs_m,6\n1,x\n"):
         path.write_text(bad)
         with pytest.raises(LiftplanError):
@@ -258,3 +262,308 @@ def test_any_file_as_operability_result_reads_or_is_a_liftplan_error(tmp_path_fa
     path.write_bytes(b"CDF\x02" + data if data[:1] == b"C" else data)
     with pytest.raises(LiftplanError):
         op.read_dataset(path)
+
+
+# ---------------------------------------------------------------------------------------------------
+# a swept arc across 0 deg: interpolated inside itself, not judged outside
+
+def rows_csv(tmp_path, rows, name="rows.csv"):
+    """A hindcast of (hour from 2022-03-01T00, hs, tp, dir_from) rows."""
+    t0 = np.datetime64("2022-03-01T00:00:00")
+    return hand_series(tmp_path, [(str(t0 + np.timedelta64(h, "h")) + "Z", hs, tp, d) for h, hs, tp, d in rows],
+                       name)
+
+
+def arc_result():
+    """A result made by hand over the arc -30, 0, 30 deg (as `--wave-direction=-30:30:30` sweeps it): Hs 1..5,
+    Tp 6 and 10; the operational limit (leading feasible cells) is 1, 2, 3 m at Tp 6 and 2, 3, 4 m at Tp 10."""
+    limits = np.array([[1, 2, 3], [2, 3, 4]])
+    hs = (1.0, 2.0, 3.0, 4.0, 5.0)
+    f = np.array(hs)[:, None, None] <= limits[None, :, :]
+    return hand_result(hs, (6.0, 10.0), (-30.0, 0.0, 30.0), f)
+
+
+def test_arc_across_zero_is_interpolated_inside_and_not_judged_outside(tmp_path):
+    path = tmp_path / "arc.nc"
+    path.write_bytes(hand_result_bytes(arc_result()))
+    limits = res.limit_table(res.read_dataset(path))
+    assert not limits.arc.closed and limits.arc.describe() == "the arc -30 .. 30 deg"
+    # bilinear by hand: L(tp, mu) on the cell [tp0, tp1] x [mu0, mu1]
+    L = {(6, -30): 1.0, (6, 0): 2.0, (6, 30): 3.0, (10, -30): 2.0, (10, 0): 3.0, (10, 30): 4.0}
+
+    def hand(tp, mu):
+        t0, t1 = 6, 10
+        m0, m1 = (-30, 0) if mu <= 0 else (0, 30)
+        a, b = (tp - t0) / (t1 - t0), (mu - m0) / (m1 - m0)
+        return ((1 - a) * (1 - b) * L[t0, m0] + a * (1 - b) * L[t1, m0] + (1 - a) * b * L[t0, m1]
+                + a * b * L[t1, m1])
+
+    # heading 0: mu = (0 - dir - 180) mod 360, so dir = (-mu - 180) mod 360
+    cases = [  # (hs, tp, mu as the vessel sees it, the state by hand)
+        (1.9, 8.0, 345.0, w.OPERABLE),        # mu -15: L = 2.0
+        (3.2, 8.0, 15.0, w.ABOVE_LIMIT),      # L = 3.0
+        (0.5, 7.0, 180.0, w.NOT_JUDGED),      # head seas: never swept
+        (1.75, 9.0, 330.0, w.OPERABLE),       # the arc's edge -30: L = 1.75, on the limit
+        (0.5, 6.0, 31.0, w.NOT_JUDGED),       # a degree beyond the arc
+        (2.9, 11.0, 0.0, w.NOT_JUDGED),       # Tp above the sweep
+        (2.1, 7.0, 352.5, w.ABOVE_LIMIT),     # mu -7.5: L = 2.0
+    ]
+    rows = [(h, hs, tp, (-mu - 180.0) % 360.0) for h, (hs, tp, mu, _) in enumerate(cases)]
+    hc = w.read_hindcast(rows_csv(tmp_path, rows))
+    judged = w.judge_steps(hc, limits, heading_deg=0.0)
+    assert list(judged.state) == [c[3] for c in cases]
+    for (hs, tp, mu, state), lim in zip(cases, judged.limit):
+        if state == w.NOT_JUDGED:
+            assert np.isnan(lim)
+        else:
+            assert lim == pytest.approx(hand(tp, mu - 360.0 if mu > 180 else mu), abs=1e-12)
+    report = w.window_report(hc, limits, heading_deg=0.0, duration_h=1.0)[0]
+    assert report.shares == {"operable": pytest.approx(2 / 7), "above_limit": pytest.approx(2 / 7),
+                             "not_judged": pytest.approx(3 / 7), "missing": 0.0}
+    assert report.not_judged_because == {"tp_outside_sweep": 1, "direction_outside_arc": 2,
+                                         "hs_above_swept_without_failure": 0}
+    # --extend holds the Tp 10 s limit beyond 10 s (L(10, 0) = 3: Hs 2.9 operable), stated in the report
+    ext = w.window_report(hc, limits, heading_deg=0.0, duration_h=1.0, extend=True)[0]
+    assert ext.shares["operable"] == pytest.approx(3 / 7) and ext.shares["not_judged"] == pytest.approx(2 / 7)
+    assert ext.extend and ext.steps_extended == 1 and ext.to_dict()["extend"] is True
+    assert any("--extend" in n for n in ext.warnings)
+
+
+@pytest.mark.parametrize("values,closed", [((0, 30, 330), True), ((-30, 0, 30), False), ((0, 90, 180, 270), True),
+                                           ((0, 90), False), ((0, 30, 60, 90, 180), False), ((45,), False),
+                                           (tuple(range(0, 331, 30)), True), ((-90, 0, 90, 180), True)])
+def test_the_circle_only_where_the_spacing_closes_it(values, closed):
+    """By hand: the step from the last direction round to the first (first + 360 - last) against the widest
+    step inside the sweep."""
+    arc = res.DirectionArc(tuple(float(v) for v in values))
+    assert arc.closed is closed
+    table = LimitTable.from_arrays([8.0], values, np.ones((1, len(values))))
+    # halfway across the step that closes the circle: judged only on the circle
+    back = values[-1] + (values[0] + 360 - values[-1]) / 2
+    assert np.isfinite(table.at(8.0, back)[0]) == (closed or len(values) == 1 and back % 360 == values[0] % 360)
+
+
+def test_best_heading_over_an_arc_takes_only_swept_directions(tmp_path):
+    """--best-heading over the arc: the best of -30, 0, 30 at each Tp (by hand 3 m at Tp 6, 4 m at Tp 10, 3.5
+    at Tp 8), whatever the waves' direction."""
+    path = tmp_path / "arc.nc"
+    path.write_bytes(hand_result_bytes(arc_result()))
+    limits = res.limit_table(res.read_dataset(path))
+    hc = w.read_hindcast(rows_csv(tmp_path, [(0, 3.0, 6.0, 0.0), (1, 3.6, 8.0, 90.0), (2, 3.4, 8.0, 270.0)]))
+    judged = w.judge_steps(hc, limits)
+    assert list(judged.limit) == pytest.approx([3.0, 3.5, 3.5])
+    assert list(judged.state) == [w.OPERABLE, w.ABOVE_LIMIT, w.OPERABLE]
+
+
+# ---------------------------------------------------------------------------------------------------
+# operable, above the limit, not judged, missing: per month, gaps in the denominator
+
+def not_reached_result():
+    """Hs 1, 2, 3; at Tp 6 every direction fails at 3 m (limit 2, reached), at Tp 10 none fails (limit at
+    least 3: not reached)."""
+    f = np.ones((3, 2, 4), bool)
+    f[2, 0, :] = False
+    return hand_result((1.0, 2.0, 3.0), (6.0, 10.0), (0.0, 90.0, 180.0, 270.0), f)
+
+
+NOT_REACHED_ROWS = [("2022-01-31T21:00:00Z", 1.5, 6, 0), ("2022-01-31T22:00:00Z", 2.5, 6, 0),
+                    ("2022-01-31T23:00:00Z", 3.5, 10, 0),
+                    # 2022-02-01T00 and 01 missing: a gap of two steps
+                    ("2022-02-01T02:00:00Z", 2.9, 10, 0), ("2022-02-01T03:00:00Z", "nan", 8, 0),
+                    ("2022-02-01T04:00:00Z", 2.6, 8, 0), ("2022-02-01T05:00:00Z", 2.4, 8, 0)]
+
+
+def test_four_shares_per_month_with_a_gap_and_a_limit_not_reached(tmp_path, capsys):
+    """By hand (best heading): 21 h operable (1.5 <= 2), 22 h above (2.5 > 2, reached), 23 h not judged (3.5 m
+    above the 3 m swept without a failure), 00 and 01 h missing (gap), 02 h operable (2.9 <= 3), 03 h missing
+    (NaN), 04 h not judged (Tp 8: 2.5 m between a reached 2 and a not reached 3; 2.6 above it), 05 h operable.
+    January 1/3, 1/3, 1/3, 0; February 2/6, 0, 1/6, 3/6; the record 3/9, 1/9, 2/9, 3/9."""
+    ds = not_reached_result()
+    s = res.summary(ds)
+    rows = {(r["tp_s"], r["wave_direction_deg"]): r for r in s["operational_limit"]}
+    assert rows[6.0, 0.0]["hs_limit_m"] == 2.0 and rows[6.0, 0.0]["not_reached"] is False
+    assert rows[10.0, 90.0]["hs_limit_m"] == 3.0 and rows[10.0, 90.0]["not_reached"] is True
+    op_nc = tmp_path / "op.nc"
+    op_nc.write_bytes(hand_result_bytes(ds))
+    csv_path = hand_series(tmp_path, NOT_REACHED_ROWS)
+    assert main(["windows", str(op_nc), "--hindcast", str(csv_path), "--best-heading", "--duration-h", "1",
+                 "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)["hindcast"]
+    assert r["steps"] == 7 and r["steps_in_gaps"] == 2
+    assert r["shares_per_month"] == {
+        "2022-01": {"operable": pytest.approx(1 / 3), "above_limit": pytest.approx(1 / 3),
+                    "not_judged": pytest.approx(1 / 3), "missing": 0.0},
+        "2022-02": {"operable": pytest.approx(2 / 6), "above_limit": 0.0, "not_judged": pytest.approx(1 / 6),
+                    "missing": pytest.approx(3 / 6)}}
+    assert r["shares"] == {"operable": pytest.approx(3 / 9), "above_limit": pytest.approx(1 / 9),
+                           "not_judged": pytest.approx(2 / 9), "missing": pytest.approx(3 / 9)}
+    assert r["operable_fraction"] == pytest.approx(3 / 9)
+    assert r["operable_fraction_per_month"] == {"2022-01": pytest.approx(1 / 3), "2022-02": pytest.approx(2 / 6)}
+    assert r["not_judged_because"]["hs_above_swept_without_failure"] == 2
+    # the text output: the four shares for the record and each month
+    assert main(["windows", str(op_nc), "--hindcast", str(csv_path), "--best-heading", "--duration-h", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "whole record: operable 33.3 %, above limit 11.1 %, not judged 22.2 %, missing 33.3 %" in out
+    assert "2022-02: operable 33.3 %, above limit 0.0 %, not judged 16.7 %, missing 50.0 %" in out
+
+
+def test_a_window_of_exactly_d_hours_counts(tmp_path):
+    """The hand series' runs are 4 h (hours 2-5), 2 h (7-8) and 6 h (15-20): with D = 4 the 4 h run is a
+    window of exactly D and counts, with D = 6 the 6 h run; a lift of D = 4 may start at hours 2 or 15-17.
+    Waiting times by hand: hours 0-2 wait 2 - h, 3-15 wait 15 - h, 16-17 none, 18-23 have no window."""
+    hc = w.read_hindcast(hand_series(tmp_path))
+    t = (hc.time - hc.time[0]).astype(np.int64).astype(float)
+    ok = np.array([h in OPERABLE_HOURS for h in range(24)])
+    assert w.weather_windows(t, ok, 3600.0, 4 * 3600.0) == [(2 * 3600.0, 6 * 3600.0), (15 * 3600.0, 21 * 3600.0)]
+    assert w.weather_windows(t, ok, 3600.0, 6 * 3600.0) == [(15 * 3600.0, 21 * 3600.0)]
+    assert w.weather_windows(t, ok, 3600.0, 2 * 3600.0)[1] == (7 * 3600.0, 9 * 3600.0)
+    waits, censored = w.waiting_times(t, ok, 3600.0, 4 * 3600.0)
+    assert censored == 6
+    assert list(waits / 3600.0) == [2, 1, 0] + [15 - h for h in range(3, 16)] + [0, 0]
+    report = w.window_report(hc, LIMITS, heading_deg=0.0, duration_h=4.0)[0]
+    assert [h for _, _, h in report.windows] == [4.0, 6.0]
+
+
+# ---------------------------------------------------------------------------------------------------
+# time zones: once per file
+
+def test_utc_offsets_are_converted_and_warned_once_per_file(tmp_path, capsys):
+    """Times with offsets: 01:00+01:00 is 00:00 UTC; a file that pandas wrote from a tz-aware index
+    (2022-01-01 00:00:00+00:00, a space between date and time) reads with one note, not one per row, and no
+    warning of numpy's (pytest turns warnings into errors); -q silences the note on stderr."""
+    import pandas as pd
+
+    rows = [("2022-01-01T01:00:00+01:00", 1.0, 8.0, 0.0), ("2022-01-01T01:00:00Z", 1.0, 8.0, 0.0),
+            ("2022-01-01T00:00:00-02:00", 1.0, 8.0, 0.0), ("2022-01-01 03:00", 1.0, 8.0, 0.0)]
+    hc = w.read_hindcast(hand_series(tmp_path, rows))
+    assert [str(t) for t in hc.time] == ["2022-01-01T00:00:00", "2022-01-01T01:00:00", "2022-01-01T02:00:00",
+                                         "2022-01-01T03:00:00"]
+    assert [n for n in hc.warnings if "UTC offset" in n] == ["2 times state a UTC offset (-02:00, +01:00): "
+                                                               "converted to UTC"]
+    index = pd.date_range("2022-01-01", periods=48, freq="h", tz="UTC", name="time")
+    frame = pd.DataFrame({"hs_m": 1.0, "tp_s": 8.0, "dir_deg": 0.0}, index=index)
+    path = tmp_path / "pandas.csv"
+    frame.to_csv(path)
+    assert "2022-01-01 00:00:00+00:00" in path.read_text()
+    hc = w.read_hindcast(path)
+    assert hc.warnings == ["48 times state a UTC offset (+00:00): converted to UTC"]
+    assert hc.time[0] == np.datetime64("2022-01-01T00:00:00") and hc.step_s == 3600.0
+    op_nc = tmp_path / "op.nc"
+    op_nc.write_bytes(hand_result_bytes(not_reached_result()))
+    assert main(["windows", str(op_nc), "--hindcast", str(path), "--best-heading", "--json"]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert [line for line in err if "UTC" in line] == [
+        f"liftplan: warning: {path}: 48 times state a UTC offset (+00:00): converted to UTC"]
+    assert main(["-q", "windows", str(op_nc), "--hindcast", str(path), "--best-heading", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == "" and json.loads(captured.out)["hindcast"]["warnings"]
+
+
+@pytest.mark.parametrize("stamp", ["2022-01-01T00:00+25:00", "2022-01-01T00:00:00+01:75", "2022-01-01T0",
+                                   "2022-01-01T00:00:00 +", "2022-13-01", "2022-01-01T00:00:00ZZ"])
+def test_bad_times_exit_2(tmp_path, stamp):
+    path = hand_series(tmp_path, [(stamp, 1.0, 8.0, 0.0), ("2022-01-02T00:00:00Z", 1.0, 8.0, 0.0)])
+    with pytest.raises(LiftplanError, match="not ISO 8601"):
+        w.read_hindcast(path)
+
+
+# ---------------------------------------------------------------------------------------------------
+# the reader checks the file
+
+def test_nan_in_feasible_after_a_merge_is_refused_not_true(tmp_path, capsys):
+    """Two grids merged with xarray: feasible becomes float with NaN where one grid has no cell. Before, NaN
+    read as True; the reader refuses it (exit 2, one line) and check_dataset on the merged Dataset says why."""
+    a = hand_result((1.0, 2.0), (6.0,), (0.0, 180.0), np.array([True, False])[:, None, None] & np.ones((2, 1, 2), bool))
+    b = hand_result((1.0, 2.0, 3.0), (10.0,), (0.0, 180.0), np.ones((3, 1, 2), bool))
+    merged = xr.merge([a, b], combine_attrs="override", join="outer", compat="no_conflicts")
+    assert merged.feasible.dtype.kind == "f" and np.isnan(merged.feasible.values).any()
+    merged.attrs["grid_sha256"] = res.grid_sha256({d: merged[d].values for d in res.DIMS})
+    with pytest.raises(LiftplanError, match="feasible has 2 non-finite values"):
+        res.check_dataset(merged)
+    path = tmp_path / "merged.nc"
+    path.write_bytes(hand_result_bytes(merged))
+    assert main(["windows", str(path), "--hindcast", str(NORA3), "--best-heading"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "feasible" in err[0] and str(path) in err[0]
+
+
+def _square():
+    """Tp 6, 8, 10 and directions 0, 120, 240 (a square Tp x mu grid), Hs 1, 2, 3: feasible by hand."""
+    f = np.ones((3, 3, 3), bool)
+    f[1:, 0, :] = False           # Tp 6: limit 1 m
+    f[2, :, 1] = False            # mu 120: limit 2 m at Tp 8 and 10
+    return hand_result((1.0, 2.0, 3.0), (6.0, 8.0, 10.0), (0.0, 120.0, 240.0), f)
+
+
+@pytest.mark.parametrize("mutate,what", [
+    (lambda ds: ds.transpose("hs_m", "wave_direction_deg", "tp_s", "load_kg"), "dimensions"),   # square: swapped
+    (lambda ds: ds.isel(hs_m=[0, 1]).transpose("load_kg", "wave_direction_deg", "tp_s", "hs_m"), "dimensions"),
+    (lambda ds: ds.assign_attrs(format="liftplan.operability/9"), "format"),
+    (lambda ds: ds.assign_attrs(grid_sha256="0" * 64), "grid_sha256"),
+    (lambda ds: ds.assign_coords(tp_s=[6.0, 10.0, 8.0]), "not monotone"),
+    (lambda ds: ds.assign_coords(hs_m=[1.0, 2.0, np.nan]), "out of range"),
+    (lambda ds: ds.assign_coords(wave_direction_deg=[0.0, 120.0, 360.0]), "twice"),
+    (lambda ds: ds.drop_vars("feasible"), "missing feasible"),
+    (lambda ds: ds.assign(feasible=ds.feasible.astype(float) * 0.5), "values other than 0 and 1"),
+])
+def test_bad_layouts_exit_2_with_one_line(tmp_path, capsys, mutate, what):
+    path = tmp_path / "bad.nc"
+    path.write_bytes(hand_result_bytes(mutate(_square())))
+    with pytest.raises(LiftplanError, match=what):
+        res.read_dataset(path)
+    assert main(["windows", str(path), "--hindcast", str(NORA3), "--best-heading"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(path) in err[0] and "Traceback" not in err[0]
+
+
+def test_descending_axes_give_the_same_limits(tmp_path):
+    """An Hs (and a Tp) axis stored descending is sorted on reading: the limits by hand (Tp 6: 1 m; Tp 8 and
+    10: 3 m, at mu 120 2 m), as from the ascending file."""
+    up, down = tmp_path / "up.nc", tmp_path / "down.nc"
+    up.write_bytes(hand_result_bytes(_square()))
+    down.write_bytes(hand_result_bytes(_square().isel(hs_m=slice(None, None, -1), tp_s=slice(None, None, -1))))
+    assert list(xr.open_dataset(down).hs_m.values) == [3.0, 2.0, 1.0]
+    by_hand = np.array([[1.0, 1.0, 1.0], [3.0, 2.0, 3.0], [3.0, 2.0, 3.0]])
+    for path in (up, down):
+        t = res.limit_table(res.read_dataset(path))
+        assert list(t.tp) == [6.0, 8.0, 10.0] and np.array_equal(t.hs_limit, by_hand)
+        assert np.array_equal(t.reached, [[True] * 3, [False, True, False], [False, True, False]])
+
+
+# ---------------------------------------------------------------------------------------------------
+# the windows picture
+
+def test_windows_plot_states_what_it_judged_and_shades_each_window_exactly(tmp_path):
+    from liftplan.planner.operability_plots import windows_figure
+
+    op_nc = tmp_path / "op.nc"
+    op_nc.write_bytes(hand_result_bytes(not_reached_result()))
+    limits = res.limit_table(res.read_dataset(op_nc))
+    hc = w.read_hindcast(hand_series(tmp_path, NOT_REACHED_ROWS))
+    report, ok, judged = w.window_report(hc, limits, heading_deg=None, alpha=0.9, duration_h=1.0)
+    t = (hc.time - hc.time[0]).astype(np.int64).astype(float)
+    wins = w.weather_windows(t, ok, hc.step_s, 3600.0)
+    fig = windows_figure(hc, ok, judged.limit, wins, 0.9, report, judged.state)
+    title = fig.axes[0].get_title()
+    for text in ("vessel heading best", "alpha 0.9", "D 1 h", "swept Tp 6-10 s", "the full circle",
+                 "operable", "above limit", "not judged", "missing"):
+        assert text in title, (text, title)
+    import matplotlib.dates as mdates
+
+    def seconds(x):         # matplotlib's date number -> s after the record's first time
+        return round((mdates.num2date(x).timestamp() - hc.time[0].astype("datetime64[s]").astype(np.int64)))
+
+    spans = [(seconds(p.get_x()), seconds(p.get_x() + p.get_width())) for p in fig.axes[0].patches
+             if p.get_gid() == "weather window"]
+    # by hand with alpha 0.9: 21 h operable (1.5 <= 1.8); 22 h above (2.5 > 1.8, reached); 23 h, 02 h (2.9 >
+    # 2.7), 04 h and 05 h (2.6, 2.4 > 2.25) not judged: their limits are not reached; 03 h missing
+    assert spans == [(int(a), int(b)) for a, b in wins] == [(0, 3600)]
+    grey = [(seconds(p.get_x()), seconds(p.get_x() + p.get_width())) for p in fig.axes[0].patches
+            if p.get_gid() == "not judged"]
+    assert grey == [(2 * 3600, 3 * 3600), (5 * 3600, 6 * 3600), (7 * 3600, 9 * 3600)]
+    # the monthly bars: four per month, stacked to 100 %
+    bars = [p for p in fig.axes[2].patches if p.get_gid() in w.STATES]
+    assert len(bars) == 4 * 2 and sum(b.get_height() for b in bars) == pytest.approx(200.0)
+    assert [b.get_height() for b in fig.axes[2].patches if b.get_gid() == "missing"] == pytest.approx([0.0, 50.0])
+    assert [b.get_height() for b in fig.axes[2].patches if b.get_gid() == "not_judged"] == pytest.approx(
+        [100 / 3, 50.0])
