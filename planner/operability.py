@@ -153,30 +153,34 @@ NOT_CELL_CODE = ("planner/cli.py", "planner/bench.py", "planner/visual.py", "pla
 CELL_LIBRARIES = ("numpy", "scipy", "pin", "casadi", "toppra")
 
 
-@functools.lru_cache(maxsize=1)
-def code_sha256() -> str:
-    """sha256 of the code that computes a cell: the source of every module of liftplan.models (and
-    models/seakeeping) and liftplan.planner except `NOT_CELL_CODE`, the data files of models/data (the
-    built-in vessels' tables), and the versions of `CELL_LIBRARIES`. The cell store is keyed by it, so an
-    editable install whose code changed never reuses a stale cell."""
+def source_sha256(models: Path, planner: Path) -> str:
+    """sha256 of the code that computes a cell, in the folders of liftplan.models and liftplan.planner: the
+    source of every module of models (and models/seakeeping) and planner except `NOT_CELL_CODE`, the data
+    files of models/data (the built-in vessels' tables), and the versions of `CELL_LIBRARIES`."""
     from importlib.metadata import PackageNotFoundError, version
 
-    planner = Path(__file__).resolve().parent
-    models = Path(sys.modules[LiftplanError.__module__].__file__).resolve().parent
-    files = sorted([*models.glob("*.py"), *models.glob("seakeeping/*.py"), *models.glob("data/*"),
-                    *planner.glob("*.py")])
+    files = [(f"models/{f.name}", f) for f in models.glob("*.py")]
+    files += [(f"models/seakeeping/{f.name}", f) for f in models.glob("seakeeping/*.py")]
+    files += [(f"models/data/{f.name}", f) for f in models.glob("data/*") if f.is_file()]
+    files += [(f"planner/{f.name}", f) for f in planner.glob("*.py")]
     h = hashlib.sha256()
-    for f in files:
-        name = f"{f.parent.name}/{f.name}" if f.parent != models / "seakeeping" else f"seakeeping/{f.name}"
-        if name in NOT_CELL_CODE or not f.is_file():
-            continue
-        h.update(name.encode() + b"\0" + hashlib.sha256(f.read_bytes()).digest())
+    for name, f in sorted(files):
+        if name not in NOT_CELL_CODE:
+            h.update(name.encode() + b"\0" + hashlib.sha256(f.read_bytes()).digest())
     for lib in CELL_LIBRARIES:
         try:
             h.update(f"{lib}=={version(lib)}".encode())
         except PackageNotFoundError:
             h.update(f"{lib} absent".encode())
     return h.hexdigest()
+
+
+@functools.lru_cache(maxsize=1)
+def code_sha256() -> str:
+    """`source_sha256` of this installation, once per process. The cell store is keyed by it, so an
+    editable install whose code changed never reuses a stale cell."""
+    models = Path(sys.modules[LiftplanError.__module__].__file__).resolve().parent
+    return source_sha256(models, Path(__file__).resolve().parent)
 
 
 def sea_definition(lift) -> dict:

@@ -67,7 +67,7 @@ def operability_figure(ds, load_kg: float | None = None):
     hs, tp = sub.hs_m.values, sub.tp_s.values
     for j, mu in enumerate(mus):
         ax = axes.flat[j]
-        cell = sub.sel(wave_direction_deg=mu).transpose("hs_m", "tp_s")
+        cell = sub[["binding_limit", "feasible"]].sel(wave_direction_deg=mu).transpose("hs_m", "tp_s")
         binding, feasible = cell.binding_limit.values.astype(str), cell.feasible.values.astype(bool)
         for name in names + [""]:
             for ok, marker in ((True, "o"), (False, "x")):

@@ -3,11 +3,13 @@
 monotonicity of the limit, bad input."""
 from __future__ import annotations
 
+import hashlib
 import os
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -331,3 +333,132 @@ def test_cli_interrupted_on_a_local_cluster_resumes(tmp_path):
 
     s = json.loads(r.stdout)
     assert (s["reused"], s["computed"]) == (kept, 24 - kept)
+
+
+# ---------------------------------------------------------------------------------------------------
+# arcs on the command line
+
+def test_a_negative_direction_range_is_read_without_the_equals_form():
+    from liftplan.planner.cli import build_parser
+
+    for argv in (["operability", "--wave-direction", "-30:30:30"], ["operability", "--wave-direction=-30:30:30"]):
+        args = build_parser().parse_args(argv)
+        assert op.parse_axis(args.wave_direction, "wave_direction_deg") == (-30.0, 0.0, 30.0)
+    args = build_parser().parse_args(["operability", "--wave-direction", "-90,-45,0", "--hs", "1"])
+    assert op.parse_axis(args.wave_direction, "wave_direction_deg") == (-90.0, -45.0, 0.0) and args.hs == "1"
+    with pytest.raises(LiftplanError, match="turn"):          # more than a turn: 0 and 400 overlap
+        op.parse_axis("0,400", "wave_direction_deg")
+
+
+# ---------------------------------------------------------------------------------------------------
+# CF 1.8 NetCDF, every input's hash, the code in the store's key
+
+def test_netcdf_follows_cf_and_records_every_input(serial, tmp_path):
+    """Conventions, title and history (the command and version only: no path, no clock), the CF standard
+    names of Hs and Tp (found by cf-xarray), no _FillValue on a coordinate (read raw with scipy), every
+    input's hash and the sea's definition (the lift file's sea: JONSWAP gamma 3.3, seed 1, pedestal
+    (20, 5, 5) m; planner/data/default_lift.toml) as attributes; no vessel_sha256 for the built-in barge."""
+    import cf_xarray  # noqa: F401 - the .cf accessor
+    from scipy.io import netcdf_file
+
+    ds, path = serial
+    back = xr.open_dataset(path)
+    a = back.attrs
+    assert a["Conventions"] == "CF-1.8" and a["title"] and a["format"] == "liftplan.operability/2"
+    assert a["history"] == (f"liftplan {op.package_version()}: liftplan operability LIFT --hs 1,2,3 --tp 6,9 "
+                            "--wave-direction 90,180 --load-kg 500,1000 --method toppra")
+    assert back.cf.standard_names["sea_surface_wave_significant_height"] == ["hs_m"]
+    assert back.cf.standard_names["sea_surface_wave_period_at_variance_spectral_density_maximum"] == ["tp_s"]
+    assert back.cf["sea_surface_wave_significant_height"].attrs["units"] == "m"
+    assert {back[d].attrs["units"] for d in op.DIMS} == {"m", "s", "degree", "kg"}
+    with netcdf_file(path, "r", mmap=False) as raw:
+        for d in op.DIMS:
+            assert "_FillValue" not in raw.variables[d]._attributes, d
+    lift = read_lift()
+    assert a["lift_sha256"] == hashlib.sha256(Path(lift.source).read_bytes()).hexdigest()
+    assert a["crane_sha256"] == hashlib.sha256(Path(lift.crane.source).read_bytes()).hexdigest()
+    assert a["code_sha256"] == op.code_sha256() and len(a["code_sha256"]) == 64
+    assert a["grid_sha256"] == op.grid_sha256({d: getattr(GRID, d) for d in op.DIMS})
+    assert "vessel_sha256" not in a and a["vessel"] == "built-in barge"
+    assert (a["sea_spectrum"], a["sea_gamma"], a["sea_seed"]) == ("JONSWAP", 3.3, "1")
+    assert list(a["sea_pedestal_m"]) == [20.0, 5.0, 5.0] and a["sea_probability"] == 0.99
+    assert not any(str(v) == "None" for v in a.values())
+
+
+def test_a_vessel_file_is_hashed(tmp_path):
+    """A lift whose sea names an RAO table: its sha256 in the spec, the key and the attributes."""
+    from liftplan.planner.lift import default_lift_file
+
+    table = tmp_path / "rao.csv"
+    table.write_bytes((Path(op.__file__).parents[1] / "models" / "data" / "default_barge_bem_rao.csv").read_bytes())
+    lift = tmp_path / "lift.toml"
+    lift.write_text(default_lift_file().read_text().replace("seed = 1", 'seed = 1\nvessel = "rao.csv"'))
+    spec = op.sweep_spec(lift)
+    assert spec.vessel_sha256 == hashlib.sha256(table.read_bytes()).hexdigest()
+    ds = op.to_dataset(spec, op.Grid((1.0,), (6.0,), (180.0,), (1000.0,)),
+                       {spec.key((1.0, 6.0, 180.0, 1000.0)): {"feasible": False, "utilisation": {},
+                                                              "binding_limit": "", "error": "x"}})
+    assert ds.attrs["vessel_sha256"] == spec.vessel_sha256 and ds.attrs["vessel"] == str(table)
+
+
+def test_the_store_key_holds_the_code(tmp_path):
+    """The key changes with the code that computes a cell: a copy of models/ and planner/ hashed, one byte of
+    planner/timing.py changed: another hash; a change to planner/cli.py (no part of a cell) keeps it. A worker
+    whose code differs fails its cells saying so."""
+    import dataclasses
+    import shutil
+
+    root = Path(op.__file__).resolve().parents[1]
+    for d in ("models", "planner"):
+        shutil.copytree(root / d, tmp_path / d, ignore=shutil.ignore_patterns("__pycache__"))
+    models, planner = tmp_path / "models", tmp_path / "planner"
+    h0 = op.source_sha256(models, planner)
+    assert h0 == op.source_sha256(root / "models", root / "planner") == op.code_sha256()
+    (planner / "cli.py").write_text((planner / "cli.py").read_text() + "\n# a comment\n")
+    assert op.source_sha256(models, planner) == h0
+    (planner / "timing.py").write_text((planner / "timing.py").read_text() + "\n# a comment\n")
+    assert op.source_sha256(models, planner) != h0
+    spec = op.sweep_spec(None)
+    cell = (1.0, 6.0, 180.0, 1000.0)
+    other = dataclasses.replace(spec, code_sha256="0" * 64)
+    assert other.key(cell) != spec.key(cell)
+    op._LIFTS.clear()
+    rec = op.compute_cell(other, cell)
+    assert not rec["feasible"] and "code on this worker differs" in rec["error"]
+
+
+# ---------------------------------------------------------------------------------------------------
+# plots that read at a glance
+
+def test_operability_plot_marks_swept_values_only_and_every_direction():
+    from liftplan.planner.operability_plots import operability_figure, polar_figure
+
+    from fuzzing import hand_result
+
+    f = np.ones((3, 3, 4), bool)
+    f[2, :, 0] = False
+    f[1:, 1, 2] = False
+    ds = hand_result((1.0, 2.0, 3.0), (5.0, 8.0, 11.0), (0.0, 90.0, 150.0, 180.0), f)
+    fig = operability_figure(ds)
+    panels = [ax for ax in fig.axes if ax.get_visible()]
+    assert [ax.get_title() for ax in panels] == ["mu 0 deg", "mu 90 deg", "mu 150 deg", "mu 180 deg"]
+    for ax in panels:
+        for line in ax.get_lines():
+            x, y = np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)
+            assert set(x) <= {5.0, 8.0, 11.0}, (ax.get_title(), x)         # no 6.5 or 9.5: only swept Tp
+            assert set(y) <= {0.0, 1.0, 2.0, 3.0}
+    # the limit of mu 150 by hand: 3 m (not reached: a triangle) at Tp 5 and 11, 1 m at Tp 8
+    lines = panels[2].get_lines()
+    limit = [ln for ln in lines if ln.get_linestyle() == "-"][0]
+    assert list(limit.get_ydata()) == [3.0, 1.0, 3.0]
+    top = [ln for ln in lines if ln.get_marker() == "^"][0]
+    assert list(top.get_xdata()) == [5.0, 11.0]
+    # the polar picture: one line per Tp through the swept directions, not closed over the unswept arc
+    polar = polar_figure(ds)
+    lines = polar.axes[0].get_lines()
+    assert len(lines) == 3 and len({(ln.get_linestyle(), ln.get_marker()) for ln in lines}) == 3
+    for ln in lines:
+        assert list(np.rad2deg(ln.get_xdata())) == pytest.approx([0.0, 90.0, 150.0, 180.0])
+    texts = [t.get_text() for t in polar.axes[1].texts]
+    # by hand: mu 0 fails at 3 m (2 m at every Tp), mu 150 at 2 m for Tp 8 (1 m), the other 8 never (3+)
+    assert len(texts) == 12 and texts.count("3+") == 8 and texts.count("2") == 3 and texts.count("1") == 1
