@@ -54,8 +54,7 @@ def main() -> None:
     polar_limit(ds, out / "polar.png")
 
     hc = w.read_hindcast(HINDCAST)
-    tp_grid, mu_grid, table = w.limit_table(ds)
-    report, ok, limit = w.window_report(hc, tp_grid, mu_grid, table, heading_deg=None, alpha=1.0, duration_h=6.0)
+    report, ok, judged = w.window_report(hc, w.limit_table(ds), heading_deg=None, alpha=1.0, duration_h=6.0)
     for note in report.warnings:
         print(f"note: {note}")
     print(f"NORA3 2022 Q4, best heading: operable {100 * report.operable_fraction:.1f} % of the time; "
@@ -63,7 +62,8 @@ def main() -> None:
     print(f"{len(report.windows)} weather windows of at least 6 h; waiting time for one from a random start: "
           f"mean {report.mean_wait_h:.0f} h, 90 % {report.p90_wait_h:.0f} h")
     t = (hc.time - hc.time[0]).astype(np.int64).astype(float)
-    hindcast_windows(hc, ok, limit, w.weather_windows(t, ok, hc.step_s, 6 * 3600.0), out / "windows.png")
+    hindcast_windows(hc, ok, judged.limit, w.weather_windows(t, ok, hc.step_s, 6 * 3600.0), out / "windows.png",
+                     report=report, state=judged.state)
     print(f"wrote operability.nc, operability.png, polar.png and windows.png in {out}")
 
 

@@ -393,10 +393,11 @@ def window_report(hc: Hindcast, limits: LimitTable, *, heading_deg: float | None
     notes = list(hc.warnings)
     if outside:
         why = judged.reasons
-        notes.append(f"{outside} steps are not judged: the sea lies outside the sweep (Tp outside "
-                     f"{limits.tp[0]:g}-{limits.tp[-1]:g} s: {why['tp_outside_sweep']}, direction outside "
-                     f"{limits.arc.describe()}: {why['direction_outside_arc']}, Hs above a limit not reached within "
-                     f"the swept Hs: {why['hs_above_swept_without_failure']})")
+        parts = [f"Tp outside {limits.tp[0]:g}-{limits.tp[-1]:g} s: {why['tp_outside_sweep']}",
+                 f"direction outside {limits.arc.describe()}: {why['direction_outside_arc']}",
+                 f"Hs above a limit not reached within the swept Hs: {why['hs_above_swept_without_failure']}"]
+        notes.append(f"{outside} steps are not judged: the sea lies outside the sweep ("
+                     + ", ".join(p for p, n in zip(parts, why.values()) if n) + ")")
     if judged.extended.any():
         notes.append(f"{int(judged.extended.sum())} steps with Tp outside the swept {limits.tp[0]:g}-"
                      f"{limits.tp[-1]:g} s judged against the edge limit held beyond it (--extend)")
