@@ -33,9 +33,13 @@ import numpy as np
 from liftplan.models.errors import LiftplanError
 from liftplan.models.files import json_text
 
+from .lift import SeaState, default_lift_file, plan_lift_ocp, plan_lift_toppra, pump_energy, read_lift
+from .loads import Plan
+from .montecarlo import monte_carlo
 from .operability_plots import operability_diagram, polar_limit
 from .operability_result import (AXIS_BOUNDS, DIMS, FORMAT, DirectionArc, grid_sha256, limit_reached,  # noqa: F401
                                  not_monotone, operational_limit, read_dataset, summary)
+from .progress import Progress
 
 STORE_FORMAT = "liftplan.operability.cell/2"     # the cell store's records (part of every key)
 MAX_AXIS = 1000            # values per axis
@@ -186,8 +190,6 @@ def code_sha256() -> str:
 def sea_definition(lift) -> dict:
     """Everything of a cell's sea other than the cell's Hs, Tp and direction: the lift file's sea as the
     template of every cell (`cell_lift`), or the calm lift's defaults."""
-    from .lift import SeaState
-
     sea = lift.sea if lift.sea is not None else SeaState(1.0, 1.0)
     return {"spectrum": "JONSWAP", "spreading": "none (long-crested)", "gamma": float(sea.gamma),
             "speed_m_s": float(sea.speed), "pedestal_m": [float(x) for x in sea.pedestal], "seed": int(sea.seed),
@@ -224,8 +226,6 @@ class SweepSpec:
 
 def sweep_spec(lift_path, method: str = "toppra", monte_carlo: int = 0) -> SweepSpec:
     """Read the lift once here (bad input shows before any worker starts) and fingerprint its inputs."""
-    from .lift import default_lift_file, read_lift
-
     if method not in ("toppra", "ocp"):
         raise LiftplanError(f"unknown planning method '{method}'", key="--method", valid="toppra, ocp")
     if isinstance(monte_carlo, bool) or not isinstance(monte_carlo, int) or not 0 <= monte_carlo <= MAX_MONTE_CARLO:
@@ -246,8 +246,6 @@ _LIFTS: dict = {}      # per worker process: (lift path, lift hash, crane hash) 
 def cached_lift(spec: SweepSpec):
     """The spec's lift, read once per process and kept while the files' contents (and the code) stay the
     same."""
-    from .lift import read_lift
-
     key = (spec.lift_path, spec.lift_sha256, spec.crane_sha256)
     lift = _LIFTS.get(key)
     if lift is None:
@@ -270,8 +268,6 @@ def cached_lift(spec: SweepSpec):
 def cell_lift(lift, cell):
     """A copy of the lift in the cell's sea (the lift file's sea as template: gamma, pedestal, seed, vessel,
     exposure) carrying the cell's load."""
-    from .lift import SeaState
-
     hs, tp, mu_deg, load = cell
     template = lift.sea if lift.sea is not None else SeaState(hs, tp)
     sea = dataclasses.replace(template, hs=float(hs), tp=float(tp), heading=math.radians(mu_deg))
@@ -288,9 +284,6 @@ def exceeded_fraction(lift, planned, windows: int) -> tuple[float, float]:
     """The plan replayed in `windows` other seas of the cell's sea state (`planner.montecarlo.monte_carlo`,
     as `liftplan check --monte-carlo`, seeded by the lift file's seed so every cell meets the same
     windows): the exceeded fraction and the upper end of its 95 % Clopper-Pearson interval."""
-    from .loads import Plan
-    from .montecarlo import monte_carlo
-
     doc = planned.doc
     t, q, v, a = (np.asarray(doc[k], dtype=float) for k in ("t", "q", "v", "a"))
     plan = Plan(lift.source, lift.crane, t, q, v, a, lift.load, None, doc)
@@ -314,8 +307,6 @@ class _quiet:
 
 def compute_cell(spec: SweepSpec, cell) -> dict:
     """Plan and check the lift in one cell. Never raises: a failure is a record with its error message."""
-    from .lift import plan_lift_ocp, plan_lift_toppra, pump_energy
-
     record = {"key": spec.key(cell), "cell": [float(x) for x in cell], "feasible": False, "duration_s": None,
               "energy_J": None, "utilisation": {}, "binding_limit": "", "exceeded_fraction": None,
               "exceeded_upper": None, "error": ""}
@@ -463,8 +454,6 @@ class SweepStats:
 
 def _progress_bar(total: int, initial: int):
     """The cells done, their rate and the time left (planner.progress: tqdm on stderr)."""
-    from .progress import Progress
-
     bar = Progress(total, "operability cells")
     bar.update(initial)
     return bar
@@ -699,8 +688,6 @@ def limit_text(ds) -> list[str]:
 
 
 def run_cli(args) -> int:
-    from .lift import read_lift
-
     lift_load = None if args.load_kg is not None else read_lift(args.lift).load
     grid = Grid(parse_axis(args.hs, "hs_m"), parse_axis(args.tp, "tp_s"),
                 parse_axis(args.wave_direction, "wave_direction_deg"),

@@ -19,7 +19,7 @@ from liftplan.planner import operability_result as res
 from liftplan.planner import windows as w
 from liftplan.planner.cli import main
 from liftplan.planner.operability_result import LimitTable
-from fuzzing import NORA3 as _NORA3, hand_result, hand_result_bytes  # noqa: F401
+from fuzzing import hand_result, hand_result_bytes
 
 NORA3 = Path(__file__).resolve().parent.parent / "examples" / "data" / "nora3_north_sea_2022q4.csv"
 
