@@ -7,6 +7,8 @@ from pathlib import Path
 import pytest
 
 from liftplan.models.crane import load_crane
+from liftplan.planner.lift import plan_lift_toppra, read_lift
+from liftplan.planner.planfile import read_plan, write_plan
 
 ROBOTS = "cmeel.prefix/share/example-robot-data/robots"
 
@@ -31,3 +33,19 @@ def ur5_path():
 @pytest.fixture(scope="session")
 def ur5(ur5_path):
     return load_crane(ur5_path)
+
+
+@pytest.fixture(scope="session")
+def plan_path(tmp_path_factory):
+    """The default lift (moderate sea) planned with toppra and written as plan.json (read, never written, by
+    the tests that take it)."""
+    planned = plan_lift_toppra(read_lift())
+    assert planned.result.feasible
+    path = tmp_path_factory.mktemp("plan") / "plan.json"
+    write_plan(path, planned.doc)
+    return path
+
+
+@pytest.fixture(scope="session")
+def plan(plan_path):
+    return read_plan(plan_path)

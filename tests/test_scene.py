@@ -13,26 +13,8 @@ import umsgpack
 
 from liftplan.models.errors import LiftplanError
 from liftplan.planner import html, scene
-from liftplan.planner.planfile import Plan, read_plan
+from liftplan.planner.planfile import Plan
 from liftplan.planner.plan_series import vessel_poses
-
-
-@pytest.fixture(scope="module")
-def plan_path(tmp_path_factory):
-    """The default lift (moderate sea) planned with toppra and written as plan.json."""
-    from liftplan.planner.lift import plan_lift_toppra, read_lift
-    from liftplan.planner.planfile import write_plan
-
-    planned = plan_lift_toppra(read_lift())
-    assert planned.result.feasible
-    path = tmp_path_factory.mktemp("plan") / "plan.json"
-    write_plan(path, planned.doc)
-    return path
-
-
-@pytest.fixture(scope="module")
-def plan(plan_path):
-    return read_plan(plan_path)
 
 
 def decoded_commands(html: str) -> list[dict]:
