@@ -316,8 +316,8 @@ def cmd_view(args) -> int:
 
 def cmd_check(args) -> int:
     """`liftplan check PLAN.json [--crane FILE] [--json] [--daf X] [--load-factor X] [--end-factor X]
-    [--safety-factor X] [--monte-carlo N [--seed S]]`: 0 when every limit holds (with --monte-carlo: when the
-    exceeded fraction is within the plan's stated probability, `planner.montecarlo`), 1 when not
+    [--safety-factor X] [--monte-carlo N|auto [--seed S]]`: 0 when every limit holds (with --monte-carlo: when
+    the plan's stated probability is demonstrated, `planner.montecarlo`), 1 when not
     (LiftplanError -> 2 in the CLI)."""
     from liftplan.models.crane import load_crane
     from liftplan.models.cylinder import Buckling, buckling_options
@@ -340,8 +340,9 @@ def cmd_check(args) -> int:
                                 safety_factor=args.safety_factor if args.safety_factor is not None else b.safety_factor)
                     for n, b in own.items()}
     if getattr(args, "monte_carlo", None) is not None:
-        from liftplan.planner.montecarlo import run_monte_carlo
+        from liftplan.planner.montecarlo import run_monte_carlo, window_count
 
+        args.monte_carlo = window_count(args.monte_carlo)
         return run_monte_carlo(args, plan, daf=args.daf, load_factor=args.load_factor, buckling=buckling)
     report = check_plan(plan, daf=args.daf, load_factor=args.load_factor, buckling=buckling)
     if args.json:
@@ -502,9 +503,11 @@ def build_parser() -> argparse.ArgumentParser:
                         "file's")
     p.add_argument("--safety-factor", type=float, default=None,
                    help="rod buckling safety factor (1 .. 100); none: the crane file's (3.5 unless it says otherwise)")
-    p.add_argument("--monte-carlo", type=int, default=None, metavar="N",
-                   help="replay the plan in N windows of other seeds of its sea state (1..10000): the fraction "
-                        "in which a limit is exceeded, against the plan's stated probability; none: the plan's own window only")
+    p.add_argument("--monte-carlo", default=None, metavar="N|auto",
+                   help="replay the plan in N windows of independently seeded records of its sea state (1..10000), "
+                        "or auto: in batches of 50, 100, 200, ... up to 2000 until decided; the verdict on the "
+                        "exceeded fraction's 95 %% interval against the plan's stated probability (demonstrated, "
+                        "exceeded, not demonstrated); none: the plan's own window only")
     p.add_argument("--seed", type=int, default=0, help="--monte-carlo: seed of the windows' seeds and start times")
     # size: the logic is in planner/sizing.py
     p = parsers["size"]

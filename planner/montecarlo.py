@@ -5,8 +5,16 @@ vessel and pedestal) in another seeded record (`models.seakeeping.record.sea_rec
 time in it; the plan's trajectory is checked there with the exact dynamics (`planner.check.check_trajectory`,
 every limit). Reported: the fraction of windows in which any limit is exceeded with its Clopper-Pearson
 interval (scipy.stats.binomtest), the binding limit of each exceeded window and where along the lift, the
-distribution of every cylinder's peak utilisation, and whether the fraction is within the plan's stated
-non-exceedance probability.
+distribution of every cylinder's peak utilisation, and the verdict against the plan's stated
+non-exceedance probability p, judged on the interval, never on the point estimate: "demonstrated" when the
+interval's upper bound is at most 1 - p, "exceeded" when its lower bound is above 1 - p, "not demonstrated"
+when the interval still holds 1 - p. `monte_carlo_auto` adds windows until the verdict is decided or its cap
+is reached (`--monte-carlo auto`).
+
+The windows: each of `WINDOWS_PER_RECORD` consecutive windows comes from one independently seeded record of
+the sea (the record seeds from one stream of the run's seed), at start times drawn uniformly over the
+record's period (another stream): windows of one record share its waves but lie some 70 s apart on average,
+about nine peak periods of an 8 s sea.
 """
 from __future__ import annotations
 
@@ -14,6 +22,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.stats import binomtest
 
 from liftplan.models.errors import LiftplanError
 from liftplan.models.files import json_text
@@ -24,6 +33,9 @@ from .planfile import read_plan
 from .progress import progress
 
 MAX_WINDOWS = 10_000
+AUTO_CAP = 2000                # --monte-carlo auto: the most windows before it says "not demonstrated"
+AUTO_FIRST = 50                # ... and its first batch; each batch doubles the windows
+CONFIDENCE = 0.95              # the exceedance's two-sided Clopper-Pearson interval the verdict is judged on
 WINDOWS_PER_RECORD = 25        # windows share a record (each record costs as much as ~20 checks)
 QUANTILES = (0.0, 0.05, 0.5, 0.95, 0.99, 1.0)
 
@@ -56,19 +68,34 @@ class MonteCarloReport:
     def exceeded_fraction(self) -> float:
         return self.exceeded / self.windows
 
-    def interval(self, confidence: float = 0.95) -> tuple[float, float]:
-        from scipy.stats import binomtest
-
+    def interval(self, confidence: float = CONFIDENCE) -> tuple[float, float]:
+        """The exceeded fraction's exact (Clopper-Pearson) interval (scipy.stats.binomtest)."""
         ci = binomtest(self.exceeded, self.windows).proportion_ci(confidence, method="exact")
         return float(ci.low), float(ci.high)
 
     @property
     def within_probability(self) -> bool | None:
-        """The exceeded fraction is consistent with the plan's 1 - probability (its 95 % interval reaches
-        below it); None when the plan states none."""
+        """The exceeded fraction is consistent with the plan's 1 - probability (its interval reaches below
+        it); None when the plan states none. Consistent is not demonstrated: see `verdict`."""
         if self.probability is None:
             return None
         return self.interval()[0] <= 1.0 - self.probability
+
+    @property
+    def verdict(self) -> str:
+        """"demonstrated" (the interval's upper bound at most 1 - p), "exceeded" (its lower bound above
+        1 - p) or "not demonstrated" (the interval holds 1 - p); for a plan that states no probability (one
+        planned against a known realisation, or calm water) "no probability stated"."""
+        if self.probability is None:
+            return "no probability stated"
+        lo, hi = self.interval()
+        allowed = 1.0 - self.probability
+        return "demonstrated" if hi <= allowed else "exceeded" if lo > allowed else "not demonstrated"
+
+    @property
+    def passed(self) -> bool:
+        """The CLI's exit 0: the stated probability demonstrated; without one, no window exceeded."""
+        return self.verdict == "demonstrated" or (self.probability is None and self.exceeded == 0)
 
     def binding(self) -> dict:
         """Per limit, how many windows it was the most utilised limit in, and in how many it was exceeded."""
@@ -87,16 +114,19 @@ class MonteCarloReport:
         return {"format": "liftplan.montecarlo/1", "plan": self.source, "windows": self.windows,
                 "exceeded": self.exceeded, "exceeded_fraction": self.exceeded_fraction,
                 "exceeded_fraction_95ci": [lo, hi], "probability": self.probability,
-                "within_probability": self.within_probability, "binding": self.binding(), "exceeded_windows": failed,
+                "within_probability": self.within_probability, "verdict": self.verdict,
+                "confidence": CONFIDENCE, "records": int(np.unique(self.seeds).size),
+                "binding": self.binding(), "exceeded_windows": failed,
                 "peak_utilisation": {name: {"quantiles": {f"{q:g}": float(np.quantile(v, q)) for q in QUANTILES},
                                             "values": v.tolist()} for name, v in self.cylinder_peaks.items()}}
 
     def format_table(self) -> str:
         lo, hi = self.interval()
         p = self.probability
-        lines = [f"Monte Carlo check of {self.source}: {self.windows} windows (other seeds, random start times)",
+        lines = [f"Monte Carlo check of {self.source}: {self.windows} windows of {np.unique(self.seeds).size} "
+                 f"independently seeded records of its sea, at random start times",
                  f"  any limit exceeded in {self.exceeded} ({100 * self.exceeded_fraction:.2f} %, 95 % interval "
-                 f"{100 * lo:.2f} .. {100 * hi:.2f} %)"
+                 f"{100 * lo:.2f} .. {100 * hi:.2f} %, {100 * CONFIDENCE:g} % confidence)"
                  + ("" if p is None else f"; the plan states non-exceedance {p:g} ({100 * (1 - p):.2f} % allowed)"),
                  "  most utilised limit (windows, of them exceeded):"]
         lines += [f"    {name}: {e['windows']}, {e['exceeded']}" for name, e in self.binding().items()]
@@ -107,9 +137,18 @@ class MonteCarloReport:
             lines.append(f"  exceeded: {self.worst_name[i]} at {100 * self.worst_utilisation[i]:.1f} % at t = "
                          f"{self.worst_t[i]:.2f} s ({100 * self.worst_s[i]:.0f} % into the lift), seed "
                          f"{self.seeds[i]}, start {self.start_times[i]:.1f} s")
-        if p is not None:
-            lines.append(("PASS" if self.within_probability else "FAIL") + ": the exceeded fraction is "
-                         + ("" if self.within_probability else "not ") + "within the plan's stated probability")
+        if p is None:
+            lines.append(("PASS" if self.passed else "FAIL") + ": the plan states no probability (planned against "
+                         f"one known sea, or calm water); {self.exceeded} of {self.windows} windows exceeded a limit")
+        elif self.verdict == "demonstrated":
+            lines.append(f"PASS: non-exceedance {p:g} demonstrated (upper bound {100 * hi:.2f} % <= "
+                         f"{100 * (1 - p):.2f} %)")
+        elif self.verdict == "exceeded":
+            lines.append(f"FAIL: the plan's stated probability {p:g} is exceeded (lower bound {100 * lo:.2f} % > "
+                         f"{100 * (1 - p):.2f} %)")
+        else:
+            lines.append(f"NOT DEMONSTRATED: the interval {100 * lo:.2f} .. {100 * hi:.2f} % still holds the "
+                         f"{100 * (1 - p):.2f} % the plan allows; more windows (--monte-carlo auto) decide")
         return "\n".join(lines)
 
 
@@ -121,63 +160,114 @@ def _check_count(windows, seed) -> tuple[int, int]:
     return int(windows), int(seed)
 
 
+class _Replay:
+    """A plan's replay in its sea: the sea read from plan.json, the windows' record seeds and start times
+    drawn once for `MAX_WINDOWS` (so the first windows of a larger run are those of a smaller one), and the
+    windows checked in order, any number at a time."""
+
+    def __init__(self, plan, seed: int, options: dict):
+        self.plan = plan if hasattr(plan, "raw") else read_plan(plan)
+        plan = self.plan
+        sea = plan.raw.get("sea_state")
+        if not isinstance(sea, dict):
+            raise LiftplanError("a Monte Carlo check needs the plan's sea state; this plan is for calm water",
+                                file=plan.path, key="sea_state")
+        try:
+            self.sea = (float(sea["hs_m"]), float(sea["tp_s"]), float(sea.get("gamma", 3.3)),
+                        float(sea.get("heading_deg", 180.0)), float(sea.get("speed_m_s", 0.0)),
+                        tuple(float(x) for x in sea.get("pedestal_m", (0.0, 0.0, 0.0))))
+            self.vessel = sea.get("vessel")
+            self.period = record_period(float(sea["record_period_s"]) if sea.get("record_period_s") is not None
+                                        else None)
+            probability = sea.get("probability")
+            self.probability = None if probability is None or sea.get("envelope") is None else float(probability)
+        except (KeyError, TypeError, ValueError) as err:
+            raise LiftplanError(f"cannot read the sea state ({err})", file=plan.path, key="sea_state",
+                                valid="hs_m, tp_s, gamma, heading_deg, speed_m_s, pedestal_m, record_period_s") from None
+        if self.vessel is not None and not isinstance(self.vessel, str):
+            raise LiftplanError(f"vessel {self.vessel!r}", file=plan.path, key="sea_state.vessel",
+                                valid="null or a path")
+        self.duration = float(plan.t[-1] - plan.t[0])
+        if self.duration > self.period:
+            raise LiftplanError(f"the plan lasts {self.duration:.0f} s, longer than its sea's record", file=plan.path,
+                                key="sea_state.record_period_s")
+        # two streams: the record seeds, and the start times
+        n_records = math.ceil(MAX_WINDOWS / WINDOWS_PER_RECORD)
+        record_seeds = np.random.default_rng([seed, 0]).integers(0, 2 ** 63 - 1, size=n_records, dtype=np.int64)
+        self.seeds = np.repeat(record_seeds, WINDOWS_PER_RECORD)[:MAX_WINDOWS]
+        self.starts = np.random.default_rng([seed, 1]).uniform(0.0, self.period, size=MAX_WINDOWS)
+        self.options = {"load_kg": plan.load_kg, **options}
+        self.ok, self.names, self.util, self.wt, self.ws, self.peaks = [], [], [], [], [], {}
+
+    def run(self, windows: int) -> None:
+        """Check the windows up to `windows` (those not checked yet)."""
+        plan, t = self.plan, self.plan.t - self.plan.t[0]
+        for i in progress(range(len(self.ok), windows), "Monte Carlo windows"):
+            base = sea_record(*self.sea, seed=int(self.seeds[i]), vessel=self.vessel,
+                              period=self.period).window(float(self.starts[i]), t)
+            report = check_trajectory(plan.crane, plan.t, plan.q, plan.v, plan.a, base, source=plan.path,
+                                      **self.options)
+            worst = report.worst if report.ok else max(report.failed, key=lambda r: r.utilisation_max)
+            self.ok.append(report.ok)
+            self.names.append(worst.name)
+            self.util.append(worst.utilisation_max)
+            self.wt.append(worst.t)
+            self.ws.append((worst.t - plan.t[0]) / self.duration if self.duration > 0 else 0.0)
+            for k, name in enumerate(report.loads.names):
+                self.peaks.setdefault(name, []).append(float(report.loads.utilisation[:, k].max()))
+
+    def report(self) -> MonteCarloReport:
+        n = len(self.ok)
+        return MonteCarloReport(self.plan.path, self.probability, self.seeds[:n].copy(), self.starts[:n].copy(),
+                                np.array(self.ok, dtype=bool), list(self.names), np.array(self.util), np.array(self.wt),
+                                np.array(self.ws), {k: np.array(v) for k, v in self.peaks.items()})
+
+
 def monte_carlo(plan, windows: int, seed: int = 0, **options) -> MonteCarloReport:
     """Replay a plan (`planner.planfile.Plan` or the path of a plan.json) in ``windows`` other seas; options
     as `planner.check.check_trajectory` (daf, load_factor, buckling). The same (plan, windows, seed) gives
     the same report bit for bit."""
     windows, seed = _check_count(windows, seed)
-    if not hasattr(plan, "raw"):
-        plan = read_plan(plan)
-    sea = plan.raw.get("sea_state")
-    if not isinstance(sea, dict):
-        raise LiftplanError("a Monte Carlo check needs the plan's sea state; this plan is for calm water",
-                            file=plan.path, key="sea_state")
+    replay = _Replay(plan, seed, options)
+    replay.run(windows)
+    return replay.report()
+
+
+def monte_carlo_auto(plan, seed: int = 0, cap: int = AUTO_CAP, **options) -> MonteCarloReport:
+    """Replay a plan in batches of windows (`AUTO_FIRST`, then doubling) until its `verdict` is decided
+    ("demonstrated" or "exceeded") or `cap` windows are checked ("not demonstrated" then); a plan stating no
+    probability is replayed in `cap` windows. The windows are those of `monte_carlo` with the same seed."""
+    cap, seed = _check_count(cap, seed)
+    replay = _Replay(plan, seed, options)
+    windows = min(AUTO_FIRST, cap)
+    while True:
+        replay.run(windows)
+        report = replay.report()
+        if report.verdict in ("demonstrated", "exceeded") or windows >= cap:
+            return report
+        windows = min(2 * windows, cap)
+
+
+def window_count(text: str):
+    """`--monte-carlo N` or `--monte-carlo auto` (argparse's type): an int of 1 .. MAX_WINDOWS, or "auto"."""
+    if text == "auto":
+        return text
     try:
-        args = (float(sea["hs_m"]), float(sea["tp_s"]), float(sea.get("gamma", 3.3)), float(sea.get("heading_deg", 180.0)),
-                float(sea.get("speed_m_s", 0.0)), tuple(float(x) for x in sea.get("pedestal_m", (0.0, 0.0, 0.0))))
-        vessel = sea.get("vessel")
-        period = record_period(float(sea["record_period_s"]) if sea.get("record_period_s") is not None else None)
-        probability = sea.get("probability")
-        probability = None if probability is None or sea.get("envelope") is None else float(probability)
-    except (KeyError, TypeError, ValueError) as err:
-        raise LiftplanError(f"cannot read the sea state ({err})", file=plan.path, key="sea_state",
-                            valid="hs_m, tp_s, gamma, heading_deg, speed_m_s, pedestal_m, record_period_s") from None
-    if vessel is not None and not isinstance(vessel, str):
-        raise LiftplanError(f"vessel {vessel!r}", file=plan.path, key="sea_state.vessel", valid="null or a path")
-    duration = float(plan.t[-1] - plan.t[0])
-    if duration > period:
-        raise LiftplanError(f"the plan lasts {duration:.0f} s, longer than its sea's record", file=plan.path,
-                            key="sea_state.record_period_s")
-    # two streams, so the first windows of a larger run are those of a smaller one
-    n_records = math.ceil(windows / WINDOWS_PER_RECORD)
-    record_seeds = np.random.default_rng([seed, 0]).integers(0, 2 ** 63 - 1, size=n_records, dtype=np.int64)
-    seeds = np.repeat(record_seeds, WINDOWS_PER_RECORD)[:windows]
-    starts = np.random.default_rng([seed, 1]).uniform(0.0, period, size=windows)
-    options.setdefault("load_kg", plan.load_kg)
-    t = plan.t - plan.t[0]
-    ok = np.zeros(windows, dtype=bool)
-    names, util, wt, ws = [], np.zeros(windows), np.zeros(windows), np.zeros(windows)
-    peaks: dict = {}
-    for i in progress(range(windows), "Monte Carlo windows"):
-        base = sea_record(*args, seed=int(seeds[i]), vessel=vessel, period=period).window(float(starts[i]), t)
-        report = check_trajectory(plan.crane, plan.t, plan.q, plan.v, plan.a, base, source=plan.path, **options)
-        ok[i] = report.ok
-        worst = report.worst if report.ok else max(report.failed, key=lambda r: r.utilisation_max)
-        names.append(worst.name)
-        util[i], wt[i] = worst.utilisation_max, worst.t
-        ws[i] = (worst.t - plan.t[0]) / duration if duration > 0 else 0.0
-        for k, name in enumerate(report.loads.names):
-            peaks.setdefault(name, np.zeros(windows))[i] = float(report.loads.utilisation[:, k].max())
-    return MonteCarloReport(plan.path, probability, seeds, starts, ok, names, util, wt, ws, peaks)
+        return int(text)
+    except ValueError:
+        raise LiftplanError(f"--monte-carlo {text!r}", key="--monte-carlo",
+                            valid=f"a number of windows 1 .. {MAX_WINDOWS}, or auto") from None
 
 
 def run_monte_carlo(args, plan=None, **options) -> int:
-    """The CLI: 0 when the exceeded fraction is within the plan's stated probability (or the plan states
-    none and no window exceeds a limit), else 1."""
-    report = monte_carlo(plan if plan is not None else args.plan, args.monte_carlo, args.seed, **options)
+    """The CLI: 0 when the plan's stated probability is demonstrated (`MonteCarloReport.passed`), else 1."""
+    plan = plan if plan is not None else args.plan
+    if args.monte_carlo == "auto":
+        report = monte_carlo_auto(plan, args.seed, **options)
+    else:
+        report = monte_carlo(plan, args.monte_carlo, args.seed, **options)
     if args.json:
         print(json_text(report.to_dict()))
     else:
         print(report.format_table())
-    passed = report.within_probability if report.probability is not None else report.exceeded == 0
-    return 0 if passed else 1
+    return 0 if report.passed else 1

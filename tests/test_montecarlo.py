@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import json
 
 import numpy as np
@@ -13,7 +14,7 @@ from liftplan.models.errors import LiftplanError
 from liftplan.planner.cli import main
 from liftplan.planner.lift import plan_lift_toppra, read_lift, sea_motion
 from liftplan.planner.check import check_trajectory
-from liftplan.planner.montecarlo import MAX_WINDOWS, monte_carlo
+from liftplan.planner.montecarlo import AUTO_FIRST, MAX_WINDOWS, MonteCarloReport, monte_carlo, monte_carlo_auto
 from liftplan.planner.planfile import read_plan, write_plan
 
 
@@ -92,10 +93,13 @@ def test_a_plan_that_ignores_the_sea_fails(plans, capsys):
 
 
 def test_cli_json_and_bad_input(plans, capsys):
-    assert main(["check", str(plans["sea"]), "--monte-carlo", "5", "--seed", "9", "--json"]) == 0
+    # 5 windows, none exceeded: a point estimate of 0, but the interval reaches 52 %: not demonstrated, exit 1
+    assert main(["check", str(plans["sea"]), "--monte-carlo", "5", "--seed", "9", "--json"]) == 1
     d = json.loads(capsys.readouterr().out)
-    assert d["format"] == "liftplan.montecarlo/1" and d["windows"] == 5
-    for bad in (["--monte-carlo", "0"], ["--monte-carlo", str(MAX_WINDOWS + 1)], ["--monte-carlo", "3", "--seed", "-1"]):
+    assert d["format"] == "liftplan.montecarlo/1" and d["windows"] == 5 and d["exceeded"] == 0
+    assert d["verdict"] == "not demonstrated" and d["exceeded_fraction_95ci"][1] > 0.5
+    for bad in (["--monte-carlo", "0"], ["--monte-carlo", str(MAX_WINDOWS + 1)], ["--monte-carlo", "3", "--seed", "-1"],
+                ["--monte-carlo", "automatic"], ["--monte-carlo", "2.5"]):
         assert main(["check", str(plans["sea"]), *bad]) == 2
         err = capsys.readouterr().err
         assert err.startswith("liftplan: error:") and "Traceback" not in err
@@ -103,3 +107,47 @@ def test_cli_json_and_bad_input(plans, capsys):
     assert "calm" in capsys.readouterr().err
     with pytest.raises(LiftplanError):
         monte_carlo(plans["sea"], True)
+
+
+def _report(exceeded: int, windows: int, probability: float | None = 0.99) -> MonteCarloReport:
+    ok = np.arange(windows) >= exceeded
+    zeros = np.zeros(windows)
+    return MonteCarloReport("hand", probability, zeros.astype(np.int64), zeros, ok, ["x"] * windows, zeros, zeros,
+                            zeros, {})
+
+
+def test_the_verdict_is_judged_on_the_interval_not_the_point_estimate():
+    """With no window exceeded, the 95 % Clopper-Pearson upper bound is 1 - 0.025^(1/n) (closed form), at
+    most 1 % from n >= ln 0.025 / ln 0.99 = 367.04: 367 windows do not demonstrate p = 0.99, 368 do. 10 of
+    100 exceeded: a binomial of 1 % gives 10 or more with probability below 2.5 % (scipy's binom.sf), so the
+    lower bound lies above 1 %: exceeded. A plan stating no probability passes only with none exceeded."""
+    n = math.ceil(math.log(0.025) / math.log(0.99))
+    assert n == 368
+    assert _report(0, 20).verdict == "not demonstrated" and not _report(0, 20).passed
+    assert _report(0, n - 1).interval()[1] == pytest.approx(1 - 0.025 ** (1 / (n - 1)), rel=1e-9)
+    assert _report(0, n - 1).verdict == "not demonstrated"
+    assert _report(0, n).verdict == "demonstrated" and _report(0, n).passed
+    assert binom.sf(9, 100, 0.01) < 0.025
+    assert _report(10, 100).verdict == "exceeded" and not _report(10, 100).passed
+    assert _report(1, 100).verdict == "not demonstrated"       # 1 %: the interval holds 1 %
+    assert _report(0, 5, None).passed and not _report(1, 5, None).passed
+
+
+def test_auto_demonstrates_the_default_plan_at_the_first_batch_that_can(plans):
+    """The default plan at p = 0.99, no window exceeded: auto stops at the first batch (50, 100, 200, 400)
+    whose interval can lie below 1 % with none exceeded, 400 >= 368 (above)."""
+    report = monte_carlo_auto(plans["sea"], seed=2)
+    assert AUTO_FIRST == 50
+    assert report.exceeded == 0 and report.windows == 400 and report.verdict == "demonstrated"
+
+
+def test_auto_fails_a_plan_made_for_a_smaller_sea(tmp_path, lift, capsys):
+    """toppra's plan for Hs 1 m, replayed in Hs 3.5 m (its plan.json's sea state edited): exceeded, exit 1."""
+    small = plan_lift_toppra(dataclasses.replace(lift, sea=dataclasses.replace(lift.sea, hs=1.0)))
+    doc = json.loads(json.dumps(small.doc))
+    doc["sea_state"]["hs_m"] = 3.5
+    path = write_plan(tmp_path / "small.json", doc)
+    report = monte_carlo_auto(str(path), seed=1)
+    assert report.verdict == "exceeded" and report.interval()[0] > 0.01
+    assert main(["check", str(path), "--monte-carlo", "auto"]) == 1
+    assert "FAIL" in capsys.readouterr().out
