@@ -314,6 +314,32 @@ def cmd_view(args) -> int:
     return 0
 
 
+def cmd_export(args) -> int:
+    """`liftplan export PLAN.json --format joint-trajectory|cylinders --rate HZ [-o FILE]`: the plan as a
+    controller takes it (planner.export); a joint trajectory is YAML when FILE ends in .yaml or .yml, else
+    JSON; the cylinders' references are CSV. Without -o, on standard output."""
+    from liftplan.models.crane import write_atomic
+    from liftplan.models.files import json_text
+    from liftplan.planner import export
+    from liftplan.planner.planfile import read_plan
+
+    if args.output:
+        _writable_file(args.output)
+    plan = read_plan(args.plan)
+    if args.format == "joint-trajectory":
+        message = export.joint_trajectory(plan, args.rate)
+        yaml = args.output is not None and args.output.endswith((".yaml", ".yml"))
+        text = export.joint_trajectory_yaml(message) if yaml else json_text(message) + "\n"
+    else:
+        text = export.cylinders_csv(*export.cylinder_references(plan, args.rate))
+    if args.output is None:
+        sys.stdout.write(text)
+    else:
+        write_atomic(args.output, text)
+        print(f"wrote {args.output}", file=sys.stderr)
+    return 0
+
+
 def cmd_check(args) -> int:
     """`liftplan check PLAN.json [--crane FILE] [--json] [--daf X] [--load-factor X] [--end-factor X]
     [--safety-factor X] [--monte-carlo N|auto [--seed S]]`: 0 when every limit holds (with --monte-carlo: when
@@ -388,6 +414,9 @@ COMMANDS = {
     "urdf": (cmd_urdf, "generate the URDF of a crane parameter file",
              "liftplan urdf urdf/default_crane.toml -o urdf/default_crane.urdf"),
     "bench": (cmd_bench, "speed figures (medians of repeats, each beside its baseline)", "liftplan bench --json"),
+    "export": (cmd_export, "a plan.json as a controller takes it: a ROS 2 JointTrajectory (YAML or JSON) or each "
+               "cylinder's stroke, speed and valve flow reference (CSV), at the controller's rate",
+               "liftplan export liftplan-demo/plan.json --format joint-trajectory --rate 100 -o trajectory.yaml"),
     "check": (cmd_check, "cylinder, pump and slew loads of a plan.json: exit 0 when every "
               "limit holds, 1 when one is exceeded", "liftplan check plan.json --json"),
     "operability": (lambda args: _module("operability").run_cli(args), "plan the lift over a grid of sea states, "
@@ -490,6 +519,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vessel", default=None, help="vessel: default (analytic barge), default-bem, or an RAO table; none: the built-in lift's")
     p.add_argument("--plot", default=None, metavar="FILE", help="also draw the wave and response spectra (PNG); none: no plot")
     p.add_argument("--json", action="store_true", help="machine-readable output (SI units)")
+    p = parsers["export"]
+    p.add_argument("plan", help="plan.json (format: docs/formats.md)")
+    p.add_argument("--format", required=True, choices=["joint-trajectory", "cylinders"],
+                   help="joint-trajectory: trajectory_msgs/JointTrajectory (rad, m, s); cylinders: per cylinder "
+                        "stroke (m), speed (m/s) and valve flow reference (l/min, + into the piston side)")
+    p.add_argument("--rate", type=float, required=True, help="controller rate (Hz, 1 .. 10000)")
+    p.add_argument("-o", "--output", default=None, help="file to write; none: standard output")
     # check: the logic is in planner/check.py and planner/montecarlo.py
     p = parsers["check"]
     p.add_argument("plan", help="plan.json (format: docs/formats.md)")
