@@ -30,7 +30,7 @@ import numpy as np
 import pinocchio as pin
 
 from .basemotion import STANDARD_GRAVITY
-from .cylinder import annulus_area, joint_motion_axis, piston_area
+from .cylinder import DEFAULT_BULK_MODULUS, DEFAULT_HOSE_VOLUME, annulus_area, joint_motion_axis, piston_area
 from .errors import LiftplanError
 from .files import read_text, write_atomic  # noqa: F401  (write_atomic re-exported: planners write through it)
 from .limits import Limits, drive_torque_capacity, pull_capacity, push_capacity
@@ -186,6 +186,11 @@ class Cylinder:
     efficiency: float = 1.0
     valve_flow: float | None = None  # m^3/s the cylinder's valve section passes; None: no limit of its own
     buckling_end_factor: float = 1.0  # buckling length / pin-to-pin length (1: pinned at both eyes)
+    # the oil column (issue 22, `models.cylinder` states the defaults and their source)
+    bulk_modulus: float = DEFAULT_BULK_MODULUS        # Pa, effective (oil, entrained air, hoses)
+    hose_volume_piston: float = DEFAULT_HOSE_VOLUME   # m^3 of oil outside the piston chamber's stroke
+    hose_volume_rod: float = DEFAULT_HOSE_VOLUME      # m^3 of oil outside the rod chamber's stroke
+    pressure_rate: float | None = None               # Pa/s the valve may change a chamber's pressure; None: no limit
 
     @property
     def piston_area(self) -> float:
@@ -295,6 +300,7 @@ class SystemLimits:
     pump_flow: float         # m^3/s
     cylinder_efficiency: float
     slew_torque: float | None = None   # N m
+    compliance: bool = False           # [system] compliance: the check simulates each cylinder's oil column
 
 
 @dataclass(frozen=True, eq=False)
@@ -615,7 +621,7 @@ def _crane_from_xml(text: str, source: str, params: dict | None = None) -> Crane
                              rs["slew_pinion_radius"], int(rs["slew_racks"]), rs["slew_motor"], rs["slew_gear_ratio"],
                              rs["slew_torque"])
         system = SystemLimits(s["pressure"], s["pump_flow"], s["cylinder_efficiency"],
-                              slew.torque_capacity if slew is not None else None)
+                              slew.torque_capacity if slew is not None else None, s["compliance"])
     cylinders = tuple(_find_cylinders(model, frames, joint_names, params, source))
     load_mass = 0.0
     for link in root.findall("link"):
@@ -655,7 +661,9 @@ def _find_cylinders(model, frames, joint_names, params, source):
             c, s = params["cylinders"][name], params["system"]
             hyd = dict(bore=c["bore"], rod=c["rod"], retracted_length=c["retracted"], stroke=c["stroke"],
                        mass=c["mass"], pressure=s["pressure"], efficiency=s["cylinder_efficiency"],
-                       valve_flow=c["valve_flow"], buckling_end_factor=c["buckling_end_factor"])
+                       valve_flow=c["valve_flow"], buckling_end_factor=c["buckling_end_factor"],
+                       bulk_modulus=c["bulk_modulus"], hose_volume_piston=c["hose_volume_piston"],
+                       hose_volume_rod=c["hose_volume_rod"], pressure_rate=c["pressure_rate"])
         yield Cylinder(name=name, joint=model.names[joint], joint_index=model.joints[joint].idx_q,
                        base_frame=fb, rod_frame=fr, **hyd)
 

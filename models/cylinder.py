@@ -21,6 +21,15 @@ import pinocchio as pin
 
 from .errors import LiftplanError
 
+# The oil column's data (issue 22), the defaults a crane file's cylinder takes without its own keys:
+# - the effective bulk modulus of the oil in the chambers and hoses: 1400 MPa, the lower end of issue 22's
+#   1.4 .. 1.7 GPa for mineral oil with little entrained air (0.7 .. 1.0 GPa with 1 .. 2 % air; rubber hoses'
+#   walls soften it further: give such a circuit its own, lower `bulk_modulus_MPa`);
+# - the oil between the valve and each chamber (hose, tube, the chamber's dead volume at its stroke end): 0.5 l,
+#   about 4 m of 1/2 in (12.7 mm bore) hose, pi / 4 0.0127^2 4 = 0.51 l.
+DEFAULT_BULK_MODULUS = 1.4e9       # Pa
+DEFAULT_HOSE_VOLUME = 0.5e-3       # m^3 per chamber
+
 
 # ----------------------------------------------------------------------------------------------
 # Areas and materials
@@ -191,6 +200,12 @@ class CylinderSizes:
     pressure: float
     efficiency: float
     valve_flow: np.ndarray | None = None   # m^3/s each cylinder's valve section passes (inf: no own limit)
+    # the oil column (issue 22; None: the defaults above): effective bulk modulus (Pa), the oil outside each
+    # chamber's stroke (m^3: hoses and dead volume, piston and rod side), the pressure-rate limit (Pa/s, inf: none)
+    bulk_modulus: np.ndarray | None = None
+    hose_volume_piston: np.ndarray | None = None
+    hose_volume_rod: np.ndarray | None = None
+    pressure_rate: np.ndarray | None = None
 
     @classmethod
     def from_crane(cls, crane, pressure: float | None = None,
@@ -213,4 +228,8 @@ class CylinderSizes:
         return cls(tuple(c.name for c in cyls), np.array(bores), np.array(rods),
                    np.array([c.retracted_length for c in cyls], float), np.array([c.stroke for c in cyls], float),
                    float(p), float(eff),
-                   np.array([getattr(c, "valve_flow", None) or np.inf for c in cyls], float))
+                   np.array([getattr(c, "valve_flow", None) or np.inf for c in cyls], float),
+                   np.array([c.bulk_modulus for c in cyls], float),
+                   np.array([c.hose_volume_piston for c in cyls], float),
+                   np.array([c.hose_volume_rod for c in cyls], float),
+                   np.array([c.pressure_rate or np.inf for c in cyls], float))

@@ -14,11 +14,14 @@ check cannot disagree. Names are the one vocabulary of docs/design.md:
     <joint>.torque       a drive's torque (the slew: eta p D, D its oil per radian) within its capacity
     <joint>.speed        |q'_j| within the joint speed limit
     <joint>.position     q_j within the joint's range
+    <cylinder>.force_rate  |dF/dt| of the rod force within min(F_capacity f, eta A p'_max) (issue 22; the
+                         check reports it, no planner plans with it yet)
 
 Every formula these limits rest on is here too, once: the capacities eta p A1 and eta p A2 and the push or
 pull choice by the force's sign (`capacity_in_direction`), the rod force F = tau_j / J_l (`rod_force`), the
 chamber pressure, buckling, the oil of either direction and the pump sum (`total_flow`), valve flows, the
-drive's torque eta p D and pressure, stroke and joint-range positions, and what "no limit" is (`NO_LIMIT`,
+drive's torque eta p D and pressure, stroke and joint-range positions, the oil column (chamber volumes,
+stiffness, the mass a cylinder moves, its natural frequency) and the force-rate bound, and what "no limit" is (`NO_LIMIT`,
 infinity: a solver that needs a finite bound says so where it converts). The areas and the cylinders'
 geometry are data below this module (`models.cylinder`).
 
@@ -38,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cylinder import (CylinderSizes, annulus_area, buckling_options, cylinder_geometry, cylinder_length_transmission,
+from .cylinder import (DEFAULT_BULK_MODULUS, DEFAULT_HOSE_VOLUME, CylinderSizes, annulus_area, buckling_options, cylinder_geometry, cylinder_length_transmission,
                        piston_area)
 from .errors import LiftplanError
 
@@ -46,7 +49,8 @@ __all__ = ["NO_LIMIT", "BINDING", "SINGULAR_TRANSMISSION", "NUMERIC", "SYMBOLIC"
            "push_capacity", "pull_capacity", "capacity_in_direction", "rod_force", "chamber_pressure",
            "slenderness", "euler_force", "tetmajer_force", "critical_force", "allowed_push_force", "oil_flow",
            "total_flow", "drive_torque_capacity", "drive_pressure", "joint_speed_limit", "stroke_position",
-           "range_utilisation",
+           "range_utilisation", "chamber_volumes", "oil_stiffness", "moved_mass", "natural_frequency",
+           "force_rate_limit",
            "cylinder_length_transmission"]
 
 SINGULAR_TRANSMISSION = 1e-3   # |dl/dq| below this (m/rad or m/m): no leverage, the rod force is undefined
@@ -194,6 +198,44 @@ def range_utilisation(position, xp=NUMERIC):
     return xp.fabs(2 * position - 1)
 
 
+# --- the oil column (issue 22) -----------------------------------------------------------------
+
+def chamber_volumes(length, retracted, stroke, a1, a2, hose_piston, hose_rod):
+    """Oil volumes (m^3) of the piston and the rod chamber, each with its hose, at pin-to-pin `length`:
+    V1 = A1 (l - l_r) + V_h1, V2 = A2 (l_r + s - l) + V_h2, l_r the retracted length, s the stroke.
+    Assumption: the piston stands at the cylinder's bottom at l_r and at the rod-side stop at l_r + s, so a
+    chamber's oil in the barrel is its area times the travel from its own end; the dead volume at each end
+    (ports, cushions) is counted in that side's hose volume."""
+    return a1 * (length - retracted) + hose_piston, a2 * (retracted + stroke - length) + hose_rod
+
+
+def oil_stiffness(bulk_modulus, a1, a2, v1, v2):
+    """The oil column's stiffness at the rod (N/m): k = beta (A1^2 / V1 + A2^2 / V2), the two chambers'
+    hydraulic springs in parallel with the valve closed (Merritt, Hydraulic Control Systems, 1967; issue 22)."""
+    return bulk_modulus * (a1 * a1 / v1 + a2 * a2 / v2)
+
+
+def moved_mass(joint_inertia, transmission):
+    """The mass a cylinder moves, seen at its rod (kg): m = M_jj / J_l^2, M_jj the mass matrix's entry of the
+    joint j it drives (Pinocchio's crba), J_l = dl/dq_j: the kinetic energy M_jj q'_j^2 / 2 = m l'^2 / 2 with
+    l' = J_l q'_j, the other joints held (their cylinders rigid)."""
+    return joint_inertia / (transmission * transmission)
+
+
+def natural_frequency(stiffness, mass, xp=NUMERIC):
+    """The oil column's natural frequency f = sqrt(k / m) / (2 pi) (Hz)."""
+    return xp.sqrt(stiffness / mass) / (2 * math.pi)
+
+
+def force_rate_limit(force, push, pull, frequency, rate_push, rate_pull, xp=NUMERIC):
+    """The fastest change of a rod force an executable plan may ask (N/s): the lower of the oil column's bound,
+    the capacity in the force's direction within one period (F_capacity f: a force change shorter than one
+    period excites the column, which overshoots by up to the change, issue 22), and a user's pressure-rate
+    limit (its force rate eta A p'_max, `push_capacity` / `pull_capacity` at the pressure rate; inf: none)."""
+    return xp.fmin(capacity_in_direction(force, push, pull, xp) * frequency,
+                   capacity_in_direction(force, rate_push, rate_pull, xp))
+
+
 # ----------------------------------------------------------------------------------------------
 # the crane's limits
 # ----------------------------------------------------------------------------------------------
@@ -242,6 +284,14 @@ class Limits:
             self.push = push_capacity(sizes.bore, sizes.pressure, sizes.efficiency)
             self.pull = pull_capacity(sizes.bore, sizes.rod, sizes.pressure, sizes.efficiency)
             self.area_out, self.area_in = a1, a2
+            m = len(sizes.names)
+            given = lambda x, default: np.asarray(x, float) if x is not None else np.full(m, default)
+            self.bulk_modulus = given(sizes.bulk_modulus, DEFAULT_BULK_MODULUS)
+            self.hose_volume_piston = given(sizes.hose_volume_piston, DEFAULT_HOSE_VOLUME)
+            self.hose_volume_rod = given(sizes.hose_volume_rod, DEFAULT_HOSE_VOLUME)
+            pressure_rate = given(sizes.pressure_rate, NO_LIMIT)
+            self.push_rate = push_capacity(sizes.bore, pressure_rate, sizes.efficiency)
+            self.pull_rate = pull_capacity(sizes.bore, sizes.rod, pressure_rate, sizes.efficiency)
         rows, actuators = [], []
         for i, name in enumerate(self.cylinder_names):
             j = int(self.joints[i])
@@ -366,6 +416,37 @@ class Limits:
         if xp.symbolic:
             return xp.stack(forces) if forces else xp.ca.SX(0, 1)
         return np.stack(forces, axis=-1) if forces else np.zeros(np.shape(tau)[:-1] + (0,))
+
+    # --- the oil column (issue 22) ------------------------------------------------------------
+    def oil_column(self, lengths, transmissions, joint_inertia, xp=NUMERIC):
+        """Per cylinder (stiffness N/m, moved mass kg, natural frequency Hz) at lengths and transmissions (N, m)
+        (`kinematics`) and the joint inertias M_jj (N, n) (the mass matrix's diagonal, the caller's: crba,
+        or a symbolic expression): (N, m) arrays, or lists of CasADi expressions."""
+        ks, ms, fs = [], [], []
+        for i, j in enumerate(self.joints):
+            s = self.sizes
+            v1, v2 = chamber_volumes(xp.column(lengths, i), float(s.retracted[i]), float(s.stroke[i]),
+                                     float(self.area_out[i]), float(self.area_in[i]),
+                                     float(self.hose_volume_piston[i]), float(self.hose_volume_rod[i]))
+            k = oil_stiffness(float(self.bulk_modulus[i]), float(self.area_out[i]), float(self.area_in[i]), v1, v2)
+            m = moved_mass(xp.column(joint_inertia, int(j)), xp.column(transmissions, i))
+            ks.append(k)
+            ms.append(m)
+            fs.append(natural_frequency(k, m, xp))
+        if xp.symbolic:
+            return ks, ms, fs
+        shape = np.shape(lengths)
+        return tuple(np.stack(x, axis=-1) if x else np.zeros(shape) for x in (ks, ms, fs))
+
+    def force_rate_bounds(self, force, frequency, xp=NUMERIC):
+        """Per cylinder the force-rate bound (N/s, `force_rate_limit`) at rod forces and natural frequencies
+        (N, m): an (N, m) array, or a list of CasADi expressions."""
+        out = [force_rate_limit(xp.column(force, i), float(self.push[i]), float(self.pull[i]),
+                                xp.column(frequency, i), float(self.push_rate[i]), float(self.pull_rate[i]), xp)
+               for i in range(len(self.joints))]
+        if xp.symbolic:
+            return out
+        return np.stack(out, axis=-1) if out else np.zeros(np.shape(force))
 
     # --- every limit ----------------------------------------------------------------------
     def names(self) -> list[str]:

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .cylinder import DEFAULT_BULK_MODULUS, DEFAULT_HOSE_VOLUME
 from .errors import LiftplanError
 from .files import parse_toml, read_text
 
@@ -19,11 +20,12 @@ from .files import parse_toml, read_text
 UNITS: dict[str, float] = {
     "mm": 1e-3, "m": 1.0, "kg": 1.0, "kgm2": 1.0, "deg": math.pi / 180, "deg_s": math.pi / 180,
     "m_s": 1.0, "bar": 1e5, "lpm": 1e-3 / 60, "Nm": 1.0, "N": 1.0, "s": 1.0, "cm3": 1e-6,
+    "MPa": 1e6, "l": 1e-3, "bar_s": 1e5,
 }
 UNIT_NAMES = {"mm": "millimetres", "m": "metres", "kg": "kilograms", "kgm2": "kg m^2", "deg": "degrees",
               "deg_s": "degrees per second", "m_s": "metres per second", "bar": "bar", "lpm": "litres per minute",
               "Nm": "newton metres", "N": "newtons", "s": "seconds",
-              "cm3": "cubic centimetres"}
+              "cm3": "cubic centimetres", "MPa": "megapascals", "l": "litres", "bar_s": "bar per second"}
 
 
 MAX_MAGNITUDE = 1e9    # the largest |number| in a parameter file, in the key's own unit: beyond it is a typo
@@ -33,13 +35,13 @@ MAX_MAGNITUDE = 1e9    # the largest |number| in a parameter file, in the key's 
 class Field:
     """One key of the schema: its kind, its unit and the check its value must pass."""
 
-    kind: str                      # "number", "vec3", "pair", "str", "body", "choice:<a>|<b>|..."
+    kind: str                      # "number", "vec3", "pair", "str", "body", "bool", "choice:<a>|<b>|..."
     check: str = "any"             # "positive", "nonnegative", "fraction", "any"
     required: bool = True
     default: Any = None
 
     def __post_init__(self):
-        assert self.kind in ("number", "vec3", "pair", "str", "body") or self.kind.startswith("choice:")
+        assert self.kind in ("number", "vec3", "pair", "str", "body", "bool") or self.kind.startswith("choice:")
 
 
 P, NN, ANY = "positive", "nonnegative", "any"
@@ -55,12 +57,22 @@ CYLINDER_SCHEMA = {"base": ATTACHMENT_SCHEMA, "rod_end": ATTACHMENT_SCHEMA, "bor
                    "valve_flow_lpm": Field("number", P, required=False, default=None),
                    # buckling length / pin-to-pin length: 1 pinned at both eyes (Euler case 2), 0.7 or 0.5
                    # for a cylinder guided inside the boom sections
-                   "buckling_end_factor": Field("number", P, required=False, default=1.0)}
+                   "buckling_end_factor": Field("number", P, required=False, default=1.0),
+                   # the oil column (issue 22; defaults and their source: models.cylinder): the effective bulk
+                   # modulus of oil, air and hoses, and the oil outside each chamber's stroke (hose, tube, dead
+                   # volume at the stroke's end), piston side and rod side
+                   "bulk_modulus_MPa": Field("number", P, required=False, default=DEFAULT_BULK_MODULUS),
+                   "hose_volume_piston_l": Field("number", P, required=False, default=DEFAULT_HOSE_VOLUME),
+                   "hose_volume_rod_l": Field("number", P, required=False, default=DEFAULT_HOSE_VOLUME),
+                   # the fastest change of a chamber's pressure the valve (its ramps, the controller) allows
+                   "pressure_rate_bar_s": Field("number", P, required=False, default=None)}
 SCHEMA: dict[str, Any] = {
     "name": Field("str"),
     "description": Field("str", required=False, default=""),
     "system": {"pressure_bar": Field("number", P), "pump_flow_lpm": Field("number", P),
-               "cylinder_efficiency": Field("number", "fraction", required=False, default=0.95)},
+               "cylinder_efficiency": Field("number", "fraction", required=False, default=0.95),
+               # the check simulates each cylinder's oil column along the plan (docs/formats.md)
+               "compliance": Field("bool", required=False, default=False)},
     "rotary_support": {"pedestal_height_mm": Field("number", NN), **BODY_SCHEMA,
                        "slew_limits_deg": Field("pair"), "slew_speed_deg_s": Field("number", P),
                        # the slew drive, one of: rack-and-pinion cylinders (bore, pinion pitch radius, racks
@@ -128,6 +140,10 @@ def _check_value(value: Any, field: Field, file: str, key: str) -> Any:
         choices = field.kind[len("choice:"):].split("|")
         if value not in choices:
             raise LiftplanError(f"unknown value {value!r}", file=file, key=key, valid=", ".join(choices))
+        return value
+    if field.kind == "bool":
+        if not isinstance(value, bool):
+            raise bad("must be true or false", "true, false")
         return value
     if field.kind in ("str", "body"):
         if not isinstance(value, str) or not value:

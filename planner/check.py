@@ -10,6 +10,12 @@ Dynamic factors (user options, offshore-lift practice): `daf`, a dynamic amplifi
 payload (DNV-ST-N001 / Noble Denton style: the payload is taken as daf x its mass, so its weight and
 inertia grow by daf; choose the factor from the table the lift is designed to), and `load_factor`, a
 factor on every actuator load (rod forces and the slew torque) before it is compared with its capacity.
+
+The oil column (issue 22), when the crane file asks for it (`[system] compliance = true`) or the caller does
+(`compliance=True`): each cylinder's undamped oil column along the trajectory (`models.compliance`), its
+compliant peak rod force and chamber pressure beside the rigid ones, its natural frequency over the lift and
+the rigid force's rate against the force-rate row (`models.limits.force_rate_limit`). Reported, not judged:
+the verdict (`ok`) stays on the rigid loads until the planners plan executable motions (issue 22, item 2).
 """
 from __future__ import annotations
 
@@ -19,16 +25,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from liftplan.models.basemotion import BaseMotion, BaseState
+from liftplan.models.compliance import ColumnResponse, column_response, joint_inertias
 from liftplan.models.crane import Crane, is_prismatic
 from liftplan.models.dynamics import inverse_dynamics
 from liftplan.models.errors import LiftplanError
 from liftplan.models.cylinder import Buckling, CylinderSizes, buckling_options
 from liftplan.models.hydraulics import CylinderLoads, SingularTransmission, loads_from_torques
-from liftplan.models.limits import BINDING, Limits, allowed_push_force
+from liftplan.models.limits import BINDING, Limits, allowed_push_force, chamber_pressure
 
 from .planfile import Plan, read_plan, validate_trajectory
 
 TOLERANCE = 1e-9       # utilisation above 1 + TOLERANCE fails
+STEP_TOLERANCE = 1e-9  # a rigid force change at one instant counts as a step above this share of the capacity
 # stated ranges of the check's options: beyond them a value is a typo (a factor of 1e300 overflows the physics)
 CHECK_OPTION_RANGES = {"daf": (1.0, 10.0), "load_factor": (1.0, 10.0), "end_factor": (0.1, 10.0),
                        "safety_factor": (1.0, 100.0)}
@@ -78,6 +86,24 @@ class LimitResult:
 
 
 @dataclass(frozen=True)
+class OilColumn:
+    """Each cylinder's oil column along a trajectory (arrays (N, m) over the samples, m cylinders): stiffness
+    (N/m), moved mass (kg), natural frequency (Hz), the compliant response (`models.compliance.ColumnResponse`),
+    the rigid force's rate (N - 1, m) (N/s, NaN on a step: two samples at one time) and its bound (`bound`,
+    N/s, the lower of the interval's two ends), the steps (`step`, (N + 1, m): the change at each step of the
+    rigid force, the one into the trajectory from rest and the one out of it included; 0 elsewhere)."""
+
+    stiffness: np.ndarray
+    mass: np.ndarray
+    frequency: np.ndarray
+    response: ColumnResponse
+    rate: np.ndarray
+    bound: np.ndarray
+    step: np.ndarray
+    pressure_rate: np.ndarray       # (m,) Pa/s of the crane file (inf: none given)
+
+
+@dataclass(frozen=True)
 class CheckReport:
     """The load check of one trajectory: every limit's worst instant, pass/fail, and the loads themselves."""
 
@@ -91,6 +117,7 @@ class CheckReport:
     options: dict = field(default_factory=dict)
     source: str | None = None
     limit_model: Limits | None = None      # the `models.limits.Limits` the trajectory was checked against
+    oil_column: OilColumn | None = None     # the oil column's compliance, when asked for (module docstring)
 
     @property
     def push_capacity(self) -> np.ndarray:
@@ -154,6 +181,51 @@ class CheckReport:
                         "stroke": self.limit(f"{name}.stroke").to_dict()})
         return out
 
+    def compliance_summary(self) -> list[dict]:
+        """Per cylinder its oil column over the trajectory (docs/formats.md, the check's `compliance` block):
+        natural frequency, stiffness and moved mass ranges, compliant peak forces and pressure beside the rigid
+        ones, the ring left at the end, the force rate against its row."""
+        oc, ld, sizes = self.oil_column, self.loads, self.sizes
+        if oc is None:
+            return []
+        r, out = oc.response, []
+        span = lambda x: [float(np.min(x)), float(np.max(x))]
+        for k, name in enumerate(ld.names):
+            F = ld.force[:, k]
+            push, pull = float(max(r.force_max[k], 0.0)), float(max(-r.force_min[k], 0.0))
+            rigid_push, rigid_pull = float(max(F.max(), 0.0)), float(max(-F.min(), 0.0))
+            pressure = chamber_pressure(np.array([push, -pull]), sizes.bore[k], sizes.rod[k], sizes.efficiency)
+            rate, bound = oc.rate[:, k], oc.bound[:, k]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                use = np.where(np.isfinite(rate), np.abs(rate) / bound, 0.0)
+            i = int(np.argmax(use)) if use.size else 0
+            steps = np.abs(oc.step[:, k])
+            steps = np.where(steps > STEP_TOLERANCE * float(self.push_capacity[k]), steps, 0.0)
+            times = np.r_[self.t[0], self.t, self.t[-1]]
+            rigid_peak = max(rigid_push, rigid_pull)
+            out.append({"name": name,
+                        "natural_frequency_range_Hz": span(oc.frequency[:, k]),
+                        "stiffness_range_N_m": span(oc.stiffness[:, k]), "moved_mass_range_kg": span(oc.mass[:, k]),
+                        "force_push_max_N": push, "rigid_force_push_max_N": rigid_push,
+                        "t_push_max": float(r.t_max[k]) if push > 0 else None,
+                        "force_pull_max_N": pull, "rigid_force_pull_max_N": rigid_pull,
+                        "t_pull_max": float(r.t_min[k]) if pull > 0 else None,
+                        "pressure_max_Pa": float(pressure.max()), "rigid_pressure_max_Pa": float(ld.pressure[:, k].max()),
+                        "utilisation_max": max(push / float(self.push_capacity[k]), pull / float(self.pull_capacity[k])),
+                        "rigid_utilisation_max": float(ld.utilisation[:, k].max()),
+                        "peak_ratio": max(push, pull) / rigid_peak if rigid_peak > 0 else None,
+                        "residual_amplitude_N": float(r.residual[k]),
+                        "force_rate": {"max_N_s": float(np.max(np.abs(rate[np.isfinite(rate)]), initial=0.0)),
+                                       "utilisation_max": float(use[i]) if use.size else 0.0,
+                                       "t": float(self.t[i]) if use.size else float(self.t[0]),
+                                       "bound_N_s": float(bound[i]) if use.size else None,
+                                       "steps": int(np.count_nonzero(steps)),
+                                       "step_max_N": float(steps.max()),
+                                       "t_step_max": float(times[int(np.argmax(steps))]),
+                                       "pressure_rate_limit_Pa_s": (float(oc.pressure_rate[k])
+                                                                    if math.isfinite(oc.pressure_rate[k]) else None)}})
+        return out
+
     def to_dict(self) -> dict:
         pump = self.limit("pump.flow")
         return {"format": "liftplan.check/1", "crane": self.crane.source, "source": self.source, "ok": self.ok,
@@ -164,7 +236,9 @@ class CheckReport:
                          "utilisation_max": pump.utilisation_max, "t": pump.t,
                          "power_max_W": float(self.loads.pump_power.max()),
                          "pressure_max_Pa": float(self.loads.pump_pressure.max())},
-                "limits": [r.to_dict() for r in self.limits]}
+                "limits": [r.to_dict() for r in self.limits],
+                **({"compliance": {"model": "undamped oil column per cylinder (models.compliance)",
+                                   "cylinders": self.compliance_summary()}} if self.oil_column is not None else {})}
 
     def format_table(self) -> str:
         return format_report(self)
@@ -201,13 +275,14 @@ def _limit(name, util, value_limit, unit, t, Q) -> LimitResult:
 def check_trajectory(crane: Crane, t, q, v, a, base=None, *, load_kg: float | None = None, daf: float = 1.0,
                      load_factor: float = 1.0, buckling: Buckling | dict | None = None, sizes: CylinderSizes | None = None,
                      pressure: float | None = None, pump_flow: float | None = None,
-                     source: str | None = None) -> CheckReport:
+                     compliance: bool | None = None, source: str | None = None) -> CheckReport:
     """Check every cylinder, the pump and the torque-limited joints (the slew drive) along a trajectory.
 
     t (N,), q, v, a (N, n); base None (fixed level base), a `BaseState` or a `BaseMotion` (sampled at t);
     load_kg: payload at C (None: the crane's own); buckling: see `models.cylinder.buckling_options`; daf, load_factor: see the module docstring; sizes /
-    pressure / pump_flow: other cylinders or system figures than the crane's. A configuration where a
-    cylinder has no leverage raises `SingularTransmission` naming it.
+    pressure / pump_flow: other cylinders or system figures than the crane's; compliance: simulate each
+    cylinder's oil column (None: as the crane file's `[system] compliance` says; the module docstring). A
+    configuration where a cylinder has no leverage raises `SingularTransmission` naming it.
     """
     t, Q, V, A = validate_trajectory(crane, t, q, v, a, source)
     own_limits = sizes is None and buckling is None and pressure is None and pump_flow is None and load_factor == 1.0
@@ -258,11 +333,46 @@ def check_trajectory(crane: Crane, t, q, v, a, base=None, *, load_kg: float | No
                              lambda i: (V[i, j], math.copysign(vmax, V[i, j])), "rad/s or m/s", t, Q))
         limits.append(_limit(f"{joint}.position", U[:, col[f"{joint}.position"]],
                              lambda i: (Q[i, j], hi if Q[i, j] >= (lo + hi) / 2 else lo), "rad or m", t, Q))
+    if compliance is None:
+        compliance = bool(crane.system is not None and crane.system.compliance)
+    oil = _oil_column(loaded, lim, t, Q, V, ld, _base_for(base, t)) if compliance else None
     options = {"load_kg": float(mass), "daf": daf, "load_factor": load_factor, "pressure_Pa": sizes.pressure,
                "buckling_end_factor": {n: b.end_factor for n, b in buckling.items()},
                "buckling_safety_factor": {n: b.safety_factor for n, b in buckling.items()},
-               "base": "fixed" if base is None else "moving"}
-    return CheckReport(crane, t, Q, ld, sizes, tuple(limits), float(pump_cap), options, source, lim)
+               "base": "fixed" if base is None else "moving", "compliance": bool(compliance)}
+    return CheckReport(crane, t, Q, ld, sizes, tuple(limits), float(pump_cap), options, source, lim, oil)
+
+
+def _base_rows(base, rows):
+    """The base at some rows of the trajectory (None and a BaseState as they are)."""
+    if not isinstance(base, BaseMotion):
+        return base
+    return BaseMotion(base.t[rows], base.position[rows], base.rotation[rows], base.velocity[rows],
+                      base.acceleration[rows], source=base.source)
+
+
+def _oil_column(loaded: Crane, lim: Limits, t, Q, V, ld: CylinderLoads, base) -> OilColumn:
+    """Each cylinder's oil column along the trajectory (module docstring): stiffness, moved mass and natural
+    frequency at every sample (`Limits.oil_column`, the payload's crane's mass matrix), the compliant response
+    to the rigid rod force (`models.compliance.column_response`) from rest at the first state (its velocity,
+    no acceleration) to rest at the last, and the rigid force's rate against its row."""
+    stiffness, mass, frequency = lim.oil_column(ld.length, ld.transmission, joint_inertias(loaded, Q))
+    ends = [0, Q.shape[0] - 1]
+    tau_rest = np.atleast_2d(inverse_dynamics(loaded, Q[ends], V[ends], np.zeros_like(Q[ends]),
+                                              _base_rows(base, ends)))
+    rest = lim.load_factor * lim.rod_forces(Q[ends], tau_rest, transmissions=ld.transmission[ends])
+    F = ld.force
+    response = column_response(t, F, stiffness, mass, rest[0], rest[1])
+    dt = np.diff(t)[:, None]
+    dF = np.diff(F, axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rate = np.where(dt > 0, dF / dt, np.nan)
+    bound = lim.force_rate_bounds(F, frequency)
+    bound = np.minimum(bound[:-1], bound[1:])
+    step = np.vstack([F[:1] - rest[:1], np.where(dt > 0, 0.0, dF), rest[1:] - F[-1:]])
+    pressure_rate = np.asarray(lim.sizes.pressure_rate if lim.sizes.pressure_rate is not None
+                               else np.full(len(lim.cylinder_names), np.inf), float)
+    return OilColumn(stiffness, mass, frequency, response, rate, bound, step, pressure_rate)
 
 
 def _with_midpoints(t, q, v, a, base):
@@ -326,6 +436,18 @@ def format_report(r: CheckReport) -> str:
         lim = r.limit(f"{r.crane.joint_names[j]}.torque")
         lines.append(f"  {r.crane.joint_names[j]} drive: max {abs(lim.value) / 1e3:.1f} of {lim.limit / 1e3:.1f} kN m "
                      f"({100 * lim.utilisation_max:.0f} %) at t = {lim.t:.2f} s")
+    if r.oil_column is not None:
+        lines.append(f"  oil column (undamped)  {'f Hz':>11} {'push max':>9} {'rigid':>9} {'pull max':>9} {'rigid':>9} "
+                     f"{'util':>6} {'of rigid':>8} {'dF/dt max':>10} {'of row':>7} {'steps':>5} {'largest':>8}")
+        for c in r.compliance_summary():
+            fr, f = c["force_rate"], c["natural_frequency_range_Hz"]
+            ratio = f"{100 * c['peak_ratio']:7.0f}%" if c["peak_ratio"] is not None else f"{'-':>8}"
+            lines.append(f"  {c['name']:<18} {f[0]:5.1f}-{f[1]:<5.1f} {c['force_push_max_N'] / 1e3:7.1f}kN "
+                         f"{c['rigid_force_push_max_N'] / 1e3:7.1f}kN {c['force_pull_max_N'] / 1e3:7.1f}kN "
+                         f"{c['rigid_force_pull_max_N'] / 1e3:7.1f}kN {100 * c['utilisation_max']:5.0f}% {ratio} "
+                         f"{fr['max_N_s'] / 1e3:6.0f}kN/s {100 * fr['utilisation_max']:6.0f}% {fr['steps']:5d} "
+                         f"{fr['step_max_N'] / 1e3:6.1f}kN")
+        lines.append("  (compliant peaks are reported, not judged: the verdict is on the rigid loads)")
     if r.ok:
         w = r.worst
         lines.append(f"PASS: every limit holds; the most utilised is {w.name} at {100 * w.utilisation_max:.0f} % "
