@@ -161,8 +161,20 @@ def consume_monte_carlo(folder) -> dict:
             "any": np.r_[mc.worst_utilisation]}
 
 
+def consume_compliance(folder) -> dict:
+    """The check's oil column (issue 22): stiffness, moved mass, natural frequency, the compliant peaks and the
+    force-rate row's bound along a lift."""
+    lift = read_lift(folder / "lift.toml")
+    t, q, v, a = pose_to_pose(lift.pickup, lift.transport, 6.0, 61)
+    report = check_trajectory(lift.crane, t, q, v, a, lift.sea.window(t), load_kg=lift.load, compliance=True)
+    oc = report.oil_column
+    return {"stiffness": oc.stiffness, "mass": oc.mass, "frequency": oc.frequency,
+            "peak": np.concatenate([oc.response.force_max, oc.response.force_min, np.ravel(oc.response.force)]),
+            "force_rate": oc.bound}
+
+
 CONSUMERS = {"check": consume_check, "toppra": consume_toppra, "ocp": consume_ocp, "online": consume_online,
-             "sizing": consume_sizing, "monte carlo": consume_monte_carlo}
+             "sizing": consume_sizing, "monte carlo": consume_monte_carlo, "compliance": consume_compliance}
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -175,6 +187,10 @@ def scaled(factor):
 
 def shifted(offset):
     return lambda f: (lambda *args, **kwargs: f(*args, **kwargs) + offset)
+
+
+def scaled_each(factor):
+    return lambda f: (lambda *args, **kwargs: tuple(factor * x for x in f(*args, **kwargs)))
 
 
 EVERY_PLANNER = ("check", "toppra", "ocp", "online")
@@ -192,6 +208,12 @@ PERTURBATIONS = {
     "total_flow": (scaled(1.2), {**{c: ("pump",) for c in EVERY_PLANNER}, "sizing": ("pump",)}),
     "drive_torque_capacity": (scaled(0.8), {**{c: ("torque",) for c in EVERY_PLANNER}, "sizing": ("torque",)}),
     "joint_speed_limit": (scaled(0.8), {c: ("speed",) for c in EVERY_PLANNER}),
+    # the oil column (issue 22): only the check simulates it, and only the check reports the force-rate row
+    "chamber_volumes": (scaled_each(1.2), {"compliance": ("stiffness", "frequency", "peak", "force_rate")}),
+    "oil_stiffness": (scaled(1.2), {"compliance": ("stiffness", "frequency", "peak", "force_rate")}),
+    "moved_mass": (scaled(1.2), {"compliance": ("mass", "frequency", "peak", "force_rate")}),
+    "natural_frequency": (scaled(1.1), {"compliance": ("frequency", "peak", "force_rate")}),
+    "force_rate_limit": (scaled(0.8), {"compliance": ("force_rate",)}),
 }
 
 
