@@ -66,6 +66,25 @@ def test_step_of_demanded_force_peaks_at_twice_the_step():
     assert response.residual[0] == pytest.approx(dF, rel=1e-12)
 
 
+def test_pulse_of_one_period_peaks_between_samples_and_leaves_nothing():
+    """A step dF up and, one period later, back down: the column is back at rest at the step down (closed form
+    F0 + dF (1 - cos w t) returns to F0 with F' = 0 there), so it peaks at F0 + 2 dF half a period in, between
+    the samples, and nothing rings after."""
+    k, m = 2.0e7, 800.0
+    f = math.sqrt(k / m) / (2 * math.pi)
+    T = 1 / f
+    t = np.r_[np.linspace(0.0, T, 14), np.linspace(T, 3 * T, 25)]          # T twice: the step down
+    F0, dF = 3.0e4, 2.2e5
+    rigid = np.r_[np.full(14, F0 + dF), np.full(25, F0)][:, None]
+    n = t.size
+    response = column_response(t, rigid, np.full((n, 1), k), np.full((n, 1), m), initial_force=[F0])
+    assert np.max(response.force) < F0 + 1.99 * dF                          # no sample on the peak
+    assert response.force_max[0] == pytest.approx(F0 + 2 * dF, rel=1e-12)
+    assert response.t_max[0] == pytest.approx(T / 2, rel=1e-9)
+    assert response.residual[0] == pytest.approx(0.0, abs=1e-9 * dF)
+    assert np.allclose(response.force[14:, 0], F0, rtol=0, atol=1e-9 * dF)
+
+
 @pytest.mark.parametrize("periods", [0.3, 0.75, 1.0, 1.5, 2.37])
 def test_ramp_leaves_the_sinc_residual(periods):
     """A linear ramp of the demanded force over Tr leaves an oscillation of amplitude
