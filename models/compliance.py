@@ -29,19 +29,22 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
-from .dynamics import mass_matrix
 from .limits import natural_frequency
 
 TWO_PI = 2 * math.pi
 
 
 def joint_inertias(crane, q, data=None) -> np.ndarray:
-    """The mass matrix's diagonal M_jj (N, n) at configurations q (N, n) (`models.dynamics.mass_matrix`)."""
+    """The mass matrix's diagonal M_jj (N, n) at configurations q (N, n): the diagonal of
+    `models.dynamics.mass_matrix`, Pinocchio's crba, which fills the upper triangle and the diagonal (read here
+    without the symmetrised copy of each state's matrix; the tests hold the two equal)."""
     Q = np.atleast_2d(np.asarray(q, float))
-    out = np.empty_like(Q)
+    work = (data if data is not None else crane.default_data()).pin
+    model, out = crane.model, np.empty_like(Q)
     for i in range(Q.shape[0]):
-        out[i] = np.diagonal(mass_matrix(crane, Q[i], data))
+        out[i] = np.diagonal(pin.crba(model, work, Q[i]))
     return out
 
 

@@ -125,7 +125,8 @@ def bench_timing(repeats: int = 7) -> dict:
 
 def bench_loads(repeats: int = 7) -> dict:
     """The load check of 10 000 states (every cylinder, the pump, the slew drive) on a moving deck, beside the
-    numeric inverse dynamics alone on the same states; and the same on a fixed base."""
+    numeric inverse dynamics alone on the same states; and the same on a fixed base; the check at sea with each
+    cylinder's oil column simulated (`compliance=True`) beside the plain one."""
     import pinocchio as pin
 
     from liftplan.models.basemotion import BaseMotion
@@ -143,11 +144,14 @@ def bench_loads(repeats: int = 7) -> dict:
                       rng.normal(scale=0.3, size=(count, 6)), rng.normal(scale=0.3, size=(count, 6)))
     out = {
         "loads.check_10k_sea_s": median_time(lambda: check_trajectory(crane, t, Q, V, A, base), repeats),
+        "loads.check_compliant_10k_s": median_time(lambda: check_trajectory(crane, t, Q, V, A, base, compliance=True),
+                                                   repeats),
         "loads.dynamics_10k_s": median_time(lambda: inverse_dynamics(crane, Q, V, A, base), repeats),
         "loads.check_10k_fixed_base_s": median_time(lambda: check_trajectory(crane, t, Q, V, A), repeats),
         "loads.dynamics_10k_fixed_base_s": median_time(lambda: inverse_dynamics(crane, Q, V, A), repeats),
     }
     out["loads.check_over_dynamics"] = out["loads.check_10k_sea_s"] / out["loads.dynamics_10k_s"]
+    out["loads.compliant_over_check"] = out["loads.check_compliant_10k_s"] / out["loads.check_10k_sea_s"]
     out["loads.check_over_dynamics_fixed_base"] = (out["loads.check_10k_fixed_base_s"]
                                                    / out["loads.dynamics_10k_fixed_base_s"])
     return out

@@ -12,8 +12,9 @@ import pinocchio as pin
 import pytest
 from scipy.integrate import solve_ivp
 
-from liftplan.models.compliance import column_response
+from liftplan.models.compliance import column_response, joint_inertias
 from liftplan.models.crane import crane_from_text, default_crane_path
+from liftplan.models.dynamics import mass_matrix
 from liftplan.models.cylinder import DEFAULT_BULK_MODULUS, DEFAULT_HOSE_VOLUME
 from liftplan.models.errors import LiftplanError
 from liftplan.models.limits import (chamber_volumes, force_rate_limit, moved_mass, natural_frequency, oil_stiffness,
@@ -156,6 +157,12 @@ def test_natural_frequency_against_an_independent_crba(crane):
             assert report.oil_column.stiffness[i, c] == pytest.approx(k, rel=1e-9)
             assert report.oil_column.mass[i, c] == pytest.approx(mass, rel=1e-9)
             assert report.oil_column.frequency[i, c] == pytest.approx(math.sqrt(k / mass) / (2 * math.pi), rel=1e-9)
+
+
+def test_joint_inertias_are_the_mass_matrix_diagonal(crane):
+    rng = np.random.default_rng(4)
+    Q = rng.uniform(crane.lower, crane.upper, (5, crane.nq))
+    assert np.array_equal(joint_inertias(crane, Q), np.array([np.diagonal(mass_matrix(crane, q)) for q in Q]))
 
 
 def test_moved_mass_of_a_telescope_is_what_it_pushes(crane):
