@@ -7,6 +7,7 @@ import json
 import math
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -17,7 +18,7 @@ from liftplan.models.crane import crane_from_text, default_crane_path
 from liftplan.models.dynamics import mass_matrix
 from liftplan.models.cylinder import DEFAULT_BULK_MODULUS, DEFAULT_HOSE_VOLUME
 from liftplan.models.errors import LiftplanError
-from liftplan.models.limits import (chamber_volumes, force_rate_limit, moved_mass, natural_frequency, oil_stiffness,
+from liftplan.models.limits import (SYMBOLIC, chamber_volumes, force_rate_limit, moved_mass, natural_frequency, oil_stiffness,
                                     push_capacity)
 from liftplan.planner.check import check_trajectory
 from liftplan.planner.path import pose_to_pose
@@ -262,3 +263,26 @@ def test_a_plan_with_acceleration_steps_is_understated(crane):
     assert boom["force_rate"]["steps"] == 3        # from rest into +acc, +acc to -acc, -acc to rest
     assert boom["force_push_max_N"] > boom["rigid_force_push_max_N"]
     assert boom["force_rate"]["step_max_N"] > 0 and boom["peak_ratio"] > 1
+
+
+def test_symbolic_oil_column_and_force_rate_row_match_the_numeric(crane):
+    """The oil column and the force-rate row through CasADi (`xp` = SYMBOLIC, as an OCP would take them) give the
+    numeric path's numbers: one expression each."""
+    lim = crane.default_data().limits
+    n = crane.nq
+    q, inertia, force = ca.SX.sym("q", n), ca.SX.sym("M", n), ca.SX.sym("F", len(lim.joints))
+    L, J = lim.kinematics(q, SYMBOLIC)
+    k, m, f = lim.oil_column(L, J, inertia, SYMBOLIC)
+    bound = lim.force_rate_bounds(force, ca.vertcat(*f), SYMBOLIC)
+    fn = ca.Function("column", [q, inertia, force], [ca.vertcat(*k), ca.vertcat(*m), ca.vertcat(*f), ca.vertcat(*bound)])
+    rng = np.random.default_rng(9)
+    Q = rng.uniform(crane.lower, crane.upper, (4, n))
+    Minv = joint_inertias(crane, Q)
+    F = rng.normal(scale=5e4, size=(4, len(lim.joints)))
+    Ln, Jn = lim.kinematics(Q)
+    kn, mn, fn_ = lim.oil_column(Ln, Jn, Minv)
+    bn = lim.force_rate_bounds(F, fn_)
+    for i in range(4):
+        out = [np.ravel(np.array(x)) for x in fn(Q[i], Minv[i], F[i])]
+        for got, want in zip(out, (kn[i], mn[i], fn_[i], bn[i])):
+            assert got == pytest.approx(want, rel=1e-12)
