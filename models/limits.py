@@ -21,8 +21,8 @@ Every formula these limits rest on is here too, once: the capacities eta p A1 an
 pull choice by the force's sign (`capacity_in_direction`), the rod force F = tau_j / J_l (`rod_force`), the
 chamber pressure, buckling, the oil of either direction and the pump sum (`total_flow`), valve flows, the
 drive's torque eta p D and pressure, stroke and joint-range positions, the oil column (chamber volumes,
-stiffness, the mass a cylinder moves, its natural frequency) and the force-rate bound, and what "no limit" is (`NO_LIMIT`,
-infinity: a solver that needs a finite bound says so where it converts). The areas and the cylinders'
+stiffness, the mass a cylinder moves, its natural frequency) and the force-rate bound, and what "no limit"
+is (`NO_LIMIT`, infinity: a solver that needs a finite bound says so where it converts). The areas and the cylinders'
 geometry are data below this module (`models.cylinder`).
 
 Buckling, one rule for everyone: F_K = min(pi^2 E I / L_K^2, (a - b min(lambda, lambda_0)) A),
@@ -41,8 +41,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cylinder import (DEFAULT_BULK_MODULUS, DEFAULT_HOSE_VOLUME, CylinderSizes, annulus_area, buckling_options, cylinder_geometry, cylinder_length_transmission,
-                       piston_area)
+from .cylinder import (DEFAULT_BULK_MODULUS, DEFAULT_HOSE_VOLUME, CylinderSizes, annulus_area, buckling_options,
+                       cylinder_geometry, cylinder_length_transmission, piston_area)
 from .errors import LiftplanError
 
 __all__ = ["NO_LIMIT", "BINDING", "SINGULAR_TRANSMISSION", "NUMERIC", "SYMBOLIC", "Limits", "ForceRow", "Actuator",

@@ -201,7 +201,7 @@ class CheckReport:
             i = int(np.argmax(use)) if use.size else 0
             steps = np.abs(oc.step[:, k])
             steps = np.where(steps > STEP_TOLERANCE * float(self.push_capacity[k]), steps, 0.0)
-            times = np.r_[self.t[0], self.t, self.t[-1]]
+            times = np.r_[self.t[0], self.t[:-1], self.t[-1]]   # of each row of `step`
             rigid_peak = max(rigid_push, rigid_pull)
             out.append({"name": name,
                         "natural_frequency_range_Hz": span(oc.frequency[:, k]),
