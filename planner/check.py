@@ -36,6 +36,7 @@ from liftplan.models.limits import BINDING, Limits, allowed_push_force, chamber_
 from .planfile import Plan, read_plan, validate_trajectory
 
 TOLERANCE = 1e-9       # utilisation above 1 + TOLERANCE fails
+LOAD_KINDS = (".force", ".buckling", ".valve", ".torque")   # with pump.flow: the limits that load an actuator
 STEP_TOLERANCE = 1e-9  # a rigid force change at one instant counts as a step above this share of the capacity
 # stated ranges of the check's options: beyond them a value is a typo (a factor of 1e300 overflows the physics)
 CHECK_OPTION_RANGES = {"daf": (1.0, 10.0), "load_factor": (1.0, 10.0), "end_factor": (0.1, 10.0),
@@ -143,6 +144,18 @@ class CheckReport:
         ranked = [r for r in self.limits if not r.name.endswith((".stroke", ".position")) or not r.passed]
         return max(ranked or self.limits, key=lambda r: r.utilisation_max)
 
+    @property
+    def governing_load(self) -> LimitResult | None:
+        """The most utilised load limit (a cylinder's force, buckling or valve, the pump, a drive's torque): the
+        margin the plan leaves its actuators; None for a crane without any."""
+        loads = [r for r in self.limits if r.name.endswith(LOAD_KINDS) or r.name == "pump.flow"]
+        return max(loads, key=lambda r: r.utilisation_max) if loads else None
+
+    @property
+    def governing_motion(self) -> LimitResult:
+        """The most utilised joint speed: the kinematic limit that sets a time-optimal plan's pace."""
+        return max((r for r in self.limits if r.name.endswith(".speed")), key=lambda r: r.utilisation_max)
+
     def limit(self, name: str) -> LimitResult:
         for r in self.limits:
             if r.name == name:
@@ -231,6 +244,8 @@ class CheckReport:
         return {"format": "liftplan.check/1", "crane": self.crane.source, "source": self.source, "ok": self.ok,
                 "options": self.options, "samples": int(self.t.size), "duration_s": float(self.t[-1] - self.t[0]),
                 "worst": self.worst.to_dict(), "failed": [r.name for r in self.failed],
+                "governing_load": None if self.governing_load is None else self.governing_load.to_dict(),
+                "governing_motion": self.governing_motion.to_dict(),
                 "cylinders": self.cylinder_summary(),
                 "pump": {"flow_max_m3s": pump.value, "capacity_m3s": self.pump_capacity,
                          "utilisation_max": pump.utilisation_max, "t": pump.t,
@@ -452,6 +467,11 @@ def format_report(r: CheckReport) -> str:
         w = r.worst
         lines.append(f"PASS: every limit holds; the most utilised is {w.name} at {100 * w.utilisation_max:.0f} % "
                      f"(t = {w.t:.2f} s)")
+        g, m = r.governing_load, r.governing_motion
+        if g is not None:
+            lines.append(f"  governing load limit: {g.name} at {100 * g.utilisation_max:.1f} % (margin "
+                         f"{100 * (1 - g.utilisation_max):.1f} %, t = {g.t:.2f} s); the pace: {m.name} at "
+                         f"{100 * m.utilisation_max:.0f} %")
     else:
         for f in r.failed:
             lines.append(f"FAIL: {f.name} at {100 * f.utilisation_max:.0f} % (exceeded by "

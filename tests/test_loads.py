@@ -415,3 +415,24 @@ transport = { slew_deg = 90, alpha_deg = 10, phi_deg = 40, tele_middle_mm = 1800
     doc = json.loads(capsys.readouterr().out)
     assert doc["slew"]["passed"] and doc["slew"]["chosen_torque_Nm"] >= doc["slew"]["needed_Nm"]
     assert "slew_bore_mm" in doc["toml"]
+
+
+def test_governing_load_apart_from_the_pace(crane):
+    """The report names the most utilised load limit (force, buckling, valve, pump, drive torque) apart from
+    the joint speed that sets a time-optimal plan's pace: on toppra's calm default lift a speed limit is used
+    to 100 %, the loads less; each is the largest of its kind in the limit table, found here from the table."""
+    from liftplan.planner.lift import read_lift
+    from liftplan.planner.timing import default_constraints, plan_time_optimal
+
+    lift = read_lift()
+    r = plan_time_optimal(crane, lift.path(), default_constraints(crane), 100)
+    report = check_trajectory(crane, r.t, r.q, r.v, r.a)
+    speeds = [x for x in report.limits if x.name.split(".")[-1] == "speed"]
+    loads = [x for x in report.limits if x.name.split(".")[-1] in ("force", "buckling", "valve", "torque", "flow")]
+    assert {x.name.split(".")[-1] for x in loads} >= {"force", "buckling", "torque", "flow"}
+    assert report.governing_motion.utilisation_max == max(x.utilisation_max for x in speeds) > 0.99
+    assert report.governing_load.utilisation_max == max(x.utilisation_max for x in loads)
+    assert report.governing_load.name.split(".")[-1] != "speed"
+    d = report.to_dict()
+    assert d["governing_load"]["name"] == report.governing_load.name
+    assert "governing load limit: " + report.governing_load.name in report.format_table()
