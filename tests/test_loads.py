@@ -436,3 +436,9 @@ def test_governing_load_apart_from_the_pace(crane):
     d = report.to_dict()
     assert d["governing_load"]["name"] == report.governing_load.name
     assert "governing load limit: " + report.governing_load.name in report.format_table()
+    # a buckling safety factor ten times the crane's: buckling utilisations ten times larger, so a buckling
+    # limit governs (every buckling utilisation scales, the forces do not)
+    strict = check_trajectory(crane, r.t, r.q, r.v, r.a, buckling=Buckling(safety_factor=35.0))
+    buckling = max((x for x in report.limits if x.name.endswith(".buckling")), key=lambda x: x.utilisation_max)
+    assert strict.governing_load.name == buckling.name
+    assert strict.governing_load.utilisation_max == pytest.approx(10 * buckling.utilisation_max, rel=1e-9)
