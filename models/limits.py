@@ -37,6 +37,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.special import erfc as _erfc
 
 from .cylinder import (CylinderSizes, annulus_area, buckling_options, cylinder_geometry, cylinder_length_transmission,
                        piston_area)
@@ -474,3 +475,154 @@ class Limits:
             raise LiftplanError(f"cylinder '{self.cylinder_names[k]}' has no leverage (dl/dq = {J[i, k]:.2e}) at "
                                 f"q = {np.round(np.atleast_2d(q)[i], 4).tolist()}{where}: the path passes a singular pose",
                                 valid=f"poses where |dl/dq| >= {SINGULAR_TRANSMISSION:g}")
+
+
+# ==============================================================================================
+# Probabilistic load rows (issue 20), one definition each, numeric and symbolic through `xp`
+# ----------------------------------------------------------------------------------------------
+# A force row gain(q) tau_j <= capacity(q) at a crane state carries a sea part: the joint torque is
+# affine in the base's effective gravity, angular acceleration and (through the Coriolis terms at the
+# crane's own joint velocities) angular velocity, so the row's sea part is Y(t) = w(t) . X(t), X the
+# base's first-order channels at the pedestal (a zero-mean stationary Gaussian vector process, its
+# spectral moment matrices from `models.seakeeping.row_statistics`) and w the row's weights,
+# gain(q) dtau_j / dX_k. Below: Y's variance, its zero up-crossing rate, the Rice intensity of its
+# up-crossings through the row's margin b(t) = capacity - mean load (a barrier moving with the planned
+# state), the probability of exceeding it at least once over an exposure, and the spending of a stated
+# probability over the rows. These rows live in this section alone (merge aid: nothing above changed).
+# ==============================================================================================
+
+def bilinear_form(matrix, x, y, xp=NUMERIC):
+    """x^T A y for a constant (k, k) matrix A: x, y (..., k) numpy arrays (vectorised over the leading
+    axes) or CasADi column vectors of one state."""
+    if xp.symbolic:
+        return xp.ca.bilin(xp.ca.DM(np.asarray(matrix, float)), x, y)
+    return np.einsum("...i,ij,...j->...", x, np.asarray(matrix, float), y)
+
+
+def sea_row_moments(weights, weight_rates, m0, m2, cross, xp=NUMERIC):
+    """(variance, covariance, rate_variance) of a row's sea part Y = w . X and its rate dY/dt = w' . X + w . X'
+    for a stationary zero-mean X with spectral moment matrices m0 = E[X X^T], m2 = E[X' X'^T] and
+    cross = E[X X'^T] (antisymmetric): Var Y = w^T m0 w (Journee & Massie eq. 6.81 for the combined
+    transfer function sum_k w_k H_k), Cov(Y, Y') = w^T m0 w' (w^T cross w = 0), Var Y' = w'^T m0 w'
+    + 2 w'^T cross w + w^T m2 w. `weight_rates` w' = dw/dt along the planned motion (None: a state held)."""
+    variance = bilinear_form(m0, weights, weights, xp)
+    if weight_rates is None:
+        return variance, 0.0 * variance, bilinear_form(m2, weights, weights, xp)
+    covariance = bilinear_form(m0, weights, weight_rates, xp)
+    rate_variance = (bilinear_form(m0, weight_rates, weight_rates, xp)
+                     + 2.0 * bilinear_form(cross, weight_rates, weights, xp) + bilinear_form(m2, weights, weights, xp))
+    return variance, covariance, rate_variance
+
+
+def upcrossing_rate(m0, m2, xp=NUMERIC):
+    """Zero up-crossing rate nu0 = sqrt(m2 / m0) / (2 pi) of a stationary Gaussian response (Rice; 1 / T2 of
+    Journee & Massie eq. 6.84), per second; 0 where m0 = 0."""
+    return xp.sqrt(m2 / xp.fmax(m0, 1e-300)) / (2.0 * math.pi)
+
+
+def normal_tail(u, xp=NUMERIC):
+    """Phi_c(u) = P(Z > u) of a standard normal Z: erfc(u / sqrt 2) / 2 (symbolic: (1 - erf) / 2)."""
+    if xp.symbolic:
+        return 0.5 * (1.0 - xp.ca.erf(u / math.sqrt(2.0)))
+    return 0.5 * _erfc(np.asarray(u, float) / math.sqrt(2.0))
+
+
+def normal_density(u, xp=NUMERIC):
+    """phi(u) = exp(-u^2 / 2) / sqrt(2 pi)."""
+    if xp.symbolic:
+        return xp.ca.exp(-0.5 * u * u) / math.sqrt(2.0 * math.pi)
+    return np.exp(-0.5 * np.square(u)) / math.sqrt(2.0 * math.pi)
+
+
+def crossing_intensity(margin, margin_rate, variance, covariance, rate_variance, xp=NUMERIC):
+    """Rice's expected rate of up-crossings of a zero-mean Gaussian Y(t) through a moving level b(t):
+    lambda = p_Y(b) E[(Y' - b')^+ | Y = b] = phi(b / s) / s [c phi(d / c) - d Phi_c(d / c)], s^2 = Var Y,
+    given Y = b the rate Y' is normal with mean mu = Cov(Y, Y') b / s^2 and variance
+    c^2 = Var Y' - Cov^2 / s^2, d = b' - mu (Rice's formula for the crossings of a curve b(t): S. O. Rice,
+    Mathematical Analysis of Random Noise, 1944-45; H. Cramer and M. R. Leadbetter, Stationary and Related
+    Stochastic Processes, 1967). A level held (b' = 0) in a stationary sea
+    gives nu0 exp(-b^2 / 2 s^2)."""
+    s2 = xp.fmax(variance, 1e-300)
+    s = xp.sqrt(s2)
+    c = xp.sqrt(xp.fmax(rate_variance - covariance * covariance / s2, 1e-300))
+    d = margin_rate - covariance * margin / s2
+    return normal_density(margin / s, xp) / s * (c * normal_density(d / c, xp) - d * normal_tail(d / c, xp))
+
+
+def exceedance_probability(times, margin, margin_rate, variance, covariance, rate_variance, xp=NUMERIC):
+    """P(the row's load exceeds its capacity at least once over the states' times) <= P(Y(t0) > b(t0))
+    + E[up-crossings of b during the exposure] (the start above the level, then Rice's intensity
+    `crossing_intensity` integrated by the trapezoid rule over the N states along axis 0; exact to first
+    order in the probability, an upper bound always). For a lift shorter than a wave period the start term
+    dominates: an up-crossing rate alone would miss most of it. Arrays (N, ...) numeric, or CasADi
+    column vectors (N, 1) of the N states; clipped at 1."""
+    start = normal_tail(margin[0] / xp.sqrt(xp.fmax(variance[0], 1e-300)), xp)
+    lam = crossing_intensity(margin, margin_rate, variance, covariance, rate_variance, xp)
+    dt = times[1:] - times[:-1]
+    if xp.symbolic:
+        crossings = xp.ca.dot(dt, 0.5 * (lam[1:] + lam[:-1]))
+    else:
+        dt = np.asarray(dt, float).reshape((-1,) + (1,) * (np.ndim(lam) - 1))
+        crossings = np.sum(dt * 0.5 * (lam[1:] + lam[:-1]), axis=0)
+    return xp.fmin(start + crossings, 1.0)
+
+
+def held_exceedance_probability(reserve_factor, rate, exposure, xp=NUMERIC):
+    """`exceedance_probability` of a level held kappa standard deviations above the mean in a stationary
+    sea for an exposure T: Phi_c(kappa) + T nu0 exp(-kappa^2 / 2), nu0 the zero up-crossing rate."""
+    held = crossing_intensity(reserve_factor, 0.0 * reserve_factor, 1.0, 0.0, (2.0 * math.pi * rate) ** 2, xp)
+    return xp.fmin(normal_tail(reserve_factor, xp) + exposure * held, 1.0)
+
+
+def reserve_factor(budget, rate, exposure):
+    """kappa >= 0 with `held_exceedance_probability`(kappa, nu0, T) = budget (numeric, vectorised; bisection,
+    the probability falls with kappa): a row keeping kappa sigma of its capacity for the sea exceeds it with at
+    most its budget over the exposure. 0 where the budget is at least the probability at kappa = 0."""
+    budget, rate = np.broadcast_arrays(np.asarray(budget, float), np.asarray(rate, float))
+    lo, hi = np.zeros(budget.shape), np.full(budget.shape, 40.0)
+    for _ in range(64):
+        mid = 0.5 * (lo + hi)
+        above = held_exceedance_probability(mid, rate, exposure) > budget
+        lo, hi = np.where(above, mid, lo), np.where(above, hi, mid)
+    return hi
+
+
+def union_bound(probabilities, xp=NUMERIC):
+    """P(any row exceeds) <= sum_r P_r (Boole's inequality), clipped at 1: over the rows, axis -1 numeric
+    (a CasADi vector symbolic)."""
+    if xp.symbolic:
+        return xp.fmin(xp.ca.sum1(probabilities), 1.0)
+    return np.minimum(np.sum(probabilities, axis=-1), 1.0)
+
+
+__all__ += ["bilinear_form", "sea_row_moments", "upcrossing_rate", "normal_tail", "normal_density",
+            "crossing_intensity", "exceedance_probability", "held_exceedance_probability", "reserve_factor",
+            "union_bound", "spend_probability", "NEGLIGIBLE_SHARE"]
+
+NEGLIGIBLE_SHARE = 0.01    # a row below this share of an even split of 1 - p cannot bind (`spend_probability`)
+
+
+def spend_probability(probability, row_probabilities, negligible_share: float = NEGLIGIBLE_SHARE) -> np.ndarray:
+    """Budgets eps_r (R,) of exceedance probability per row, summing to 1 - p, for a plan that must hold with
+    probability p over its exposure; ``row_probabilities`` (R,) each row's exceedance probability at the
+    current plan (`exceedance_probability`).
+
+    The plan fails if any row exceeds: a series system, whose failure probability lies between max_r P_r and
+    sum_r P_r (Boole's inequality; the simple bounds of series systems, Ditlevsen & Madsen, Structural
+    Reliability Methods, 1996, ch. 14). Keeping sum_r P_r <= 1 - p therefore keeps the stated probability,
+    whatever the rows' correlation. The budget is spent over the rows that can bind, not over the base's
+    channels (which add with their true phases inside each row's spectrum): a row whose P_r lies below
+    ``negligible_share`` of an even split, delta = share (1 - p) / R, cannot bind and keeps delta; the rows
+    that can bind share the rest evenly (Bonferroni). With one binding row it gets nearly all of 1 - p.
+    Rows with the same sea part (a cylinder's push and buckling rows) should be passed as one, at the lower
+    capacity, so their common event is not counted twice. A planner iterates: budgets -> plan -> P_r."""
+    q = 1.0 - float(probability)
+    P = np.asarray(row_probabilities, float)
+    if P.ndim != 1 or P.size == 0 or not (0.0 < q < 1.0):
+        raise LiftplanError(f"probability {probability!r} over {P.size} rows", key="probability",
+                            valid="0 < p < 1 and at least one row")
+    delta = negligible_share * q / P.size
+    binding = ~(P < delta)
+    if not binding.any():
+        return np.full(P.size, q / P.size)
+    return np.where(binding, (q - delta * np.count_nonzero(~binding)) / np.count_nonzero(binding), delta)

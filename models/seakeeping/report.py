@@ -27,7 +27,7 @@ from ..errors import LiftplanError
 from .bem import load_default_bem_table, read_capytaine_netcdf
 from .io import read_rao_csv
 from .rao import RAOTable, encounter_frequency
-from .response import _check_point, base_motion, point_translation_rao, realise, response_statistics
+from .response import _check_point, base_motion, pedestal_channels, realise, response_statistics
 from .spectra import _trapezoid, jonswap
 from .vessel import BoxBarge, default_barge
 
@@ -244,16 +244,7 @@ def envelope_channels(hs: float, tp: float, gamma: float = 3.3, heading_deg: flo
     omega = spectrum.omega
     H = v.rao.interpolate(omega, [heading_deg])[:, 0, :]
     we = encounter_frequency(omega, heading_deg, speed)
-    jw = 1j * we[:, None]
-    disp = point_translation_rao(H, pedestal)
-    acc = jw ** 2 * disp
-    rot = H[:, 3:6]
-    f = acc + np.stack([-g * rot[:, 1], g * rot[:, 0], 0.0 * rot[:, 0]], axis=1)
-    channels = {"ax": acc[:, 0], "ay": acc[:, 1], "az": acc[:, 2], "fx": f[:, 0], "fy": f[:, 1], "fz": f[:, 2],
-                "alpha_x": jw[:, 0] ** 2 * rot[:, 0], "alpha_y": jw[:, 0] ** 2 * rot[:, 1],
-                "alpha_z": jw[:, 0] ** 2 * rot[:, 2], "wx": jw[:, 0] * rot[:, 0], "wy": jw[:, 0] * rot[:, 1],
-                "wz": jw[:, 0] * rot[:, 2], "roll": rot[:, 0], "pitch": rot[:, 1], "z": disp[:, 2],
-                "vz": jw[:, 0] * disp[:, 2]}
+    channels = pedestal_channels(H, we, pedestal, g)
     sig, t2 = {}, {}
     wabs = np.abs(we)
     for name, h in channels.items():

@@ -32,6 +32,25 @@ def point_translation_rao(motions: np.ndarray, point) -> np.ndarray:
     return np.stack([x - yb * psi + zb * theta, y + xb * psi - zb * phi, z - xb * theta + yb * phi], axis=-1)
 
 
+def pedestal_channels(motions: np.ndarray, omega_e, point, g: float = STANDARD_GRAVITY) -> dict:
+    """First-order complex transfer functions (per metre of wave amplitude, on the axis of ``motions``
+    (n_omega, 6), frequencies of encounter ``omega_e``) of the crane base's channels at the pedestal P, in
+    base axes: the translations of P (eq. 6.14) and their derivatives (eq. 6.11: x i omega_e per time
+    derivative), the specific force's dynamic part f - (0, 0, g) = a + R^T (0, 0, g) - (0, 0, g)
+    (x: a_x - g theta, y: a_y + g phi, z: a_z), the angular velocity and acceleration (roll, pitch, yaw rates)
+    and roll and pitch themselves. Keys ax, ay, az, fx, fy, fz, alpha_x, alpha_y, alpha_z, wx, wy, wz, roll,
+    pitch, z, vz."""
+    jw = 1j * np.asarray(omega_e, dtype=float)
+    disp = point_translation_rao(motions, point)
+    acc = jw[:, None] ** 2 * disp
+    rot = np.asarray(motions)[:, 3:6]
+    f = acc + np.stack([-g * rot[:, 1], g * rot[:, 0], 0.0 * rot[:, 0]], axis=1)
+    return {"ax": acc[:, 0], "ay": acc[:, 1], "az": acc[:, 2], "fx": f[:, 0], "fy": f[:, 1], "fz": f[:, 2],
+            "alpha_x": jw ** 2 * rot[:, 0], "alpha_y": jw ** 2 * rot[:, 1], "alpha_z": jw ** 2 * rot[:, 2],
+            "wx": jw * rot[:, 0], "wy": jw * rot[:, 1], "wz": jw * rot[:, 2], "roll": rot[:, 0],
+            "pitch": rot[:, 1], "z": disp[:, 2], "vz": jw * disp[:, 2]}
+
+
 def _check_point(point, source="pedestal"):
     p = np.asarray(point, dtype=float)
     if p.shape != (3,) or not np.all(np.isfinite(p)):

@@ -1,0 +1,288 @@
+"""The statistics of a load row's sea part (issue 20): the spectral formula (`models.seakeeping.row_statistics`,
+`models.limits`' probabilistic rows) against brute force, realisations of the same sea run through the same
+linear row.
+
+* sigma and the zero up-crossing rate against one record of the sea through the exact 6-DOF kinematics of the
+  pedestal (`SeaRecord.window`): within 2 %;
+* the probability of exceeding a level within a fixed exposure (held, and moving with the state) against
+  windows of independent seeds, the channels from the record's motions by the first-order pedestal
+  kinematics written out here in the time domain (Journee & Massie eq. 6.14): within the binomial sampling
+  error; 1200 windows by default, 10 200 with LIFTPLAN_SLOW=1 (which also compares the exact kinematics);
+* the joint statistic (channels with their true phases) below the per-channel box the planners use today.
+"""
+from __future__ import annotations
+
+import math
+import os
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from liftplan.models import limits as L
+from liftplan.models.constants import STANDARD_GRAVITY as G
+from liftplan.models.seakeeping.record import sea_record
+from liftplan.models.seakeeping.report import design_envelope
+from liftplan.models.seakeeping.row_statistics import (LOAD_CHANNELS, load_channel_spectrum, moment_matrices,
+                                                      realised_channels)
+from liftplan.planner.timing import BaseEnvelope, path_terms, rotation_terms, sea_reserve
+
+SEA = dict(hs=4.0, tp=8.0, gamma=3.3, heading_deg=150.0, speed=0.0, pedestal=(20.0, 5.0, 8.0))
+SLOW = os.environ.get("LIFTPLAN_SLOW") == "1"
+DT = 0.05
+
+
+def _record(seed):
+    return sea_record(SEA["hs"], SEA["tp"], SEA["gamma"], SEA["heading_deg"], SEA["speed"], SEA["pedestal"], seed)
+
+
+@pytest.fixture(scope="module")
+def spectrum():
+    return load_channel_spectrum(**SEA)
+
+
+def _weights(crane, q, v, row_index):
+    """(9,) a force row's weights gain dtau_j / dX_k at (q, v): the planners' sensitivities (path_terms) and
+    the Coriolis terms of the base's angular velocity (rotation_terms at the joint velocities v)."""
+    q, v = np.atleast_2d(q), np.atleast_2d(v)
+    limits = crane.default_data().limits
+    row = limits.rows[row_index]
+    gain = np.atleast_1d(limits.force_rows(q)[row_index][0])[0]
+    S = path_terms(crane)(q, np.zeros_like(q), np.zeros_like(q), tuple(range(6)))[3:]
+    C = rotation_terms(crane)(q, v)[6:9]
+    return gain * np.array([s[0, row.joint] for s in S] + [c[0, row.joint] for c in C]), row
+
+
+def _state(crane):
+    q = np.array([0.4, 0.45, 1.1, 0.9, 0.7])
+    v = np.array([0.05, 0.08, -0.1, 0.2, 0.1])
+    return q, v
+
+
+def _boom_push(crane):
+    return [r.name for r in crane.default_data().limits.rows].index("boom_cylinder.force")
+
+
+def linear_channels(record):
+    """(M, 9) the load channels of a record to first order, in the time domain: P's acceleration from the
+    motions' second derivatives by eq. 6.14, the specific force's dynamic part a_P + (-g theta, g phi, 0),
+    the angular accelerations and velocities (independent of the frequency-domain transfer functions)."""
+    r = record.realisation()
+    xb, yb, zb = record.pedestal
+    ddx, ddy, ddz, ddphi, ddth, ddpsi = r.accelerations.T
+    a = np.stack([ddx - yb * ddpsi + zb * ddth, ddy + xb * ddpsi - zb * ddphi, ddz - xb * ddth + yb * ddphi], axis=1)
+    phi, theta = r.motions[:, 3], r.motions[:, 4]
+    f = a + np.stack([-G * theta, G * phi, 0 * phi], axis=1)
+    return np.hstack([-f, r.accelerations[:, 3:], r.velocities[:, 3:]])
+
+
+def test_channels_are_the_planners_sensitivities_order():
+    assert LOAD_CHANNELS[:6] == ("gx", "gy", "gz", "alpha_x", "alpha_y", "alpha_z")
+
+
+def test_sigma_and_upcrossing_rate_against_a_long_realisation(crane, spectrum):
+    """One 30-minute record (exact kinematics, second-order terms included) through the same linear row:
+    sigma and nu0 (from the realisation's own derivative, sqrt(var y' / var y) / 2 pi, and from counting
+    its zero up-crossings over four records) within 2 %."""
+    q, v = _state(crane)
+    k = _boom_push(crane)
+    w, _ = _weights(crane, q, v, k)
+    assert np.all(np.abs(w[6:]) > 0)     # the Coriolis channels take part
+    st = spectrum.row_statistics(w)
+    counts, duration, ratios = 0, 0.0, []
+    for seed in range(4):
+        rec = _record(seed)
+        y = realised_channels(rec.window(0.0, rec.grid[:-1])) @ w
+        y = y - y.mean()
+        if seed == 0:
+            assert y.std() == pytest.approx(st["sigma"], rel=0.02)
+            dy = np.gradient(y, DT)
+            assert np.sqrt(np.var(dy) / np.var(y)) / (2 * math.pi) == pytest.approx(st["rate"], rel=0.02)
+        counts += np.count_nonzero((y[:-1] < 0) & (y[1:] >= 0))
+        duration += rec.period
+    assert counts / duration == pytest.approx(st["rate"], rel=0.02)
+    # the textbook's names: significant amplitude 2 sigma (eq. 6.82), T2 = 1 / nu0 (eq. 6.84)
+    assert st["significant"] == pytest.approx(2 * st["sigma"])
+    assert st["t2"] * st["rate"] == pytest.approx(1.0)
+
+
+def test_response_spectrum_is_the_combined_transfer_function(crane, spectrum):
+    """m0 of |sum_k w_k H_k|^2 S (eq. 6.80-6.81) is the quadratic form w^T M0 w of the moment matrices."""
+    q, v = _state(crane)
+    w, _ = _weights(crane, q, v, _boom_push(crane))
+    m0 = np.trapezoid(spectrum.response_spectrum(w), spectrum.omega)
+    m2 = np.trapezoid(spectrum.response_spectrum(w) * spectrum.omega_e ** 2, spectrum.omega)
+    st = spectrum.row_statistics(w)
+    assert st["variance"] == pytest.approx(m0, rel=1e-10)
+    assert st["rate"] == pytest.approx(math.sqrt(m2 / m0) / (2 * math.pi), rel=1e-10)
+
+
+def test_symbolic_rows_are_the_numeric_ones(crane, spectrum):
+    """The CasADi path of every probabilistic row runs the same expressions as numpy."""
+    q, v = _state(crane)
+    w, _ = _weights(crane, q, v, _boom_push(crane))
+    wd = 0.3 * w[::-1]
+    x, xd = ca.SX.sym("w", 9), ca.SX.sym("wd", 9)
+    var, cov, rv = L.sea_row_moments(x, xd, spectrum.m0, spectrum.m2, spectrum.cross, L.SYMBOLIC)
+    f = ca.Function("f", [x, xd], [var, cov, rv, L.upcrossing_rate(var, rv, L.SYMBOLIC)])
+    num = L.sea_row_moments(w, wd, spectrum.m0, spectrum.m2, spectrum.cross)
+    out = [float(o) for o in f(w, wd)]
+    assert out[:3] == pytest.approx(list(num), rel=1e-12)
+    assert out[3] == pytest.approx(float(L.upcrossing_rate(num[0], num[2])), rel=1e-12)
+    n = 7
+    t, b, bd, s2, c, r2 = (ca.SX.sym(name, n) for name in ("t", "b", "bd", "s2", "c", "r2"))
+    P = ca.Function("P", [t, b, bd, s2, c, r2], [L.exceedance_probability(t, b, bd, s2, c, r2, L.SYMBOLIC)])
+    rng = np.random.default_rng(1)
+    args = [np.linspace(0, 3, n), 2.0 + rng.random(n), rng.normal(size=n), 1 + rng.random(n),
+            0.1 * rng.normal(size=n), 0.5 + rng.random(n)]
+    assert float(P(*args)) == pytest.approx(float(L.exceedance_probability(*args)), rel=1e-9)
+
+
+def test_rice_formula_by_hand():
+    """A level held kappa sigma above the mean in a stationary sea, written out: Phi_c(kappa) + T nu0
+    exp(-kappa^2 / 2) (Journee & Massie 6.3.7's crossing rate, the start term of a Gaussian); and the moving
+    level: lambda for b' != 0 integrated numerically against the closed form of E[(Y' - b')^+]."""
+    from scipy.special import erfc
+    from scipy.integrate import quad
+    kappa, nu, T = 2.3, 0.14, 4.0
+    expect = 0.5 * erfc(kappa / math.sqrt(2)) + T * nu * math.exp(-kappa ** 2 / 2)
+    assert float(L.held_exceedance_probability(kappa, nu, T)) == pytest.approx(expect, rel=1e-12)
+    times = np.linspace(0, T, 9)
+    ones = np.ones(9)
+    sigma, m2 = 3.0, (2 * math.pi * nu * 3.0) ** 2
+    assert float(L.exceedance_probability(times, kappa * sigma * ones, 0 * ones, sigma ** 2 * ones, 0 * ones,
+                                          m2 * ones)) == pytest.approx(expect, rel=1e-12)
+    # moving level: p_Y(b) int_{b'}^inf (y' - b') p(y' | b) dy', with Cov(Y, Y') = c
+    b, bd, s2, c, r2 = 2.0, -0.7, 1.3, 0.2, 0.9
+    mu, var = c * b / s2, r2 - c ** 2 / s2
+    pb = math.exp(-b ** 2 / (2 * s2)) / math.sqrt(2 * math.pi * s2)
+    integral = quad(lambda y: (y - bd) * math.exp(-(y - mu) ** 2 / (2 * var)) / math.sqrt(2 * math.pi * var),
+                    bd, np.inf)[0]
+    assert float(L.crossing_intensity(b, bd, s2, c, r2)) == pytest.approx(pb * integral, rel=1e-9)
+    assert L.reserve_factor(expect, nu, T) == pytest.approx(kappa, abs=1e-9)
+
+
+def _windows(n_seeds, exposure, channels=linear_channels, spacing=30.0):
+    """(W, n, 9) windows of `exposure` s every `spacing` s of records of seeds 0..n_seeds-1."""
+    n = int(round(exposure / DT)) + 1
+    out = []
+    for seed in range(n_seeds):
+        rec = _record(seed)
+        X = channels(rec) if channels is linear_channels else realised_channels(rec.window(0.0, rec.grid[:-1]))
+        starts = np.arange(0, X.shape[0] - n, int(round(spacing / DT)))
+        out.append(X[starts[:, None] + np.arange(n)[None, :]])
+    return np.concatenate(out), np.arange(n) * DT
+
+
+def _exceedance_case(crane, spectrum, windows, times):
+    """Formula and Monte Carlo for (a) the boom push row held at 2 sigma over the exposure and (b) a row whose
+    weights and level move with the state (weights w(t) = w0 (1 + 0.4 t / T) + 0.5 (t / T) w1, w1 the column
+    row's, the level falling from 2.4 sigma0 to 2.0 sigma0)."""
+    q, v = _state(crane)
+    w0, _ = _weights(crane, q, v, _boom_push(crane))
+    w1, _ = _weights(crane, q, v, 0)
+    T = times[-1]
+    st = spectrum.row_statistics(w0)
+    sigma0 = float(st["sigma"])
+    ones = np.ones_like(times)
+    # (a) held
+    level = 2.0 * sigma0
+    p_held = float(L.exceedance_probability(times, level * ones, 0 * ones, st["variance"] * ones, 0 * ones,
+                                            st["rate_variance"] * ones))
+    y = windows @ w0
+    mc_held = np.mean(np.any(y > level, axis=1))
+    # (b) moving with the state
+    s = times / T
+    W = w0[None, :] * (1 + 0.4 * s)[:, None] + 0.5 * s[:, None] * w1[None, :]
+    Wd = (0.4 * w0 + 0.5 * w1)[None, :] / T * ones[:, None]
+    b = sigma0 * (2.4 - 0.4 * s)
+    bd = -0.4 * sigma0 / T * ones
+    mv = spectrum.row_statistics(W, Wd)
+    p_moving = float(L.exceedance_probability(times, b, bd, mv["variance"], mv["covariance"], mv["rate_variance"]))
+    y = np.einsum("wni,ni->wn", windows, W)
+    mc_moving = np.mean(np.any(y > b[None, :], axis=1))
+    return (p_held, mc_held), (p_moving, mc_moving)
+
+
+def _within_sampling_error(p, estimate, n, z=3.5):
+    return abs(estimate - p) <= z * math.sqrt(p * (1 - p) / n)
+
+
+def test_exceedance_probability_against_windows(crane, spectrum):
+    """1200 windows of 3 s (20 seeds, a window every 30 s; the lift shorter than half a wave period): the
+    formula's probability within 3.5 binomial standard errors, held and moving."""
+    windows, times = _windows(20, 3.0)
+    n = windows.shape[0]
+    (p, mc), (pm, mcm) = _exceedance_case(crane, spectrum, windows, times)
+    assert _within_sampling_error(p, mc, n), (p, mc, n)
+    assert _within_sampling_error(pm, mcm, n), (pm, mcm, n)
+
+
+@pytest.mark.skipif(not SLOW, reason="10 200 windows take ~30 s: LIFTPLAN_SLOW=1")
+def test_exceedance_probability_against_10000_windows(crane, spectrum, capsys):
+    """As above over 10 200 windows (170 seeds); the up-crossings alone (no start term) miss by many standard
+    errors; the record's exact 6-DOF kinematics within 25 % (its second-order mean and skew, which the linear
+    row leaves out)."""
+    windows, times = _windows(170, 3.0)
+    n = windows.shape[0]
+    assert n >= 10000
+    (p, mc), (pm, mcm) = _exceedance_case(crane, spectrum, windows, times)
+    exact, _ = _windows(170, 3.0, channels=realised_channels)
+    (pe, mce), (pme, mcme) = _exceedance_case(crane, spectrum, exact, times)
+    with capsys.disabled():
+        print(f"\n{n} windows of 3 s: held formula {p:.4f} MC {mc:.4f} (se {math.sqrt(p * (1 - p) / n):.4f}); "
+              f"moving formula {pm:.4f} MC {mcm:.4f} (se {math.sqrt(pm * (1 - pm) / n):.4f}); exact kinematics: "
+              f"held MC {mce:.4f}, moving MC {mcme:.4f}")
+    assert _within_sampling_error(p, mc, n), (p, mc, n)
+    assert _within_sampling_error(pm, mcm, n), (pm, mcm, n)
+    assert not _within_sampling_error(p - float(L.normal_tail(2.0)), mc, n, z=10.0)
+    # the exact 6-DOF kinematics adds a second-order mean and skew the linear row leaves out: within 25 %
+    assert mce == pytest.approx(p, rel=0.25) and mcme == pytest.approx(pm, rel=0.25)
+
+
+def test_joint_statistic_below_the_box(crane, spectrum):
+    """The channels add with their true phases: the row's sigma from the combined spectrum equals the record's
+    and lies well below sum_k |w_k| sigma_k (every channel at its own worst phase); the level the row keeps
+    for p = 0.99 over a 3 s lift with the whole 1 % on it lies below the planners' box reserve
+    (`timing.sea_reserve` of the design envelope, 1 % split over 11 channels) at the same probability."""
+    q, v = _state(crane)
+    w, _ = _weights(crane, q, v, _boom_push(crane))
+    rec = _record(0)
+    X = realised_channels(rec.window(0.0, rec.grid[:-1]))
+    y = X @ w
+    sigma = float(spectrum.row_statistics(w)["sigma"])
+    per_channel = float(np.sum(np.abs(w) * X.std(axis=0)))
+    assert sigma == pytest.approx(y.std(), rel=0.02)
+    assert sigma < 0.8 * per_channel
+    exposure, p = 3.0, 0.99
+    kappa = L.reserve_factor(1 - p, spectrum.row_statistics(w)["rate"], exposure)
+    env = BaseEnvelope.from_design(design_envelope(**SEA, duration=exposure, probability=p))
+    box = sea_reserve(env, {k: w[k] for k in range(6)}) + sum(abs(w[6 + i]) * env.angular_velocity_halfwidth[i]
+                                                              for i in range(3))
+    assert kappa * sigma < 0.6 * box
+
+
+def test_moment_matrices_by_a_sum_of_components():
+    """Two channels of one harmonic each, H = (1, i) and (2, -1) at two frequencies: m0, m2 and cross by hand."""
+    omega = np.array([1.0, 2.0])
+    H = np.array([[1.0, 1j], [2.0, -1.0]])
+    dens = np.array([1.0, 1.0])
+    m0, m2, cross = moment_matrices(H, dens, omega, omega)   # trapezoid: weights 0.5 each
+    # E[X0 X1] = sum 0.5 S Re(conj(H0) H1): 0.5 Re(1 * 1j) + 0.5 Re(2 * -1) = -1
+    assert m0 == pytest.approx(np.array([[0.5 * 1 + 0.5 * 4, -1.0], [-1.0, 0.5 + 0.5]]))
+    assert m2 == pytest.approx(np.array([[0.5 * 1 + 0.5 * 4 * 4, 0.5 * 0 - 0.5 * 2 * 4], [-4.0, 0.5 + 0.5 * 4]]))
+    # E[X0 X1'] = sum 0.5 Re(i w conj(H0) H1): 0.5 Re(i * 1j) + 0.5 Re(2i * -2) = -0.5
+    assert cross == pytest.approx(np.array([[0.0, -0.5], [0.5, 0.0]]))
+
+
+def test_spending_over_the_rows_that_bind():
+    """1 - p over rows: the negligible rows keep a hundredth of an even split, the binding ones share the rest;
+    the budgets sum to 1 - p (the union bound then holds the stated probability)."""
+    P = np.array([0.004, 1e-9, 0.002, 0.0, 1e-7])
+    eps = L.spend_probability(0.99, P)
+    delta = 0.01 * 0.01 / 5
+    assert eps.sum() == pytest.approx(0.01)
+    assert eps[[1, 3, 4]] == pytest.approx([delta] * 3)
+    assert eps[[0, 2]] == pytest.approx([(0.01 - 3 * delta) / 2] * 2)
+    assert float(L.union_bound(P)) == pytest.approx(P.sum())
+    assert L.spend_probability(0.99, np.zeros(4)) == pytest.approx([0.0025] * 4)
