@@ -286,10 +286,28 @@ def bench_ocp(repeats: int = 7) -> dict:
 def bench_sea(repeats: int = 7) -> dict:
     """The seakeeping figures (`models.seakeeping.benchmark`): a 3-hour 6-DOF base-motion record beside a
     plain sum of cosines over the same components, and response statistics for 1000 sea states. The naive
-    baseline takes seconds per run, so it is repeated at most 3 times."""
+    baseline takes seconds per run, so it is repeated at most 3 times. `sea.row_statistics_us`: one load row's
+    sigma and zero up-crossing rate at one state of the default crane (its weights from the planners' path
+    terms, the sea's load-channel spectrum built once: `sea.row_channels_ms`), beside `sea.box_reserve_us`,
+    the same row's box reserve (`timing.sea_reserve`) of today's planners."""
+    from liftplan.models.crane import load_crane
     from liftplan.models.seakeeping import benchmark
+    from liftplan.models.seakeeping.row_statistics import load_channel_spectrum
+    from liftplan.planner.timing import BaseEnvelope, path_terms, sea_reserve
 
-    return benchmark.run(repeats=min(repeats, 3))
+    out = benchmark.run(repeats=min(repeats, 3))
+    crane = load_crane()
+    q = np.array([[0.4, 0.45, 1.1, 0.9, 0.7]])
+    S = [s[0, 2] for s in path_terms(crane)(q, 0 * q, 0 * q, tuple(range(6)))[3:]]
+    w = np.array(S + [0.0, 0.0, 0.0]) * float(np.ravel(crane.default_data().limits.force_rows(q)[3][0])[0])
+    sea = dict(hs=3.0, tp=10.0, gamma=3.3, heading_deg=150.0, speed=0.0, pedestal=benchmark.PEDESTAL)
+    out["sea.row_channels_ms"] = 1e3 * median_time(lambda: load_channel_spectrum(**sea), repeats)
+    spectrum = load_channel_spectrum(**sea)
+    out["sea.row_statistics_us"] = 1e6 * median_time(lambda: spectrum.row_statistics(w), repeats, inner=200)
+    envelope = BaseEnvelope(tuple(np.sqrt(np.diag(spectrum.m0))[:3]), tuple(np.sqrt(np.diag(spectrum.m0))[3:6]))
+    sensitivities = dict(enumerate(w[:6]))
+    out["sea.box_reserve_us"] = 1e6 * median_time(lambda: sea_reserve(envelope, sensitivities), repeats, inner=200)
+    return out
 
 
 def bench_operability(repeats: int = 7) -> dict:

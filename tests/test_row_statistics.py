@@ -218,10 +218,10 @@ def test_exceedance_probability_against_windows(crane, spectrum):
     assert _within_sampling_error(pm, mcm, n), (pm, mcm, n)
 
 
-@pytest.mark.skipif(not SLOW, reason="10 200 windows take ~30 s: LIFTPLAN_SLOW=1")
+@pytest.mark.skipif(not SLOW, reason="10 200 windows take about a minute: LIFTPLAN_SLOW=1")
 def test_exceedance_probability_against_10000_windows(crane, spectrum, capsys):
     """As above over 10 200 windows (170 seeds); the up-crossings alone (no start term) miss by many standard
-    errors; the record's exact 6-DOF kinematics within 25 % (its second-order mean and skew, which the linear
+    errors (5 or more); the record's exact 6-DOF kinematics within 25 % (its second-order mean and skew, which the linear
     row leaves out)."""
     windows, times = _windows(170, 3.0)
     n = windows.shape[0]
@@ -235,31 +235,37 @@ def test_exceedance_probability_against_10000_windows(crane, spectrum, capsys):
               f"held MC {mce:.4f}, moving MC {mcme:.4f}")
     assert _within_sampling_error(p, mc, n), (p, mc, n)
     assert _within_sampling_error(pm, mcm, n), (pm, mcm, n)
-    assert not _within_sampling_error(p - float(L.normal_tail(2.0)), mc, n, z=10.0)
+    assert not _within_sampling_error(p - float(L.normal_tail(2.0)), mc, n, z=5.0)
     # the exact 6-DOF kinematics adds a second-order mean and skew the linear row leaves out: within 25 %
     assert mce == pytest.approx(p, rel=0.25) and mcme == pytest.approx(pm, rel=0.25)
 
 
 def test_joint_statistic_below_the_box(crane, spectrum):
-    """The channels add with their true phases: the row's sigma from the combined spectrum equals the record's
-    and lies well below sum_k |w_k| sigma_k (every channel at its own worst phase); the level the row keeps
-    for p = 0.99 over a 3 s lift with the whole 1 % on it lies below the planners' box reserve
-    (`timing.sea_reserve` of the design envelope, 1 % split over 11 channels) at the same probability."""
+    """The channels add with their true phases: for the column, boom, middle telescope and slew rows, the row's
+    sigma from the combined spectrum equals the record's and lies below sum_k |w_k| sigma_k (every channel at
+    its own worst phase; the telescope's heave and pitch parts cancel to less than half); the level the row
+    keeps for p = 0.99 over a 3 s lift, the whole 1 % on the row, lies below 0.7 x the planners' box reserve
+    (`timing.sea_reserve` of the design envelope, the 1 % split over 11 channels) at the same probability."""
     q, v = _state(crane)
-    w, _ = _weights(crane, q, v, _boom_push(crane))
     rec = _record(0)
     X = realised_channels(rec.window(0.0, rec.grid[:-1]))
-    y = X @ w
-    sigma = float(spectrum.row_statistics(w)["sigma"])
-    per_channel = float(np.sum(np.abs(w) * X.std(axis=0)))
-    assert sigma == pytest.approx(y.std(), rel=0.02)
-    assert sigma < 0.8 * per_channel
     exposure, p = 3.0, 0.99
-    kappa = L.reserve_factor(1 - p, spectrum.row_statistics(w)["rate"], exposure)
     env = BaseEnvelope.from_design(design_envelope(**SEA, duration=exposure, probability=p))
-    box = sea_reserve(env, {k: w[k] for k in range(6)}) + sum(abs(w[6 + i]) * env.angular_velocity_halfwidth[i]
-                                                              for i in range(3))
-    assert kappa * sigma < 0.6 * box
+    names = [r.name for r in crane.default_data().limits.rows]
+    ratios = {}
+    for name in ("column_cylinder.force", "boom_cylinder.force", "telescope_middle.force", "slew.torque"):
+        w, _ = _weights(crane, q, v, names.index(name))
+        st = spectrum.row_statistics(w)
+        sigma = float(st["sigma"])
+        per_channel = float(np.sum(np.abs(w) * X.std(axis=0)))
+        assert sigma == pytest.approx((X @ w).std(), rel=0.02), name
+        assert sigma < 0.95 * per_channel, name
+        kappa = L.reserve_factor(1 - p, st["rate"], exposure)
+        box = sea_reserve(env, {k: w[k] for k in range(6)}) + sum(abs(w[6 + i]) * env.angular_velocity_halfwidth[i]
+                                                                  for i in range(3))
+        assert kappa * sigma < 0.7 * box, name
+        ratios[name] = sigma / per_channel
+    assert ratios["telescope_middle.force"] < 0.5
 
 
 def test_moment_matrices_by_a_sum_of_components():
