@@ -174,10 +174,10 @@ def _windows(n_seeds, exposure, channels=linear_channels, spacing=30.0):
     return np.concatenate(out), np.arange(n) * DT
 
 
-def _exceedance_case(crane, spectrum, windows, times):
-    """Formula and Monte Carlo for (a) the boom push row held at 2 sigma over the exposure and (b) a row whose
-    weights and level move with the state (weights w(t) = w0 (1 + 0.4 t / T) + 0.5 (t / T) w1, w1 the column
-    row's, the level falling from 2.4 sigma0 to 2.0 sigma0)."""
+def _exceedance_case(crane, spectrum, windows, times, kappa):
+    """Formula and Monte Carlo for (a) the boom push row held at kappa sigma over the exposure and (b) a row
+    whose weights and level move with the state (weights w(t) = w0 (1 + 0.4 t / T) + 0.5 (t / T) w1, w1 the
+    column row's, the level falling from (kappa + 0.4) sigma0 to kappa sigma0)."""
     q, v = _state(crane)
     w0, _ = _weights(crane, q, v, _boom_push(crane))
     w1, _ = _weights(crane, q, v, 0)
@@ -186,7 +186,7 @@ def _exceedance_case(crane, spectrum, windows, times):
     sigma0 = float(st["sigma"])
     ones = np.ones_like(times)
     # (a) held
-    level = 2.0 * sigma0
+    level = kappa * sigma0
     p_held = float(L.exceedance_probability(times, level * ones, 0 * ones, st["variance"] * ones, 0 * ones,
                                             st["rate_variance"] * ones))
     y = windows @ w0
@@ -195,7 +195,7 @@ def _exceedance_case(crane, spectrum, windows, times):
     s = times / T
     W = w0[None, :] * (1 + 0.4 * s)[:, None] + 0.5 * s[:, None] * w1[None, :]
     Wd = (0.4 * w0 + 0.5 * w1)[None, :] / T * ones[:, None]
-    b = sigma0 * (2.4 - 0.4 * s)
+    b = sigma0 * (kappa + 0.4 - 0.4 * s)
     bd = -0.4 * sigma0 / T * ones
     mv = spectrum.row_statistics(W, Wd)
     p_moving = float(L.exceedance_probability(times, b, bd, mv["variance"], mv["covariance"], mv["rate_variance"]))
@@ -209,13 +209,15 @@ def _within_sampling_error(p, estimate, n, z=3.5):
 
 
 def test_exceedance_probability_against_windows(crane, spectrum):
-    """1200 windows of 3 s (20 seeds, a window every 30 s; the lift shorter than half a wave period): the
-    formula's probability within 3.5 binomial standard errors, held and moving."""
-    windows, times = _windows(20, 3.0)
+    """1200 windows of 1.5 s (20 seeds, a window every 30 s; the lift shorter than a quarter of a wave period),
+    the level 1.5 sigma: the formula's probability within 3.5 binomial standard errors, held and moving; the
+    up-crossings alone (no start term, half of the probability here) miss by more."""
+    windows, times = _windows(20, 1.5)
     n = windows.shape[0]
-    (p, mc), (pm, mcm) = _exceedance_case(crane, spectrum, windows, times)
+    (p, mc), (pm, mcm) = _exceedance_case(crane, spectrum, windows, times, 1.5)
     assert _within_sampling_error(p, mc, n), (p, mc, n)
     assert _within_sampling_error(pm, mcm, n), (pm, mcm, n)
+    assert not _within_sampling_error(p - float(L.normal_tail(1.5)), mc, n)
 
 
 @pytest.mark.skipif(not SLOW, reason="10 200 windows take about a minute: LIFTPLAN_SLOW=1")
@@ -226,9 +228,9 @@ def test_exceedance_probability_against_10000_windows(crane, spectrum, capsys):
     windows, times = _windows(170, 3.0)
     n = windows.shape[0]
     assert n >= 10000
-    (p, mc), (pm, mcm) = _exceedance_case(crane, spectrum, windows, times)
+    (p, mc), (pm, mcm) = _exceedance_case(crane, spectrum, windows, times, 2.0)
     exact, _ = _windows(170, 3.0, channels=realised_channels)
-    (pe, mce), (pme, mcme) = _exceedance_case(crane, spectrum, exact, times)
+    (pe, mce), (pme, mcme) = _exceedance_case(crane, spectrum, exact, times, 2.0)
     with capsys.disabled():
         print(f"\n{n} windows of 3 s: held formula {p:.4f} MC {mc:.4f} (se {math.sqrt(p * (1 - p) / n):.4f}); "
               f"moving formula {pm:.4f} MC {mcm:.4f} (se {math.sqrt(pm * (1 - pm) / n):.4f}); exact kinematics: "
