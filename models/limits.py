@@ -491,6 +491,20 @@ class Limits:
 # probability over the rows. These rows live in this section alone (merge aid: nothing above changed).
 # ==============================================================================================
 
+def sea_row_weights(rows, gains, sensitivities, coriolis=None, xp=NUMERIC):
+    """Each force row's weights on the nine load channels (`models.seakeeping.row_statistics.LOAD_CHANNELS`):
+    w_r = gain_r (S_0, ..., S_5, C_0, C_1, C_2)[joint_r], S_k = dtau / d(g_eff, alpha)_k the planners' torque
+    sensitivities (`planner.timing.path_terms`; six arrays (N, n), or CasADi vectors) and C_i the Coriolis torque
+    per unit base angular velocity at the state's joint velocities (`planner.timing.rotation_terms`' last three;
+    None: a state at rest). ``rows`` `Limits.rows`, ``gains`` their gains (`Limits.force_rows`). One (N, 9)
+    array (a CasADi 9-vector) per row."""
+    channels = list(sensitivities) + (list(coriolis) if coriolis is not None else [0.0 * sensitivities[0]] * 3)
+    if len(channels) != 9:
+        raise LiftplanError(f"{len(sensitivities)} sensitivities and {len(channels) - len(sensitivities)} Coriolis "
+                            "terms", key="sensitivities", valid="six sensitivities and three (or no) Coriolis terms")
+    return [xp.stack([gain * xp.column(c, row.joint) for c in channels]) for row, gain in zip(rows, gains)]
+
+
 def bilinear_form(matrix, x, y, xp=NUMERIC):
     """x^T A y for a constant (k, k) matrix A: x, y (..., k) numpy arrays (vectorised over the leading
     axes) or CasADi column vectors of one state."""
@@ -595,7 +609,7 @@ def union_bound(probabilities, xp=NUMERIC):
     return np.minimum(np.sum(probabilities, axis=-1), 1.0)
 
 
-__all__ += ["bilinear_form", "sea_row_moments", "upcrossing_rate", "normal_tail", "normal_density",
+__all__ += ["sea_row_weights", "bilinear_form", "sea_row_moments", "upcrossing_rate", "normal_tail", "normal_density",
             "crossing_intensity", "exceedance_probability", "held_exceedance_probability", "reserve_factor",
             "union_bound", "spend_probability", "NEGLIGIBLE_SHARE"]
 

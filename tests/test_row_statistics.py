@@ -21,6 +21,7 @@ import pytest
 
 from liftplan.models import limits as L
 from liftplan.models.constants import STANDARD_GRAVITY as G
+from liftplan.models.dynamics import inverse_dynamics
 from liftplan.models.seakeeping.record import sea_record
 from liftplan.models.seakeeping.report import design_envelope
 from liftplan.models.seakeeping.row_statistics import (LOAD_CHANNELS, load_channel_spectrum, moment_matrices,
@@ -42,15 +43,16 @@ def spectrum():
 
 
 def _weights(crane, q, v, row_index):
-    """(9,) a force row's weights gain dtau_j / dX_k at (q, v): the planners' sensitivities (path_terms) and
-    the Coriolis terms of the base's angular velocity (rotation_terms at the joint velocities v)."""
+    """(9,) a force row's weights gain dtau_j / dX_k at (q, v) (`limits.sea_row_weights`): the planners'
+    sensitivities (path_terms) and the Coriolis terms of the base's angular velocity (rotation_terms at the
+    joint velocities v)."""
     q, v = np.atleast_2d(q), np.atleast_2d(v)
     limits = crane.default_data().limits
     row = limits.rows[row_index]
-    gain = np.atleast_1d(limits.force_rows(q)[row_index][0])[0]
+    gain = limits.force_rows(q)[row_index][0]
     S = path_terms(crane)(q, np.zeros_like(q), np.zeros_like(q), tuple(range(6)))[3:]
     C = rotation_terms(crane)(q, v)[6:9]
-    return gain * np.array([s[0, row.joint] for s in S] + [c[0, row.joint] for c in C]), row
+    return L.sea_row_weights([row], [gain], S, C)[0][0], row
 
 
 def _state(crane):
@@ -104,6 +106,30 @@ def test_sigma_and_upcrossing_rate_against_a_long_realisation(crane, spectrum):
     # the textbook's names: significant amplitude 2 sigma (eq. 6.82), T2 = 1 / nu0 (eq. 6.84)
     assert st["significant"] == pytest.approx(2 * st["sigma"])
     assert st["t2"] * st["rate"] == pytest.approx(1.0)
+
+
+def test_weights_against_the_free_flyer_dynamics(crane, spectrum):
+    """The row's sea part as Pinocchio's free-flyer RNEA gives it (the record's exact base motion, the crane held
+    at (q, v) with a = 0; minus the same state on a level base at rest, gain times the joint's torque), over
+    20 minutes: its sigma and zero up-crossing rate (sqrt(var y' / var y) / 2 pi) within 2 % of the spectral
+    formula with the planners' weights. The mean it leaves (second-order terms) is below 5 % of sigma."""
+    q, v = _state(crane)
+    k = _boom_push(crane)
+    w, row = _weights(crane, q, v, k)
+    limits = crane.default_data().limits
+    gain = float(np.ravel(limits.force_rows(q[None])[k][0])[0])
+    rec = _record(1)
+    times = np.arange(0.0, 1200.0, DT)
+    base = rec.window(0.0, times)
+    Q, V = np.tile(q, (times.size, 1)), np.tile(v, (times.size, 1))
+    tau = inverse_dynamics(crane, Q, V, 0 * Q, base)[:, row.joint]
+    level = inverse_dynamics(crane, q, v, 0 * q)[row.joint]
+    y = gain * (tau - level)
+    st = spectrum.row_statistics(w)
+    assert abs(y.mean()) < 0.05 * st["sigma"]
+    y = y - y.mean()
+    assert y.std() == pytest.approx(st["sigma"], rel=0.02)
+    assert np.sqrt(np.var(np.gradient(y, DT)) / np.var(y)) / (2 * math.pi) == pytest.approx(st["rate"], rel=0.02)
 
 
 def test_response_spectrum_is_the_combined_transfer_function(crane, spectrum):
