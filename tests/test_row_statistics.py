@@ -111,22 +111,22 @@ def test_sigma_and_upcrossing_rate_against_a_long_realisation(crane, spectrum):
 def test_weights_against_the_free_flyer_dynamics(crane, spectrum):
     """The row's sea part as Pinocchio's free-flyer RNEA gives it (the record's exact base motion, the crane held
     at (q, v) with a = 0; minus the same state on a level base at rest, gain times the joint's torque), over
-    20 minutes: its sigma and zero up-crossing rate (sqrt(var y' / var y) / 2 pi) within 2 % of the spectral
-    formula with the planners' weights. The mean it leaves (second-order terms) is below 5 % of sigma."""
+    the record's 30-minute period: its sigma and zero up-crossing rate (sqrt(var y' / var y) / 2 pi) within 2 %
+    of the spectral formula with the planners' weights. The mean it leaves (second-order terms) is below 2 % of sigma."""
     q, v = _state(crane)
     k = _boom_push(crane)
     w, row = _weights(crane, q, v, k)
     limits = crane.default_data().limits
     gain = float(np.ravel(limits.force_rows(q[None])[k][0])[0])
     rec = _record(1)
-    times = np.arange(0.0, 1200.0, DT)
+    times = rec.grid[:-1]
     base = rec.window(0.0, times)
     Q, V = np.tile(q, (times.size, 1)), np.tile(v, (times.size, 1))
     tau = inverse_dynamics(crane, Q, V, 0 * Q, base)[:, row.joint]
     level = inverse_dynamics(crane, q, v, 0 * q)[row.joint]
     y = gain * (tau - level)
     st = spectrum.row_statistics(w)
-    assert abs(y.mean()) < 0.05 * st["sigma"]
+    assert abs(y.mean()) < 0.02 * st["sigma"]
     y = y - y.mean()
     assert y.std() == pytest.approx(st["sigma"], rel=0.02)
     assert np.sqrt(np.var(np.gradient(y, DT)) / np.var(y)) / (2 * math.pi) == pytest.approx(st["rate"], rel=0.02)
