@@ -581,11 +581,11 @@ def exceedance_probability(times, margin, margin_rate, variance, covariance, rat
     return xp.fmin(start + crossings, 1.0)
 
 
-def held_exceedance_probability(reserve_factor, rate, exposure, xp=NUMERIC):
+def held_exceedance_probability(kappa, rate, exposure, xp=NUMERIC):
     """`exceedance_probability` of a level held kappa standard deviations above the mean in a stationary
     sea for an exposure T: Phi_c(kappa) + T nu0 exp(-kappa^2 / 2), nu0 the zero up-crossing rate."""
-    held = crossing_intensity(reserve_factor, 0.0 * reserve_factor, 1.0, 0.0, (2.0 * math.pi * rate) ** 2, xp)
-    return xp.fmin(normal_tail(reserve_factor, xp) + exposure * held, 1.0)
+    held = crossing_intensity(kappa, 0.0 * kappa, 1.0, 0.0, (2.0 * math.pi * rate) ** 2, xp)
+    return xp.fmin(normal_tail(kappa, xp) + exposure * held, 1.0)
 
 
 def reserve_factor(budget, rate, exposure):
