@@ -164,7 +164,7 @@ def test_symbolic_rows_are_the_numeric_ones(crane, spectrum):
     wsym = ca.Function("w", [g] + sens, [L.sea_row_weights([row], [g], sens[:6], sens[6:], L.SYMBOLIC)[0]])
     values = np.random.default_rng(2).normal(size=(9, crane.nq))
     expect = L.sea_row_weights([row], [np.array([1.7])], [x[None] for x in values[:6]], [x[None] for x in values[6:]])
-    assert np.ravel(wsym(1.7, *values)) == pytest.approx(expect[0][0], rel=1e-14)
+    assert wsym(1.7, *values).full().ravel() == pytest.approx(expect[0][0], rel=1e-14)
     assert np.ravel(expect[0][0]) == pytest.approx(1.7 * values[:, row.joint], rel=1e-14)
     n = 7
     t, b, bd, s2, c, r2 = (ca.SX.sym(name, n) for name in ("t", "b", "bd", "s2", "c", "r2"))
