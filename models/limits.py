@@ -568,8 +568,12 @@ def exceedance_probability(times, margin, margin_rate, variance, covariance, rat
     + E[up-crossings of b during the exposure] (the start above the level, then Rice's intensity
     `crossing_intensity` integrated by the trapezoid rule over the N states along axis 0; exact to first
     order in the probability, an upper bound always). For a lift shorter than a wave period the start term
-    dominates: an up-crossing rate alone would miss most of it. Arrays (N, ...) numeric, or CasADi
-    column vectors (N, 1) of the N states; clipped at 1."""
+    dominates: an up-crossing rate alone would miss most of it. ``margin`` b = capacity(q) - gain(q) tau_j(q, q',
+    q'') the row's capacity less its mean load from the planned motion (level base), ``margin_rate`` db/dt;
+    ``variance``, ``covariance``, ``rate_variance`` of the sea part (`sea_row_moments`, the weights' rates
+    e.g. np.gradient(w, times, axis=0) along a trajectory). The states must resolve the wave period (the
+    trapezoid rule over them). Arrays (N, ...) numeric, or CasADi column vectors (N, 1) of the N states;
+    clipped at 1."""
     start = normal_tail(margin[0] / xp.sqrt(xp.fmax(variance[0], 1e-300)), xp)
     lam = crossing_intensity(margin, margin_rate, variance, covariance, rate_variance, xp)
     dt = times[1:] - times[:-1]
