@@ -615,7 +615,17 @@ def union_bound(probabilities, xp=NUMERIC):
 
 __all__ += ["sea_row_weights", "bilinear_form", "sea_row_moments", "upcrossing_rate", "normal_tail", "normal_density",
             "crossing_intensity", "exceedance_probability", "held_exceedance_probability", "reserve_factor",
-            "union_bound", "spend_probability", "NEGLIGIBLE_SHARE"]
+            "union_bound", "sea_row_groups", "spend_probability", "NEGLIGIBLE_SHARE"]
+
+def sea_row_groups(rows) -> list[tuple[int, ...]]:
+    """Indices of `Limits.rows` grouped by joint and sign: the rows of a group carry the same load gain(q) tau_j
+    (a cylinder's push and buckling rows) and differ in capacity only, so at every instant their union is one
+    row at the lowest capacity of the group; spend the probability over groups (`spend_probability`), not rows."""
+    groups: dict[tuple[int, float], list[int]] = {}
+    for i, row in enumerate(rows):
+        groups.setdefault((row.joint, row.sign), []).append(i)
+    return [tuple(g) for g in groups.values()]
+
 
 NEGLIGIBLE_SHARE = 0.01    # a row below this share of an even split of 1 - p cannot bind (`spend_probability`)
 
@@ -632,8 +642,8 @@ def spend_probability(probability, row_probabilities, negligible_share: float = 
     channels (which add with their true phases inside each row's spectrum): a row whose P_r lies below
     ``negligible_share`` of an even split, delta = share (1 - p) / R, cannot bind and keeps delta; the rows
     that can bind share the rest evenly (Bonferroni). With one binding row it gets nearly all of 1 - p.
-    Rows with the same sea part (a cylinder's push and buckling rows) should be passed as one, at the lower
-    capacity, so their common event is not counted twice. A planner iterates: budgets -> plan -> P_r."""
+    Rows with the same load (a cylinder's push and buckling rows, `sea_row_groups`) are passed as one, at the
+    lower capacity, so their common event is not counted twice. A planner iterates: budgets -> plan -> P_r."""
     q = 1.0 - float(probability)
     P = np.asarray(row_probabilities, float)
     if P.ndim != 1 or P.size == 0 or not (0.0 < q < 1.0):

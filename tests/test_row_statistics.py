@@ -331,3 +331,23 @@ def test_spending_over_the_rows_that_bind():
     assert eps[[0, 2]] == pytest.approx([(0.01 - 3 * delta) / 2] * 2)
     assert float(L.union_bound(P)) == pytest.approx(P.sum())
     assert L.spend_probability(0.99, np.zeros(4)) == pytest.approx([0.0025] * 4)
+
+
+def test_rows_with_one_load_are_one_group(crane):
+    """The default crane: per cylinder {push, buckling} and {pull}, the slew's two directions apart."""
+    limits = crane.default_data().limits
+    names = [(r.name, r.kind) for r in limits.rows]
+    groups = [[names[i] for i in g] for g in L.sea_row_groups(limits.rows)]
+    assert [("boom_cylinder.force", "push"), ("boom_cylinder.buckling", "buckling")] in groups
+    assert [("boom_cylinder.force", "pull")] in groups
+    assert sum(len(g) for g in groups) == len(names) and len(groups) == 2 * len(crane.cylinders) + 2
+
+
+def test_row_reserve_holds_its_budget(crane, spectrum):
+    """kappa sigma per row for budgets spent over the rows: the held probability at that level is the budget."""
+    q, v = _state(crane)
+    W = np.stack([_weights(crane, q, v, k)[0] for k in (0, 3, 12)])
+    budget = np.array([0.004, 0.005, 0.001])
+    reserve = spectrum.row_reserve(W, budget, 3.0)
+    st = spectrum.row_statistics(W)
+    assert L.held_exceedance_probability(reserve / st["sigma"], st["rate"], 3.0) == pytest.approx(budget, rel=1e-9)

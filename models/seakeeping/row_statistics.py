@@ -27,7 +27,7 @@ import numpy as np
 
 from ..constants import STANDARD_GRAVITY
 from ..errors import LiftplanError
-from ..limits import sea_row_moments, upcrossing_rate
+from ..limits import reserve_factor, sea_row_moments, upcrossing_rate
 from .rao import encounter_frequency
 from .report import resolve_vessel
 from .response import _check_point, pedestal_channels
@@ -79,6 +79,14 @@ class LoadChannelSpectrum:
             t2 = np.where(rate > 0, 1.0 / np.where(rate > 0, rate, 1.0), np.inf)
         return {"sigma": sigma, "rate": rate, "variance": variance, "covariance": covariance,
                 "rate_variance": rate_variance, "significant": 2.0 * sigma, "t2": t2}
+
+    def row_reserve(self, weights, budget, exposure: float) -> np.ndarray:
+        """The load a row keeps for the sea so that, held at every instant of an exposure T (s), it exceeds its
+        capacity with at most ``budget`` (`models.limits.spend_probability`): kappa sigma, kappa from
+        `models.limits.reserve_factor` at the row's sigma and up-crossing rate. Weights (..., R, 9), budget
+        broadcast over the rows (R,): (..., R) in the rows' units."""
+        st = self.row_statistics(weights)
+        return reserve_factor(budget, st["rate"], exposure) * st["sigma"]
 
 
 def channel_transfer(motions: np.ndarray, omega_e, pedestal, g: float = STANDARD_GRAVITY) -> np.ndarray:
