@@ -291,6 +291,7 @@ def bench_sea(repeats: int = 7) -> dict:
     terms, the sea's load-channel spectrum built once: `sea.row_channels_ms`), beside `sea.box_reserve_us`,
     the same row's box reserve (`timing.sea_reserve`) of today's planners."""
     from liftplan.models.crane import load_crane
+    from liftplan.models.limits import sea_row_weights
     from liftplan.models.seakeeping import benchmark
     from liftplan.models.seakeeping.row_statistics import load_channel_spectrum
     from liftplan.planner.timing import BaseEnvelope, path_terms, sea_reserve
@@ -298,8 +299,10 @@ def bench_sea(repeats: int = 7) -> dict:
     out = benchmark.run(repeats=min(repeats, 3))
     crane = load_crane()
     q = np.array([[0.4, 0.45, 1.1, 0.9, 0.7]])
-    S = [s[0, 2] for s in path_terms(crane)(q, 0 * q, 0 * q, tuple(range(6)))[3:]]
-    w = np.array(S + [0.0, 0.0, 0.0]) * float(np.ravel(crane.default_data().limits.force_rows(q)[3][0])[0])
+    limits = crane.default_data().limits
+    row = [r.name for r in limits.rows].index("boom_cylinder.force")
+    w = sea_row_weights([limits.rows[row]], [limits.force_rows(q)[row][0]],
+                        path_terms(crane)(q, 0 * q, 0 * q, tuple(range(6)))[3:])[0][0]
     sea = dict(hs=3.0, tp=10.0, gamma=3.3, heading_deg=150.0, speed=0.0, pedestal=benchmark.PEDESTAL)
     out["sea.row_channels_ms"] = 1e3 * median_time(lambda: load_channel_spectrum(**sea), repeats)
     spectrum = load_channel_spectrum(**sea)

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..constants import STANDARD_GRAVITY
 from ..errors import LiftplanError
-from ..limits import reserve_factor, sea_row_moments, upcrossing_rate
+from ..limits import bilinear_form, reserve_factor, sea_row_moments, upcrossing_rate
 from .rao import encounter_frequency
 from .report import resolve_vessel
 from .response import _check_point, pedestal_channels
@@ -72,11 +72,10 @@ class LoadChannelSpectrum:
         w = np.asarray(weights, float)
         wd = None if weight_rates is None else np.asarray(weight_rates, float)
         variance, covariance, rate_variance = sea_row_moments(w, wd, self.m0, self.m2, self.cross)
-        m2 = sea_row_moments(w, None, self.m0, self.m2, self.cross)[2] if wd is not None else rate_variance
+        m2 = bilinear_form(self.m2, w, w) if wd is not None else rate_variance
         rate = upcrossing_rate(variance, m2)
         sigma = np.sqrt(variance)
-        with np.errstate(divide="ignore"):
-            t2 = np.where(rate > 0, 1.0 / np.where(rate > 0, rate, 1.0), np.inf)
+        t2 = np.divide(1.0, rate, out=np.full(np.shape(rate), np.inf), where=rate > 0)
         return {"sigma": sigma, "rate": rate, "variance": variance, "covariance": covariance,
                 "rate_variance": rate_variance, "significant": 2.0 * sigma, "t2": t2}
 
