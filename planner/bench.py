@@ -31,6 +31,9 @@ def empty_compile_cache():
                 os.environ["LIFTPLAN_CACHE"] = previous
 
 
+SEA_PEDESTAL = (20.0, 5.0, 8.0)      # the seakeeping figures' crane pedestal relative to G (m)
+
+
 def median_time(fn: Callable[[], object], repeats: int, inner: int = 1) -> float:
     """Median wall time of one call of fn (s): `repeats` samples of `inner` calls each, after a warm-up."""
     fn()
@@ -287,8 +290,62 @@ def bench_ocp(repeats: int = 7) -> dict:
     return out
 
 
+def _seakeeping_figures(repeats: int) -> dict:
+    """The seakeeping package's figures (flat keys, medians over ``repeats``):
+
+    * ``sea.realisation_3h_s``: a 3-hour, 10 Hz, 6-DOF base-motion record at the pedestal (`BaseMotion`)
+      from 300 wave components: FFT synthesis of the motions and their derivatives, exact rotations;
+    * ``sea.naive_3h_s``: the same record from the same components, the sum of cosines taken in a plain
+      Python loop over components and channels (the baseline); ``sea.realisation_speedup``: their ratio;
+    * ``sea.stats_1000_s``: significant pedestal and vessel responses for 1000 JONSWAP sea states;
+    * ``sea.window_ms``: one 60 s window at 20 Hz of a cached record (`record.SeaRecord.window`, what every
+      consumer asks for), beside ``sea.window_synthesis_ms``: the same 60 s synthesised on its own as a
+      300-component realisation, and ``sea.record_build_s``: building the 30-minute record once."""
+    from liftplan.models.seakeeping.record import record_period, sea_record
+    from liftplan.models.seakeeping.report import base_motion_for_sea_state, resolve_vessel
+    from liftplan.models.seakeeping.response import base_motion, realise, response_statistics_batch
+    from liftplan.models.seakeeping.spectra import jonswap, jonswap_batch
+
+    spectrum = jonswap(3.0, 10.0, 3.3)
+    vessel = resolve_vessel(None, 0.0, 150.0, spectrum.omega[-1])
+    duration, dt, n = 3 * 3600.0, 0.1, 300
+
+    def record(naive):
+        r = realise(spectrum, vessel.rao, 150.0, duration, dt, seed=1, n_components=n, naive=naive,
+                    coverage_warning=False)
+        return base_motion(r, SEA_PEDESTAL, zg=vessel.zg)
+
+    fast = median_time(lambda: record(False), repeats)
+    naive = median_time(lambda: record(True), repeats)
+
+    rng = np.random.default_rng(0)
+    hs = rng.uniform(0.5, 5.0, 1000)
+    tp = rng.uniform(5.0, 15.0, 1000)
+    gamma = rng.uniform(1.0, 5.0, 1000)
+    omega = np.linspace(0.1, 3.0, 400)
+
+    def stats():
+        dens = jonswap_batch(hs, tp, gamma, omega)
+        return response_statistics_batch(dens, omega, vessel.rao, 150.0, SEA_PEDESTAL)
+
+    stats_t = median_time(stats, repeats)
+
+    times = np.arange(0.0, 60.0 + 1e-9, 0.05)
+    seeds = iter(range(1000, 10 ** 6))
+    build = median_time(lambda: sea_record(3.0, 10.0, 3.3, 150.0, 0.0, SEA_PEDESTAL, next(seeds),
+                                            period=record_period()), repeats)
+    rec = sea_record(3.0, 10.0, 3.3, 150.0, 0.0, SEA_PEDESTAL, 1)
+    starts = iter(np.linspace(0.0, rec.period, 101))
+    window = median_time(lambda: rec.window(float(next(starts)), times), max(repeats, 20))
+    synthesis = median_time(lambda: base_motion_for_sea_state(3.0, 10.0, 3.3, 150.0, 0.0, SEA_PEDESTAL, 60.0, 0.05, 1),
+                             max(repeats, 5))
+    return {"sea.window_ms": 1e3 * window, "sea.window_synthesis_ms": 1e3 * synthesis,
+            "sea.record_build_s": build, "sea.realisation_3h_s": fast, "sea.naive_3h_s": naive, "sea.realisation_speedup": naive / fast,
+            "sea.stats_1000_s": stats_t, "sea.components": n, "sea.samples_3h": int(round(duration / dt)) + 1}
+
+
 def bench_sea(repeats: int = 7) -> dict:
-    """The seakeeping figures (`models.seakeeping.benchmark`): a 3-hour 6-DOF base-motion record beside a
+    """The seakeeping figures (`_seakeeping_figures`): a 3-hour 6-DOF base-motion record beside a
     plain sum of cosines over the same components, and response statistics for 1000 sea states. The naive
     baseline takes seconds per run, so it is repeated at most 3 times. `sea.row_statistics_us`: one load row's
     sigma and zero up-crossing rate at one state of the default crane (its weights from the planners' path
@@ -296,18 +353,17 @@ def bench_sea(repeats: int = 7) -> dict:
     the same row's box reserve (`timing.sea_reserve`) of today's planners."""
     from liftplan.models.crane import load_crane
     from liftplan.models.limits import sea_row_weights
-    from liftplan.models.seakeeping import benchmark
     from liftplan.models.seakeeping.row_statistics import load_channel_spectrum
     from liftplan.planner.timing import BaseEnvelope, path_terms, sea_reserve
 
-    out = benchmark.run(repeats=min(repeats, 3))
+    out = _seakeeping_figures(min(repeats, 3))
     crane = load_crane()
     q = np.array([[0.4, 0.45, 1.1, 0.9, 0.7]])
     limits = crane.default_data().limits
     row = [r.name for r in limits.rows].index("boom_cylinder.force")
     w = sea_row_weights([limits.rows[row]], [limits.force_rows(q)[row][0]],
                         path_terms(crane)(q, 0 * q, 0 * q, tuple(range(6)))[3:])[0][0]
-    sea = dict(hs=3.0, tp=10.0, gamma=3.3, heading_deg=150.0, speed=0.0, pedestal=benchmark.PEDESTAL)
+    sea = dict(hs=3.0, tp=10.0, gamma=3.3, heading_deg=150.0, speed=0.0, pedestal=SEA_PEDESTAL)
     out["sea.row_channels_ms"] = 1e3 * median_time(lambda: load_channel_spectrum(**sea), repeats)
     spectrum = load_channel_spectrum(**sea)
     out["sea.row_statistics_us"] = 1e6 * median_time(lambda: spectrum.row_statistics(w), repeats, inner=200)

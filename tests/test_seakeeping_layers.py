@@ -9,8 +9,7 @@ import liftplan.models.seakeeping as seakeeping
 
 PACKAGE = Path(seakeeping.__file__).resolve().parent
 # each module may import only modules of an earlier layer (the package docstring's order)
-LAYERS = [("spectra",), ("rao",), ("vessel", "io", "response"), ("bem",), ("report",), ("record", "row_statistics"),
-          ("benchmark",)]
+LAYERS = [("spectra",), ("rao",), ("vessel", "io", "response"), ("bem",), ("report",), ("record", "row_statistics")]
 LAZY_ALLOWED = ("capytaine", "xarray", "scipy.", "json")
 
 

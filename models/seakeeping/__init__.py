@@ -12,11 +12,11 @@ Modules: `spectra` (wave spectra, moments), `rao` (RAO tables, frequency of enco
 `BaseMotion`), `io` (the RAO CSV), `bem` (Capytaine solves and its NetCDF datasets, optional extra
 ``liftplan[hydro]``), `report` (the ``liftplan sea`` report, base motion for a sea state, design envelope,
 the vessel argument resolved), `record` (one seeded record per sea and its windows), `row_statistics` (the
-base's load channels and their spectral moment matrices, for the probabilistic load rows), `benchmark`.
+base's load channels and their spectral moment matrices, for the probabilistic load rows).
 
 Imports run one way, each module importing only those on its left (checked by
 tests/test_seakeeping_layers.py): spectra -> rao -> vessel, io, response -> bem -> report ->
-record, row_statistics -> benchmark. Capytaine, xarray and scipy submodules are imported where they are used, for
+record, row_statistics. Capytaine, xarray and scipy submodules are imported where they are used, for
 start-up time.
 """
 from .spectra import WaveSpectrum, jonswap, pierson_moskowitz  # noqa: F401
