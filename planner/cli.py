@@ -159,6 +159,7 @@ def _plan_and_write(lift, method: str, out_plan, out_report=None, objective: str
     else:
         raise LiftplanError(f"unknown planning method '{method}'", key="--method", valid="toppra, ocp")
     _raise_if_interrupted()
+    _note_solve_time(planned)
     if not planned.feasible:
         return 1, planned
     write_plan(out_plan, planned.doc)
@@ -167,6 +168,14 @@ def _plan_and_write(lift, method: str, out_plan, out_report=None, objective: str
 
         write_atomic(out_report, report_markdown(planned.doc, planned.check))
     return (0 if planned.ok else 1), planned
+
+
+def _note_solve_time(planned) -> None:
+    """The planner's wall time: a fact of this run, so on stderr (and in --json), never in plan.json."""
+    from liftplan.planner.progress import enabled
+
+    if planned.solve_time_s is not None and enabled():
+        print(f"liftplan: {planned.doc['method']} solved in {planned.solve_time_s:.2f} s", file=sys.stderr)
 
 
 def cmd_plan(args) -> int:
@@ -200,6 +209,7 @@ def cmd_plan(args) -> int:
     else:
         if args.json:
             _print_json({"plan": str(args.output), "duration_s": planned.doc["duration_s"], "ok": planned.ok,
+                         "solve_time_s": planned.solve_time_s,
                          "limits_active_share": limit_shares(planned.doc["limits_active"]),
                          "worst": planned.check.worst.to_dict()})
         else:

@@ -174,11 +174,13 @@ class PlannedLift:
     """A planned lift: plan.json's content, the load check behind it, and the planner's own result.
 
     An infeasible lift is a result too: `feasible` False, `message` says why, `doc` holds only the method,
-    `feasible` and `message`, and `check` is None."""
+    `feasible` and `message`, and `check` is None. `solve_time_s` is a fact of this run, not of the inputs:
+    it is kept out of `doc` (plan.json is the same file for the same inputs)."""
 
     doc: dict
     check: object            # planner.check.CheckReport, None when the lift is infeasible
     result: object           # the planner's result (planner.timing.TimedLift, planner.ocp.OCPResult)
+    solve_time_s: float | None = None     # the planner's wall time (s)
 
     @classmethod
     def infeasible(cls, method: str, result) -> "PlannedLift":
@@ -280,9 +282,8 @@ def plan_lift_toppra(lift: Lift) -> PlannedLift:
                         limits_active=[result.limits_active[k] for k in interval],
                         extra={"lift": lift.source, "segments": [
                             {"name": name, "t_start_s": float(t0), "t_end_s": float(t1)}
-                            for t0, t1, name in result.segment_times]},
-                        run={"solve_time_s": solve_time})
-    return PlannedLift(doc, check, result)
+                            for t0, t1, name in result.segment_times]})
+    return PlannedLift(doc, check, result, solve_time)
 
 
 def _sea_record(lift: Lift, horizon: float):
@@ -329,9 +330,8 @@ def plan_lift_ocp(lift: Lift, objective: str = "time", duration: float | None = 
     doc = plan_document(check, "ocp", v, a, sea_state=_ocp_sea_state(lift), base=base,
                         extra={"lift": lift.source, "objective": objective,
                                "ocp": {"intervals": N, "iterations": result.iterations,
-                                       "status": result.status, "cylinder_work_J": result.energy}},
-                        run={"solve_time_s": result.solve_time})
-    return PlannedLift(doc, check, result)
+                                       "status": result.status, "cylinder_work_J": result.energy}})
+    return PlannedLift(doc, check, result, result.solve_time)
 
 
 def _slow_duration(lift: Lift) -> float:
@@ -393,7 +393,7 @@ def compare_methods(lift: Lift, N: int = 100) -> dict:
         check = planned.check
         peak = max(x.utilisation_max for x in check.limits if x.name.endswith(".force"))
         out[name] = {"feasible": True, "duration_s": planned.doc["duration_s"], "pump_energy_J": pump_energy(check),
-                     "peak_force_utilisation": peak, "check_ok": check.ok}
+                     "peak_force_utilisation": peak, "check_ok": check.ok, "solve_time_s": planned.solve_time_s}
     if out["toppra"].get("feasible") and out["ocp"].get("feasible"):
         out["ocp_saves_s"] = out["toppra"]["duration_s"] - out["ocp"]["duration_s"]
     return out

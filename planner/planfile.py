@@ -65,14 +65,14 @@ def motion_rows(sample, breakpoints, per_interval: int):
 
 
 def plan_document(report, method: str, v, a, *, sea_state: dict | None = None, base: BaseMotion | None = None,
-                  limits_active: list | None = None, extra: dict | None = None, run: dict | None = None) -> dict:
+                  limits_active: list | None = None, extra: dict | None = None) -> dict:
     """The plan.json object of a checked trajectory: `report` is its load check (`planner.check.CheckReport`
     of t, q, v, a with `base`), which gives the crane, the times, positions, the load and the load blocks.
 
     `base`, when given, is the base motion sampled at the plan's times (the same time axis) the loads were
     checked with. `limits_active` is the planner's own binding limit per sample (None: the check's).
-    `run` holds facts of this run that differ between runs of the same inputs (solve times); everything
-    else in the document is a function of the inputs alone."""
+    The document is a function of the inputs alone (the same inputs give the same file byte for byte):
+    facts of one run (solve times) are not in it (`PlannedLift.solve_time_s`, the CLI's stderr and --json)."""
     crane, t, q = report.crane, report.t, report.q
     v, a = (np.asarray(x, dtype=float) for x in (v, a))
     load_kg = report.options["load_kg"]
@@ -88,7 +88,6 @@ def plan_document(report, method: str, v, a, *, sea_state: dict | None = None, b
            **blocks}
     if extra:
         doc.update(extra)
-    doc["run"] = dict(run or {})
     return doc
 
 

@@ -185,11 +185,39 @@ def test_output_files_follow_the_umask(planned, tmp_path):
         assert path.stat().st_mode & 0o777 == mode
 
 
-def test_same_inputs_same_plan_file(lift, tmp_path):
-    """Two runs of the same lift: plan.json identical byte for byte except the `run` block (solve time)."""
-    texts = []
+def _run_twice(tmp_path, *args):
+    """Run `liftplan ARGS` twice, each in a fresh working folder (the output folder `out` inside it, the
+    same relative path both times: the page names the plan by the path it was given); both output folders."""
+    folders = []
     for k in range(2):
-        doc = plan_lift_toppra(lift).doc
-        assert "solve_time_s" in doc["run"]
-        texts.append(json.dumps({**doc, "run": {}}))
-    assert texts[0] == texts[1]
+        cwd = tmp_path / f"run-{k}"
+        (cwd / "out").mkdir(parents=True)
+        run = subprocess.run([sys.executable, "-m", "liftplan", *args], capture_output=True, text=True, cwd=cwd)
+        assert run.returncode == 0, run.stderr
+        assert "solved in" in run.stderr          # the solve time goes to stderr, not into the files
+        folders.append(cwd / "out")
+    return folders
+
+
+@pytest.mark.parametrize("name, args", [
+    ("demo", ("demo", "--out", "out")),
+    ("ocp", ("plan", "--method", "ocp", "-o", "out/plan.json", "--report", "out/report.md")),
+])
+def test_same_inputs_same_files(tmp_path, name, args):
+    """The demo twice, the OCP twice: every file in the output folder identical byte for byte (no solve
+    time in plan.json or plan.html)."""
+    first, second = _run_twice(tmp_path, *args)
+    files = sorted(p.name for p in first.iterdir())
+    assert files == sorted(p.name for p in second.iterdir()) and "plan.json" in files
+    if name == "demo":
+        assert {"plan.html", "report.md", "joints.png"} <= set(files)
+    for f in files:
+        assert (first / f).read_bytes() == (second / f).read_bytes(), f
+    assert "run" not in json.loads((first / "plan.json").read_text())
+
+
+def test_a_plan_with_the_older_run_block_is_read(planned, tmp_path):
+    """Plans written before solve times left plan.json hold a `run` block: still read and checked."""
+    _, p = planned["toppra", "calm"]
+    path = write_plan(tmp_path / "plan.json", {**p.doc, "run": {"solve_time_s": 0.42}})
+    assert check_plan(read_plan(path)).ok
