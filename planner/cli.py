@@ -182,6 +182,11 @@ def cmd_plan(args) -> int:
     from liftplan.planner.lift import read_lift
     from liftplan.planner.planfile import limit_shares
 
+    if args.print_lift:
+        from liftplan.planner.lift import default_lift_file
+
+        print(default_lift_file().read_text(encoding="utf-8"), end="")
+        return 0
     _writable_file(args.output)
     lift = read_lift(args.lift)
     if args.start_time is not None:
@@ -380,31 +385,38 @@ def cmd_size(args) -> int:
     return 0 if report.ok else 1
 
 
+# Each example runs as written (a shell line; `#` starts a comment), in this order, in a folder holding urdf/, examples/ of the repository
+# (tests/test_help_examples.py runs them): later examples read the files earlier ones write.
 COMMANDS = {
     "demo": (cmd_demo, "plan the default lift on the built-in crane and vessel (plan.json, report.md, "
              "PNG plots, plan.html)",
              "liftplan demo --out demo"),
     "view": (cmd_view, "show a plan.json: crane, vessel and sea animated in meshcat (live server or static HTML)",
-             "liftplan view demo/plan.json --html plan.html"),
+             "liftplan view demo/plan.json --html plan.html    # demo/plan.json: liftplan demo --out demo"),
     "plan": (cmd_plan, "plan a lift from a lift description file and write plan.json",
+             "liftplan plan --print-lift > lift.toml    # the built-in lift, to edit\n"
              "liftplan plan lift.toml --method toppra -o plan.json --report report.md"),
     "compare": (cmd_compare, "plan a lift with toppra and with the OCP; duration, pump energy and peak use side by side",
-                "liftplan compare lift.toml --json"),
+                "liftplan compare lift.toml --json    # lift.toml: liftplan plan --print-lift > lift.toml"),
     "sea": (cmd_sea, "wave statistics, vessel natural periods and crane-base motion for a sea state",
             "liftplan sea --hs 3 --tp 10 --heading 180 --json"),
     "info": (cmd_info, "joints, limits, cylinders, reach and mass of a crane",
              "liftplan info urdf/default_crane.toml --json"),
     "urdf": (cmd_urdf, "generate the URDF of a crane parameter file",
              "liftplan urdf urdf/default_crane.toml -o urdf/default_crane.urdf"),
-    "bench": (cmd_bench, "speed figures (medians of repeats, each beside its baseline)", "liftplan bench --json"),
+    "bench": (cmd_bench, "speed figures (medians of repeats, each beside its baseline)",
+              "liftplan bench --area io --repeats 1 --json    # one area, seconds; every area: liftplan bench"),
     "check": (cmd_check, "cylinder, pump and slew loads of a plan.json: exit 0 when every "
-              "limit holds, 1 when one is exceeded", "liftplan check plan.json --json"),
+              "limit holds, 1 when one is exceeded",
+              "liftplan check plan.json --json    # plan.json: liftplan plan -o plan.json"),
     "operability": (lambda args: _module("operability").run_cli(args), "plan the lift over a grid of sea states, "
                     "wave directions and loads on Dask: the operational limit Hs (NetCDF)",
-                    "liftplan operability lift.toml --hs 0.5:4:0.5 --tp 4:14:2 --wave-direction 0:330:30 -o op.nc"),
+                    "liftplan operability --hs 1:3:1 --tp 4:12:4 --wave-direction 0:270:90 -o op.nc    # a coarse "
+                    "grid, some 15 s; the default grid is finer"),
     "windows": (lambda args: _module("windows").run_cli(args), "weather windows of a hindcast against an "
                 "operability result: operable share per month, windows, waiting times",
-                "liftplan windows op.nc --hindcast examples/data/nora3_north_sea_2022q4.csv --best-heading"),
+                "liftplan windows op.nc --hindcast examples/data/nora3_north_sea_2022q4.csv --best-heading    "
+                "# op.nc: the example of liftplan operability"),
     "size": (cmd_size, "choose ISO 3320 cylinder bores and rods and the pump flow for "
              "lift cases in sea states", "liftplan size --crane urdf/default_crane.toml --cases examples/size_cases.toml"),
 }
@@ -437,19 +449,24 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines on stderr")
     parser.add_argument("-v", "--verbose", action="store_true",
                         help="on an internal error print the traceback; print warnings (one line each)")
-    # the same flag after the sub-command; SUPPRESS keeps it from resetting a -v given before it
+    # the same flags after the sub-command; SUPPRESS keeps them from resetting a -q / -v given before it
     common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
+                        help="no progress lines on stderr")
     common.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
                         help="on an internal error print the traceback; print warnings (one line each)")
     sub = parser.add_subparsers(dest="command", required=True)
     parsers = {}
     for name, (fn, help_text, example) in COMMANDS.items():
+        lines = example.splitlines()
         p = sub.add_parser(name, help=help_text, description=help_text, parents=[common],
-                           epilog=textwrap.dedent(f"example:\n  {example}\n\n") + "\n".join(
-                               textwrap.wrap(EXIT_STATUS_TEXT, 100)),
+                           epilog=("examples:\n" if len(lines) > 1 else "example:\n")
+                           + "".join(f"  {line}\n" for line in lines) + "\n"
+                           + "\n".join(textwrap.wrap(EXIT_STATUS_TEXT, 100)),
                            formatter_class=_HelpFormatter)
         p.set_defaults(func=fn)
         parsers[name] = p
+    parser.set_defaults(sub_parsers=parsers)
     parsers["info"].add_argument("crane", nargs="?", default=None,
                                  help="crane parameter file (.toml) or URDF; default: the built-in crane")
     parsers["info"].add_argument("--json", action="store_true", help="machine-readable output (SI units)")
@@ -476,6 +493,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default="plan.json", help="plan file to write")
     p.add_argument("--report", default=None, help="also write a markdown report here; none: no report")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
+    p.add_argument("--print-lift", action="store_true",
+                   help="print the built-in lift file (TOML, to copy and edit) and plan nothing")
     p = parsers["view"]
     p.add_argument("plan", help="plan.json (format: docs/formats.md)")
     g = p.add_mutually_exclusive_group()
@@ -531,6 +550,21 @@ EXIT_STATUS_TEXT = ("exit status: 0 success, 1 infeasible lift or failed check, 
                     "naming file, key and what is valid), 3 internal error (a bug: one line, the traceback in a "
                     "log file or with -v), 130 / 143 interrupted (Ctrl-C / SIGTERM), 141 stdout closed early. --json output is strict JSON: a non-finite number (NaN, an unbounded "
                     "capacity) is written null")
+
+
+def _unrecognized(parser, args, extras: list[str]) -> None:
+    """argparse's "unrecognized arguments" (exit 2), with the closest option of the sub-command for each
+    misspelt one (`--methd`: did you mean --method?)."""
+    import difflib
+
+    sub = args.sub_parsers[args.command]
+    options = sorted({o for p in (parser, sub) for a in p._actions for o in a.option_strings if o.startswith("--")})
+    parts = []
+    for extra in extras:
+        near = (difflib.get_close_matches(extra.split("=", 1)[0], options, n=1, cutoff=0.6)
+                if extra.startswith("--") else [])
+        parts.append(f"{extra} (did you mean {near[0]}?)" if near else extra)
+    sub.error(f"unrecognized arguments: {' '.join(parts)}")
 
 
 def _internal_error(err: BaseException, verbose: bool) -> None:
@@ -594,7 +628,10 @@ def main(argv: list[str] | None = None) -> int:
     import signal
     import warnings
 
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args, extras = parser.parse_known_args(argv)
+    if extras:
+        _unrecognized(parser, args, extras)
     verbose = bool(getattr(args, "verbose", False))
     if args.quiet:
         os.environ["LIFTPLAN_PROGRESS"] = "0"

@@ -40,7 +40,7 @@ from .infeasibility import ExceededLimit, Infeasibility, from_check, keep_out_vi
 from .ocp import LiftOCP
 from .path import KeepOutBox, LiftPath, pose_to_pose, solve_ik, synchronous_lift, telescope_joints
 from .planfile import motion_rows, plan_document
-from .sea import SeaState, number, read_sea, vector
+from .sea import SeaState, number, read_sea, unknown_key, vector
 from .timing import PLANNING_SHARE, BaseEnvelope, TimedLift, default_constraints, plan_time_optimal
 
 TOPPRA_ROWS_PER_INTERVAL = 2     # plan rows per toppra gridpoint interval (both ends and the midpoint)
@@ -71,13 +71,16 @@ class Lift:
 
 
 def _unknown(table: dict, allowed, file: str, prefix: str = "") -> None:
+    """A key not in `allowed` is an error naming the key it most likely means: the same quantity with its
+    unit (`alpha_rad` -> `alpha_deg`), else the closest spelling (`tp` -> `tp_s`, `laod_kg` -> `load_kg`)."""
     for key in table:
         if key not in allowed:
             stem, _ = split_unit(key)
             near = [a for a in allowed if split_unit(a)[0] == stem]
-            hint = f"write '{near[0]}'" if near else None
-            raise LiftplanError("unknown key" + (f" (wrong or missing unit: {hint})" if hint else ""), file=file,
-                                key=prefix + key, valid=", ".join(sorted(allowed)))
+            if near:
+                raise LiftplanError(f"unknown key (wrong or missing unit: write '{near[0]}')", file=file,
+                                    key=prefix + key, valid=", ".join(sorted(allowed)))
+            raise unknown_key(key, allowed, file, prefix)
 
 
 def _pose(crane: Crane, table, file: str, name: str) -> np.ndarray | None:

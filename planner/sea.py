@@ -10,6 +10,7 @@ exposure_s and probability (the planning envelope). A sizing table also takes `n
 """
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +32,19 @@ SEA_KEYS = {"hs_m": (0.0, None), "tp_s": (0.0, None), "gamma": (1.0, 3.3), "head
             "speed_m_s": (None, 0.0), "pedestal_mm": (None, [0.0, 0.0, 0.0]), "exposure_s": (0.0, None),
             "seed": (None, 0), "start_time_s": (None, 0.0), "vessel": (None, None), "probability": (0.0, 0.99)}
 MAX_PEDESTAL_MM = 1e6          # the pedestal lies within 1 km of G
+
+
+def close_key(key: str, allowed) -> str | None:
+    """The allowed key a misspelt `key` most likely means (difflib, as a spelling checker would), or None."""
+    near = difflib.get_close_matches(key, sorted(allowed), n=1, cutoff=0.6)
+    return near[0] if near else None
+
+
+def unknown_key(key: str, allowed, file, prefix: str = "") -> LiftplanError:
+    """The error of a key that is not in `allowed`: with the key it most likely means, when one is close."""
+    near = close_key(key, allowed)
+    return LiftplanError("unknown key" + (f" (did you mean '{near}'?)" if near else ""), file=file,
+                         key=prefix + key, valid=", ".join(sorted(allowed)))
 
 
 def number(value, file, key, lo=None, integer=False, hi=None, lo_inclusive=None):
@@ -111,7 +125,7 @@ def read_sea(table: dict, file: str, prefix: str, base_dir: Path, extra_keys=())
     allowed = set(SEA_KEYS) | set(extra_keys) | {"pedestal_m"}
     for key in table:
         if key not in allowed:
-            raise LiftplanError("unknown key", file=file, key=prefix + key, valid=", ".join(sorted(allowed - {"pedestal_m"})))
+            raise unknown_key(key, allowed - {"pedestal_m"}, file, prefix)
     for key in ("hs_m", "tp_s"):
         if key not in table:
             raise LiftplanError("missing key", file=file, key=prefix + key)

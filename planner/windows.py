@@ -330,7 +330,7 @@ def monthly_fraction(time_, operable, gap_time=None) -> dict[str, float]:
 @dataclass
 class WindowReport:
     source: str
-    heading: str
+    heading: str             # the vessel's heading as text ("best", or the degrees) for the reports
     alpha: float
     duration_h: float
     steps: int
@@ -350,9 +350,11 @@ class WindowReport:
     extend: bool = False
     steps_extended: int = 0
     not_judged_because: dict = field(default_factory=dict)
+    heading_deg: float | None = None     # the vessel's heading (nautical deg); None: the best at each step
 
     def to_dict(self) -> dict:
         return {"format": "liftplan.windows/2", "hindcast": self.source, "vessel_heading": self.heading,
+                "vessel_heading_deg": self.heading_deg, "best_heading": self.heading_deg is None,
                 "alpha": self.alpha, "duration_h": self.duration_h, "steps": self.steps,
                 "steps_in_gaps": self.steps_in_gaps, "swept_tp_s": list(self.swept_tp_s),
                 "directions": self.directions, "extend": self.extend, "steps_extended": self.steps_extended,
@@ -412,7 +414,8 @@ def window_report(hc: Hindcast, limits: LimitTable, *, heading_deg: float | None
                           float(np.quantile(waits, 0.9) / 3600.0) if waits.size else math.nan,
                           censored, outside, notes, whole, monthly, int(hc.gap_time.size),
                           (float(limits.tp[0]), float(limits.tp[-1])), limits.arc.describe(), bool(extend),
-                          int(judged.extended.sum()), dict(judged.reasons))
+                          int(judged.extended.sum()), dict(judged.reasons),
+                          None if heading_deg is None else float(heading_deg))
     return report, ok, judged
 
 
@@ -468,7 +471,8 @@ def add_arguments(p) -> None:
     p.add_argument("--scatter", default=None, help="scatter diagram CSV (Hs x Tp occurrences): long-term operability; "
                    "none: only --hindcast")
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--vessel-heading-deg", type=float, default=None, help="the vessel's heading (nautical deg); none: --best-heading")
+    g.add_argument("--vessel-heading-deg", type=float, default=None, help="the vessel's heading (nautical deg); none: a hindcast "
+                   "needs --best-heading instead, a scatter diagram then takes the worst swept direction")
     g.add_argument("--best-heading", action="store_true", help="the best heading the vessel can take at each step")
     p.add_argument("--duration-h", type=float, default=6.0, help="the lift's window length D (h)")
     p.add_argument("--alpha", type=float, default=1.0, help="forecast-uncertainty factor: OP_WF = alpha OP_LIM")

@@ -106,6 +106,24 @@ def test_lift_values_out_of_range(tmp_path, capfd, old, new, pattern):
     bad(capfd, r"lift\.toml: " + pattern, "plan", lift_file(tmp_path, replace=(old, new)))
 
 
+@pytest.mark.parametrize("old, new, pattern", [
+    ("load_kg = 1000.0", "laod_kg = 1000.0", r"key 'laod_kg': unknown key \(did you mean 'load_kg'\?\)"),
+    ("tp_s = 8.0", "tp_ss = 8.0", r"key 'sea\.tp_ss': unknown key \(did you mean 'tp_s'\?\)"),
+    ("seed = 1", "sede = 1", r"key 'sea\.sede': unknown key \(did you mean 'seed'\?\)"),
+    ("gridpoints = 50", "gridpionts = 50", r"key 'limits\.gridpionts': unknown key \(did you mean 'gridpoints'"),
+    ("alpha_deg = 40.0", "alpah_deg = 40.0", r"key 'transport\.alpah_deg': unknown key \(did you mean 'alpha_deg'"),
+    ("alpha_deg = 40.0", "alpha_rad = 0.7", r"key 'transport\.alpha_rad': unknown key \(did you mean 'alpha_deg'"),
+    ("alpha_deg = 40.0", "alpha_mm = 0.7", r"key 'transport\.alpha_mm': unknown key \(wrong or missing unit: "
+                                           r"write 'alpha_deg'\)"),
+    ("gamma = 3.3", "colour = 3", r"key 'sea\.colour': unknown key \(valid: "),
+])
+def test_misspelt_lift_keys_named_with_the_likely_key(tmp_path, capfd, old, new, pattern):
+    """A misspelt key of a lift file: exit 2 with the key it most likely means (difflib), none when none is near."""
+    line = bad(capfd, r"lift\.toml: " + pattern, "plan", lift_file(tmp_path, replace=(old, new)))
+    if new.startswith("colour"):
+        assert "did you mean" not in line
+
+
 def test_start_time_option_bounded(tmp_path, capfd):
     bad(capfd, r"key '--start-time': out of range.*<= 10800", "plan", lift_file(tmp_path), "--start-time", "1e9",
         "-o", tmp_path / "p.json")

@@ -148,3 +148,41 @@ def test_info_json_has_units_and_check_json_no_class_names(tmp_path):
     run = subprocess.run([*CLI, "check", str(plan), "--json"], capture_output=True, text=True, timeout=120)
     report = json.loads(run.stdout)
     assert report["options"]["base"] == "moving" and "BaseMotion" not in run.stdout
+
+
+def test_quiet_and_verbose_anywhere_on_the_line(tmp_path):
+    """-q and -v work before and after the sub-command (issue 24): no progress line, no solve-time note."""
+    for args in (["-q", "plan"], ["plan", "-q"], ["-v", "plan", "-q"], ["plan", "-q", "-v"]):
+        run = subprocess.run([*CLI, *args, "-o", str(tmp_path / "plan.json")], capture_output=True, text=True,
+                             timeout=120)
+        assert run.returncode == 0, run.stderr
+        assert "solved in" not in run.stderr and run.stderr == "", (args, run.stderr)
+    loud = subprocess.run([*CLI, "plan", "-o", str(tmp_path / "plan.json")], capture_output=True, text=True,
+                          timeout=120)
+    assert "liftplan: toppra solved in" in loud.stderr
+
+
+@pytest.mark.parametrize("args, meant", [
+    (["plan", "--methd", "ocp"], "--method"),
+    (["check", "plan.json", "--monte-karlo", "5"], "--monte-carlo"),
+    (["sea", "--hs", "2", "--tpp", "8"], "--tp"),
+])
+def test_a_misspelt_option_gets_a_suggestion(args, meant):
+    run = subprocess.run([*CLI, *args], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and f"did you mean {meant}?" in run.stderr, run.stderr
+
+
+def test_windows_json_heading_is_a_number(tmp_path):
+    """windows --json: the vessel's heading a number (null with --best-heading), not text (issue 24)."""
+    from fuzzing import NORA3, hand_result_bytes, hand_result_seed
+
+    op = tmp_path / "op.nc"
+    op.write_bytes(hand_result_bytes(hand_result_seed()))
+    for option, heading in ((["--vessel-heading-deg", "90"], 90.0), (["--best-heading"], None)):
+        run = subprocess.run([*CLI, "-q", "windows", str(op), "--hindcast", str(NORA3), *option, "--json"],
+                             capture_output=True, text=True, timeout=120)
+        assert run.returncode == 0, run.stderr
+        out = json.loads(run.stdout)["hindcast"]
+        assert out["vessel_heading_deg"] == heading and out["best_heading"] is (heading is None)
+        if heading is not None:
+            assert isinstance(out["vessel_heading_deg"], float)
