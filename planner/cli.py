@@ -246,10 +246,18 @@ def cmd_compare(args) -> int:
 
 def cmd_sea(args) -> int:
     from liftplan.models.seakeeping.report import format_sea_report, sea_report
+    from liftplan.planner.sea import MAX_PEDESTAL_MM, SEA_RANGES, check_pedestal_mm
 
+    if args.pedestal_mm is not None:
+        if not all(math.isfinite(x) and abs(x) <= MAX_PEDESTAL_MM for x in args.pedestal_mm):
+            raise LiftplanError(f"--pedestal-mm {args.pedestal_mm}", key="--pedestal-mm",
+                                valid=f"|x|, |y|, |z| <= {MAX_PEDESTAL_MM:g} mm")
+        check_pedestal_mm(args.pedestal_mm, None, "--pedestal-mm")
+        args.pedestal = [1e-3 * x for x in args.pedestal_mm]
+    elif args.pedestal is not None:
+        print("liftplan: note: --pedestal (metres) is deprecated: use --pedestal-mm X Y Z (millimetres, as "
+              "pedestal_mm in lift files)", file=sys.stderr)
     _sea_defaults(args)
-    from liftplan.planner.sea import SEA_RANGES
-
     if not (args.hs > 0 and args.tp > 0):
         raise LiftplanError(f"Hs = {args.hs} m, Tp = {args.tp} s", key="--hs/--tp", valid="both > 0")
     for option, value, key in (("--hs", args.hs, "hs_m"), ("--tp", args.tp, "tp_s"), ("--gamma", args.gamma, "gamma"),
@@ -512,9 +520,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--heading", type=float, default=None,
                    help="wave direction mu (deg; 0 following, 180 head seas)" + own)
     p.add_argument("--speed", type=float, default=None, help="vessel speed (m/s)" + own)
-    p.add_argument("--pedestal", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
-                   help="crane pedestal relative to the vessel's centre of gravity G (m; x fwd, y port, z up)"
-                        + own)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--pedestal-mm", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
+                   help="crane pedestal relative to the vessel's centre of gravity G (mm, as pedestal_mm in lift "
+                        "files; x fwd, y port, z up)" + own)
+    g.add_argument("--pedestal", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
+                   help="deprecated: the pedestal in metres (use --pedestal-mm)" + own)
     p.add_argument("--vessel", default=None, help="vessel: default (analytic barge), default-bem, or an RAO table; none: the built-in lift's")
     p.add_argument("--plot", default=None, metavar="FILE", help="also draw the wave and response spectra (PNG); none: no plot")
     p.add_argument("--json", action="store_true", help="machine-readable output (SI units)")

@@ -51,6 +51,7 @@ LIMIT_KEYS = {"gridpoints": 200, "capacity_factor": 1.0}
 MAX_GRIDPOINTS = 5000
 MAX_LOAD_KG = 1e6
 MAX_KEEP_OUT = 100
+MAX_LOAD_OVER_RATED = 1.5    # a load_kg above this times the crane's rated load is taken as a typo (exit 2)
 
 
 @dataclass(frozen=True)
@@ -107,6 +108,25 @@ def _pose(crane: Crane, table, file: str, name: str) -> np.ndarray | None:
     return q
 
 
+def rated_load(crane: Crane) -> float | None:
+    """The crane's rated load (kg; `[load] rated_kg` of its parameter file), None when it states none (a URDF)."""
+    load = (crane.parameters or {}).get("load") or {}
+    rated = load.get("rated")
+    return float(rated) if rated else None
+
+
+def check_load_against_rating(crane: Crane, load: float, file: str | None = None, key: str = "load_kg") -> None:
+    """A load above MAX_LOAD_OVER_RATED times the crane's rated load is a LiftplanError: a typo (a digit too
+    many, another unit) far likelier than a lift the crane is meant for."""
+    rated = rated_load(crane)
+    if rated is not None and load > MAX_LOAD_OVER_RATED * rated:
+        raise LiftplanError(f"{load:g} kg is {load / rated:.3g} x the crane's rated load of {rated:g} kg (rated_kg of "
+                            f"{crane.source}): a digit too many, or another unit?", file=file, key=key,
+                            valid=f"0 .. {MAX_LOAD_OVER_RATED:g} x the rated load = {MAX_LOAD_OVER_RATED * rated:g} kg "
+                                  "(a heavier load: raise rated_kg in the crane file, or size the crane for it: "
+                                  "liftplan size)")
+
+
 def default_lift_file() -> Path:
     """The built-in lift: the paper's synchronous lift of the rated load on the default crane and vessel."""
     return Path(__file__).resolve().parent / "data" / "default_lift.toml"
@@ -136,6 +156,7 @@ def read_lift(path: str | Path | None = None) -> Lift:
     crane_path = None if crane_key == "default" else (path.parent / crane_key)
     crane = load_crane(crane_path)
     load = number(raw.get("load_kg", crane.load_mass), file, "load_kg", lo_inclusive=0.0, hi=MAX_LOAD_KG)
+    check_load_against_rating(crane, load, file)
     crane = crane.with_load(load)
     pickup = _pose(crane, raw["pickup"], file, "pickup")
     if pickup is None:

@@ -295,6 +295,15 @@ def limit_shares(limits_active: list) -> dict[str, float]:
     return dict(sorted(shares.items(), key=lambda kv: (-kv[1], kv[0])))
 
 
+DEFAULT_VESSEL_TEXT = ("the analytic default box barge 80 x 18 x 5 m (strip theory, models.seakeeping.vessel."
+                       "default_barge), the default: `vessel` in the lift's [sea] names an RAO table instead")
+
+
+def vessel_rao_text(vessel: str | None) -> str:
+    """The RAO source of a plan's sea, as the report states it: the default analytic barge, or the table."""
+    return DEFAULT_VESSEL_TEXT if vessel in (None, "default") else f"the RAO table {vessel}"
+
+
 def report_markdown(doc: dict, report, title: str = "Lift plan") -> str:
     """report.md: what was planned, how long it takes, what limits it, every cylinder's worst instant."""
     lines = [f"# {title}", "", f"- crane: `{doc['crane']}`", f"- method: {doc['method']}",
@@ -304,6 +313,7 @@ def report_markdown(doc: dict, report, title: str = "Lift plan") -> str:
         lines.append(f"- sea: Hs {sea['hs_m']:g} m, Tp {sea['tp_s']:g} s, gamma {sea['gamma']:g}, "
                      f"wave direction {sea['heading_deg']:g} deg, pedestal {sea['pedestal_m']} m from G, "
                      f"realisation seed {sea['seed']} from t = {sea['start_time_s']:g} s")
+        lines.append(f"- vessel RAOs: {vessel_rao_text(sea.get('vessel'))}")
         env = sea.get("envelope")
         if env:
             fmt = lambda v: ", ".join(f"{x:.4g}" for x in v)   # noqa: E731

@@ -19,7 +19,7 @@ import numpy as np
 
 from liftplan.models.errors import LiftplanError
 from liftplan.models.seakeeping.record import MAX_RECORD_PERIOD, record_period, sea_record
-from liftplan.models.seakeeping.report import check_probability
+from liftplan.models.seakeeping.report import check_probability, rao_coverage
 
 # Stated ranges (inclusive) of the sea keys in the file's units: physical sea states, and bounds on every size
 # a user gives so that no value can ask for unbounded memory or time (the record reaches start_time_s +
@@ -32,6 +32,11 @@ SEA_KEYS = {"hs_m": (0.0, None), "tp_s": (0.0, None), "gamma": (1.0, 3.3), "head
             "speed_m_s": (None, 0.0), "pedestal_mm": (None, [0.0, 0.0, 0.0]), "exposure_s": (0.0, None),
             "seed": (None, 0), "start_time_s": (None, 0.0), "vessel": (None, None), "probability": (0.0, 0.99)}
 MAX_PEDESTAL_MM = 1e6          # the pedestal lies within 1 km of G
+# Plausibility (issue 24): a pedestal in mm within this distance of G in every axis, not all zero, is metres
+# typed into an mm key; a sea with less than this share of its wave energy inside the vessel's RAO table
+# frequencies would be judged on a response taken as zero there.
+PEDESTAL_PLAUSIBLE_MM = 100.0
+MIN_RAO_COVERAGE = 0.9
 
 
 def close_key(key: str, allowed) -> str | None:
@@ -155,6 +160,37 @@ def read_sea(table: dict, file: str, prefix: str, base_dir: Path, extra_keys=())
             inclusive = low is not None and (lo is None or low > lo)
             values[key] = number(value, file, where, lo=None if inclusive else lo,
                                  lo_inclusive=low if inclusive else None, hi=high)
+    if "pedestal_mm" in table:
+        check_pedestal_mm(table["pedestal_mm"], file, prefix + "pedestal_mm")
+    check_rao_coverage(values["hs_m"], values["tp_s"], values["gamma"], values["heading_deg"], values["speed_m_s"],
+                       values["vessel"], file, prefix)
     return SeaState(values["hs_m"], values["tp_s"], values["gamma"], math.radians(values["heading_deg"]),
                     values["speed_m_s"], values["pedestal_mm"], values["exposure_s"], values["seed"],
                     values["start_time_s"], values["vessel"], values["probability"])
+
+
+def check_pedestal_mm(pedestal_mm, file, key) -> None:
+    """A pedestal in mm that lies within PEDESTAL_PLAUSIBLE_MM of G in every axis and is not G itself is
+    metres typed into an mm key: a LiftplanError saying so."""
+    p = np.abs(np.asarray(pedestal_mm, dtype=float))
+    if np.any(p > 0) and np.all(p < PEDESTAL_PLAUSIBLE_MM):
+        raise LiftplanError(f"{list(pedestal_mm)} lies less than {PEDESTAL_PLAUSIBLE_MM:g} mm from G in every axis: "
+                            f"metres typed into an mm key? (in mm that would be {[1e3 * float(x) for x in pedestal_mm]})",
+                            file=file, key=key, valid="the pedestal relative to G in millimetres, or [0, 0, 0] at G")
+
+
+def check_rao_coverage(hs, tp, gamma, heading_deg, speed, vessel, file=None, prefix="") -> dict:
+    """The sea's wave energy inside the vessel's RAO table (`models.seakeeping.report.rao_coverage`); a share
+    below MIN_RAO_COVERAGE is a LiftplanError naming tp_s and hs_m: the response outside the table is taken
+    as zero, and no verdict can rest on that."""
+    cover = rao_coverage(hs, tp, gamma, heading_deg, speed, vessel)
+    if cover["inside"] < MIN_RAO_COVERAGE:
+        lo, hi = cover["omega_min_rad_s"], cover["omega_max_rad_s"]
+        raise LiftplanError(
+            f"tp_s = {tp:g} s (hs_m = {hs:g} m): only {100 * cover['inside']:.1f} % of the sea's wave energy lies "
+            f"inside the RAO table of {cover['vessel']} ({lo:.3g} .. {hi:.3g} rad/s, periods "
+            f"{2 * math.pi / hi:.3g} .. {2 * math.pi / lo:.3g} s); the response outside it is taken as zero",
+            file=file, key=prefix + "tp_s",
+            valid=f"a sea with at least {100 * MIN_RAO_COVERAGE:g} % of its energy inside the table (a peak period "
+                  "well inside its periods), or an RAO table that covers the sea")
+    return cover

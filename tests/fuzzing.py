@@ -263,6 +263,28 @@ def line_mutation(draw, text: str):
     return ("\n".join(lines) + "\n").encode()
 
 
+# Values that parse and lie inside every stated range, yet make no sense (issue 24): each must end as exit 2
+# naming its key. kind -> [(path into the parsed file, strategy of the value, key named in the message)]
+_MM_AS_METRES = st.lists(st.floats(-99.9, 99.9, allow_nan=False), min_size=3, max_size=3).filter(
+    lambda p: any(x != 0 for x in p))
+IMPLAUSIBLE = {
+    "lift": [(("sea", "pedestal_mm"), _MM_AS_METRES, "sea.pedestal_mm"),           # metres in an mm key
+             (("sea", "tp_s"), st.floats(1.0, 2.4), "sea.tp_s"),                   # a sea mostly outside the RAOs
+             (("load_kg",), st.floats(1500.01, 1e6), "load_kg")],                 # over 1.5 x the rated 1000 kg
+    "cases": [(("sea_states", 1, "pedestal_mm"), _MM_AS_METRES, "sea_states[1].pedestal_mm"),
+              (("sea_states", 1, "tp_s"), st.floats(1.0, 2.4), "sea_states[1].tp_s")],
+}
+
+
+@st.composite
+def implausible_mutation(draw, kind: str, text: str):
+    """The seed file with one value made implausible (`IMPLAUSIBLE`): (TOML bytes, the key it must name)."""
+    doc = tomllib.loads(text)
+    path, values, key = draw(st.sampled_from(IMPLAUSIBLE[kind]))
+    _parent(doc, path)[path[-1]] = draw(values)
+    return toml_text(doc).encode(), key
+
+
 def kind_of(text: str) -> str:
     return ".csv" if text.lstrip().startswith(("# liftplan RAO", "# hand-made hindcast")) else ".urdf"
 

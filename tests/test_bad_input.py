@@ -124,6 +124,74 @@ def test_misspelt_lift_keys_named_with_the_likely_key(tmp_path, capfd, old, new,
         assert "did you mean" not in line
 
 
+# ----------------------------------------------------------------------------------------------
+# Values in range that make no sense (issue 24): exit 2 naming the key and the likely mistake
+# ----------------------------------------------------------------------------------------------
+
+def test_pedestal_in_metres_in_an_mm_key(tmp_path, capfd):
+    bad(capfd, r"lift\.toml: key 'sea\.pedestal_mm': \[20\.0, 5\.0, 5\.0\] lies less than 100 mm from G in every "
+               r"axis: metres typed into an mm key\? \(in mm that would be \[20000\.0, 5000\.0, 5000\.0\]\)",
+        "plan", lift_file(tmp_path, replace=("pedestal_mm = [20000.0, 0.0, 3000.0]", "pedestal_mm = [20.0, 5.0, 5.0]")))
+    # at G itself, and one axis 100 mm or more away, are plausible
+    for pedestal in ("[0.0, 0.0, 0.0]", "[0.0, 0.0, 100.0]", "[-150.0, 20.0, 5.0]"):
+        from liftplan.planner.lift import read_lift
+
+        path = lift_file(tmp_path, replace=("pedestal_mm = [20000.0, 0.0, 3000.0]", f"pedestal_mm = {pedestal}"))
+        assert read_lift(path).sea is not None
+
+
+def _jonswap_share(tp: float, gamma: float, lo: float, hi: float) -> float:
+    """The share of a JONSWAP spectrum's m0 in lo <= omega <= hi, by quadrature of its closed-form shape
+    (Journee & Massie eq. 5.69: the Pierson-Moskowitz shape omega^-5 exp(-5/4 (wp/omega)^4) times
+    gamma^exp(-(omega - wp)^2 / (2 sigma^2 wp^2)), sigma 0.07 below and 0.09 above the peak)."""
+    import math
+
+    from scipy.integrate import quad
+
+    wp = 2 * math.pi / tp
+
+    def s(w):
+        sigma = 0.07 if w <= wp else 0.09
+        return w ** -5 * math.exp(-1.25 * (wp / w) ** 4) * gamma ** math.exp(-(w - wp) ** 2 / (2 * sigma ** 2 * wp ** 2))
+
+    pieces = (1e-3 * wp, 0.9 * wp, wp, 1.1 * wp, 3 * wp, 100 * wp)
+    total = sum(quad(s, a, b, limit=200)[0] for a, b in zip(pieces[:-1], pieces[1:])) + 0.25 * (100 * wp) ** -4
+    cuts = sorted({lo, hi, *(p for p in pieces if lo < p < hi)})
+    inside = sum(quad(s, a, b, limit=200)[0] for a, b in zip(cuts[:-1], cuts[1:]))
+    return inside / total
+
+
+@pytest.mark.parametrize("tp, gamma", [(1.5, 3.3), (2.2, 1.5)])
+def test_sea_mostly_outside_the_rao_table(tmp_path, capfd, tp, gamma):
+    """Tp 1.5 s at Hs 2 m on the default barge: about a fifth of the energy inside its RAO table. Exit 2
+    naming tp_s and hs_m and the covered share, which a quadrature of the JONSWAP shape confirms."""
+    line = bad(capfd, rf"lift\.toml: key 'sea\.tp_s': tp_s = {tp:g} s \(hs_m = 2 m\): only [0-9.]+ % of the sea's "
+                      r"wave energy lies inside the RAO table of .* rad/s.* taken as zero \(valid: a sea with at "
+                      r"least 90 % of its energy inside",
+               "plan", lift_file(tmp_path, replace=("tp_s = 8.0\ngamma = 3.3", f"tp_s = {tp}\ngamma = {gamma}")))
+    share = float(re.search(r"only ([0-9.]+) %", line).group(1)) / 100
+    lo, hi = (float(x) for x in re.search(r"\(([0-9.e-]+) \.\. ([0-9.e-]+) rad/s", line).groups())
+    # the reader's shares are trapezoid sums on the spectrum's own 400-point axis (`RAOTable.frequency_coverage`),
+    # the table's edge falling between two samples: within 1 % of the quadrature near the peak
+    assert share == pytest.approx(_jonswap_share(tp, gamma, lo, hi), abs=1e-2)
+    assert share < 0.9
+
+
+def test_a_sea_well_inside_the_table_passes(tmp_path):
+    from liftplan.planner.lift import read_lift
+
+    assert read_lift(lift_file(tmp_path, replace=("tp_s = 8.0", "tp_s = 4.0"))).sea.tp == 4.0
+
+
+def test_load_far_above_the_rated_load(tmp_path, capfd):
+    bad(capfd, r"lift\.toml: key 'load_kg': 1600 kg is 1\.6 x the crane's rated load of 1000 kg .*a digit too many, "
+               r"or another unit\? \(valid: 0 \.\. 1\.5 x the rated load = 1500 kg",
+        "plan", lift_file(tmp_path, replace=("load_kg = 1000.0", "load_kg = 1600.0")))
+    from liftplan.planner.lift import read_lift
+
+    assert read_lift(lift_file(tmp_path, replace=("load_kg = 1000.0", "load_kg = 1500.0"))).load == 1500.0
+
+
 def test_start_time_option_bounded(tmp_path, capfd):
     bad(capfd, r"key '--start-time': out of range.*<= 10800", "plan", lift_file(tmp_path), "--start-time", "1e9",
         "-o", tmp_path / "p.json")
@@ -132,7 +200,11 @@ def test_start_time_option_bounded(tmp_path, capfd):
 
 @pytest.mark.parametrize("old, new, pattern", [
     ("[[cases]]", "cases = [1, 2]", r"key 'cases': must be a list of tables"),
-    ("pedestal_m = [20.0, 0.0, 3.0]", 'pedestal_m = ["a", "b", "c"]', r"key 'sea_states\[1\]\.pedestal_m'"),
+    ("pedestal_mm = [20000.0, 0.0, 3000.0]", 'pedestal_mm = ["a", "b", "c"]', r"key 'sea_states\[1\]\.pedestal_mm'"),
+    ("pedestal_mm = [20000.0, 0.0, 3000.0]", 'pedestal_m = ["a", "b", "c"]', r"key 'sea_states\[1\]\.pedestal_m'"),
+    ("pedestal_mm = [20000.0, 0.0, 3000.0]", "pedestal_mm = [20.0, 0.0, 3.0]",
+     r"key 'sea_states\[1\]\.pedestal_mm': \[20\.0, 0\.0, 3\.0\] lies less than 100 mm from G in every axis: "
+     r"metres typed into an mm key\?"),
     ("lift_time_s = 12.0", "lift_time_s = 1e-300", r"key 'cases\[0\]\.lift_time_s': lift_time_s = 1e-300 "
                                                     r"\(valid: >= 0\.1 s, <= 3600\)"),
     ("samples = 101", "samples = 9223372036854775807", r"key 'samples'.*<= 10000"),

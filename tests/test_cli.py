@@ -58,7 +58,7 @@ def test_bad_lift_file_exits_2(tmp_path, edit, key):
 
 def test_infeasible_lift_exits_1_and_names_the_limit(tmp_path):
     path = tmp_path / "lift.toml"
-    path.write_text(default_lift_file().read_text().replace("load_kg = 1000.0", "load_kg = 4000.0"))
+    path.write_text(default_lift_file().read_text().replace("load_kg = 1000.0", "load_kg = 1500.0"))
     result = run("plan", str(path), "-o", str(tmp_path / "plan.json"))
     assert result.returncode == 1
     # the report is human text on stderr (JSON on stdout with --json: tests/test_infeasibility.py)
@@ -67,10 +67,31 @@ def test_infeasible_lift_exits_1_and_names_the_limit(tmp_path):
 
 
 def test_sea_json():
-    result = run("sea", "--hs", "3", "--tp", "10", "--heading", "150", "--pedestal", "20", "5", "5", "--json")
+    result = run("sea", "--hs", "3", "--tp", "10", "--heading", "150", "--pedestal-mm", "20000", "5000", "5000", "--json")
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     assert abs(report["wave"]["hs_from_m0_m"] - 3.0) < 0.03
     assert report["crane_base"]["vertical_acceleration_m_s2"] > 0
     bad = run("sea", "--hs", "-1", "--tp", "10")
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
+
+
+def test_sea_pedestal_in_mm_and_the_rao_source():
+    """`sea --pedestal-mm` (mm, as in lift files) gives the report `--pedestal` (metres, deprecated) gave;
+    metres in the mm option exit 2; `--json` names the RAO source in use (the analytic barge by default)."""
+    mm = run("sea", "--hs", "3", "--tp", "10", "--pedestal-mm", "20000", "5000", "5000", "--json")
+    m = run("sea", "--hs", "3", "--tp", "10", "--pedestal", "20", "5", "5", "--json")
+    assert mm.returncode == 0 and m.returncode == 0 and mm.stdout == m.stdout
+    assert "deprecated" in m.stderr and "--pedestal-mm" in m.stderr and "deprecated" not in mm.stderr
+    report = json.loads(mm.stdout)
+    assert report["pedestal_m"] == [20.0, 5.0, 5.0]
+    assert report["rao_source"].startswith("analytic box barge")
+    bem = json.loads(run("sea", "--hs", "3", "--tp", "10", "--vessel", "default-bem", "--json").stdout)
+    assert bem["rao_source"].startswith("Capytaine BEM") and "default_barge_bem_rao.csv" in bem["rao_source"]
+    wrong = run("sea", "--pedestal-mm", "20", "5", "5")
+    assert wrong.returncode == 2 and "key '--pedestal-mm'" in wrong.stderr and "metres typed into an mm key" in wrong.stderr
+
+
+def test_report_names_the_vessel_rao_source(planned):
+    out, _ = planned
+    assert "- vessel RAOs: the analytic default box barge" in (out / "report.md").read_text()

@@ -23,7 +23,7 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, event, given, settings
 
-from fuzzing import mutations, run_reader, seeds
+from fuzzing import IMPLAUSIBLE, implausible_mutation, mutations, run_reader, seeds
 
 settings.register_profile("ci", max_examples=200, derandomize=True, deadline=None, database=None,
                           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
@@ -90,6 +90,25 @@ def test_reader_never_crashes(kind, seed_files, crane):
             out = generate_urdf(path, folder / "out.urdf")
             assert out.read_text().endswith("</robot>\n")
         assert not [p for p in os.listdir(folder) if p.endswith(".tmp")]
+
+    check()
+
+
+@pytest.mark.parametrize("kind", sorted(IMPLAUSIBLE))
+def test_implausible_values_exit_2(kind, seed_files, crane):
+    """Values inside every range that make no sense (metres in an mm key, a sea mostly outside the vessel's
+    RAO table, a load far above the crane's rating): exit 2 naming the key, never read (issue 24)."""
+    name, text = seed_files[kind]
+    folder = Path(tempfile.mkdtemp(prefix=f"fuzz-implausible-{kind}-"))
+    path = folder / name
+
+    @settings(settings.get_profile(PROFILE), max_examples=30 if PROFILE == "ci" else 500)
+    @given(case=implausible_mutation(kind, text))
+    def check(case):
+        data, key = case
+        path.write_bytes(data)
+        status, message = run_reader(kind, path, crane)
+        assert status == 2 and f"key '{key}'" in message, (status, message)
 
     check()
 

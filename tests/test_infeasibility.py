@@ -109,9 +109,10 @@ def test_plan_json_prints_the_report(tmp_path, capsys):
     from liftplan.planner.cli import main
 
     lift_file = tmp_path / "lift.toml"
-    lift_file.write_text('crane = "default"\nload_kg = 4000.0\n[pickup]\nalpha_deg = 0.0\nphi_deg = 45.0\n'
+    # a third of every capacity (a load far above the rating is refused as a typo, exit 2: issue 24)
+    lift_file.write_text('crane = "default"\nload_kg = 1000.0\n[pickup]\nalpha_deg = 0.0\nphi_deg = 45.0\n'
                          'tele_middle_mm = 1800.0\ntele_inner_mm = 1800.0\n[transport]\nalpha_deg = 40.0\n'
-                         'phi_deg = 80.0\ntele_middle_mm = 0.0\ntele_inner_mm = 0.0\n')
+                         'phi_deg = 80.0\ntele_middle_mm = 0.0\ntele_inner_mm = 0.0\n[limits]\ncapacity_factor = 0.3\n')
     assert main(["plan", str(lift_file), "-o", str(tmp_path / "plan.json"), "--json"]) == 1
     captured = capsys.readouterr()
     doc = json.loads(captured.out)

@@ -74,6 +74,18 @@ def _sea(hs, tp, gamma):
     return jonswap(hs, tp, gamma)
 
 
+def rao_coverage(hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 180.0, speed: float = 0.0,
+                 vessel=None) -> dict:
+    """How much of a JONSWAP sea's wave energy the vessel's RAO table covers, for the table a sea's record
+    uses (`resolve_vessel` at its default frequency range, as `record.sea_record` resolves it): the shares
+    `below` and `above` the table from `RAOTable.frequency_coverage` (the one computation, no warning here),
+    `inside` = 1 - below - above, the table's `omega_min_rad_s`, `omega_max_rad_s` and the `vessel` named."""
+    v = resolve_vessel(vessel, speed, heading_deg)
+    share = v.rao.frequency_coverage(_sea(hs, tp, gamma), warn=False)
+    return {**share, "inside": 1.0 - share["below"] - share["above"], "omega_min_rad_s": float(v.rao.omega[0]),
+            "omega_max_rad_s": float(v.rao.omega[-1]), "vessel": v.name}
+
+
 def sea_report(hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 180.0, speed: float = 0.0,
                pedestal=(0.0, 0.0, 0.0), vessel=None) -> dict:
     """Wave statistics, natural periods and significant responses for one sea state (SI values):
@@ -89,6 +101,7 @@ def sea_report(hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 18
         "sea_state": {"spectrum": "JONSWAP", "hs_m": float(hs), "tp_s": float(tp), "gamma": float(gamma),
                       "heading_deg": float(heading_deg), "speed_m_s": float(speed)},
         "vessel": v.name,
+        "rao_source": rao_source(v),
         "pedestal_m": [float(c) for c in pedestal],
         "wave": {"hs_from_m0_m": float(spectrum.hs), "significant_amplitude_m": float(spectrum.significant_amplitude),
                  "t1_s": float(spectrum.t1), "t2_s": float(spectrum.t2)},
@@ -103,6 +116,12 @@ def sea_report(hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 18
     }
 
 
+def rao_source(v: ResolvedVessel) -> str:
+    """Where a vessel's RAOs come from: the method that made them and, for a table, its file."""
+    method = v.rao.meta.get("method", "RAO table")
+    return method if v.rao.source == v.name else f"{method}, table {v.rao.source}"
+
+
 def format_sea_report(d: dict) -> str:
     """A readable table of `sea_report` output, units in the labels."""
     s, w, n, sig, cb = d["sea_state"], d["wave"], d["natural_periods_s"], d["significant"], d["crane_base"]
@@ -114,7 +133,7 @@ def format_sea_report(d: dict) -> str:
     rows = [
         f"Sea state        JONSWAP Hs {s['hs_m']:.2f} m, Tp {s['tp_s']:.2f} s, gamma {s['gamma']:.2f}, "
         f"heading {s['heading_deg']:.0f} deg (0 following, 180 head), speed {s['speed_m_s']:.2f} m/s",
-        f"Vessel           {d['vessel']}",
+        f"Vessel           {d['vessel']}" + (f"; RAOs: {d['rao_source']}" if "rao_source" in d else ""),
         f"Pedestal         x {p[0]:.2f} m, y {p[1]:.2f} m, z {p[2]:.2f} m from G",
         "",
         "Wave statistics",
