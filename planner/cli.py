@@ -59,18 +59,35 @@ def cmd_info(args) -> int:
 
     summary = crane_summary(load_crane(args.crane))
     if args.json:
-        _print_json({**summary, "units": INFO_UNITS})
+        _print_json(info_json(summary))
     else:
         print(_format_info(summary))
     return 0
 
 
-INFO_UNITS = {"joints.lower, joints.upper": "rad (revolute) or m (prismatic)",
-              "joints.velocity_limit": "rad/s or m/s", "joints.effort_limit": "N m or N",
-              "cylinders.bore, rod, retracted_length, stroke": "m", "cylinders.push_capacity, pull_capacity": "N",
-              "cylinders.extend_speed_at_pump_flow, retract_speed_at_pump_flow": "m/s",
-              "reach, max_height_of_C": "m", "total_mass, rated_load": "kg", "system.pressure": "Pa",
-              "system.pump_flow": "m^3/s", "system.slew_torque": "N m"}
+# `info --json`: the unit in every key's name (as plan.json has it); a joint's limits are in its own `unit`
+INFO_KEYS = {"reach": "reach_m", "max_height_of_C": "max_height_of_C_m", "total_mass": "total_mass_kg",
+             "rated_load": "rated_load_kg", "pressure": "pressure_Pa", "pump_flow": "pump_flow_m3s",
+             "slew_torque": "slew_torque_Nm", "bore": "bore_m", "rod": "rod_m", "retracted_length": "retracted_length_m",
+             "stroke": "stroke_m", "push_capacity": "push_capacity_N", "pull_capacity": "pull_capacity_N",
+             "extend_speed_at_pump_flow": "extend_speed_at_pump_flow_m_s",
+             "retract_speed_at_pump_flow": "retract_speed_at_pump_flow_m_s"}
+INFO_UNITS = {"joints.lower, joints.upper": "joints.unit: rad (revolute) or m (prismatic)",
+              "joints.velocity_limit": "joints.unit per s", "joints.effort_limit": "N m (revolute) or N (prismatic)"}
+
+
+def info_json(summary: dict) -> dict:
+    """`crane_summary` with the unit in each key (`bore_m`, `push_capacity_N`, `pressure_Pa`) and each joint's
+    `unit`; the joints' limits, whose unit depends on the joint, explained in a `units` block."""
+    def renamed(d: dict) -> dict:
+        return {INFO_KEYS.get(k, k): v for k, v in d.items()}
+
+    out = renamed(summary)
+    out["joints"] = [{**j, "unit": "m" if j["type"] == "prismatic" else "rad"} for j in summary["joints"]]
+    out["cylinders"] = [renamed(c) for c in summary["cylinders"]]
+    if "system" in summary:
+        out["system"] = renamed(summary["system"])
+    return {**out, "units": INFO_UNITS}
 
 
 def cmd_urdf(args) -> int:
@@ -354,7 +371,12 @@ def cmd_check(args) -> int:
         if value is not None and not (math.isfinite(value) and lo <= value <= hi):
             raise LiftplanError(f"{option} {value:g}", key=option, valid=f"{lo:g} .. {hi:g}")
     plan = read_plan(args.plan, load_crane(args.crane) if getattr(args, "crane", None) else None)
-    for note in plan.notes:
+    notes = list(plan.notes)
+    if getattr(args, "crane", None):
+        note = other_crane_note(plan.raw, plan.crane, args.plan)
+        if note:
+            notes.append(note)
+    for note in notes:
         print(f"liftplan: note: {note}", file=sys.stderr)
     buckling = None
     if args.end_factor is not None or args.safety_factor is not None:
@@ -372,6 +394,18 @@ def cmd_check(args) -> int:
     else:
         print(report.format_table())
     return 0 if report.ok else 1
+
+
+def other_crane_note(raw: dict, crane, plan_path) -> str | None:
+    """`check --crane FILE` with a crane other than the one the plan was made for: a note naming both
+    files' sha256 (None when they are the same file content)."""
+    own = raw.get("crane_file") if isinstance(raw.get("crane_file"), dict) else {}
+    digest = own.get("sha256")
+    if digest == crane.content_hash:
+        return None
+    made_for = raw.get("crane", "?")
+    return (f"checking {plan_path} against crane file {crane.source} (sha256 {crane.content_hash}), not the crane "
+            f"it was planned for, '{made_for}' (sha256 {digest or 'not stated: a format 1 plan'})")
 
 
 def cmd_size(args) -> int:

@@ -95,3 +95,23 @@ def test_sea_pedestal_in_mm_and_the_rao_source():
 def test_report_names_the_vessel_rao_source(planned):
     out, _ = planned
     assert "- vessel RAOs: the analytic default box barge" in (out / "report.md").read_text()
+
+
+def test_check_against_another_crane_notes_both_hashes(planned, tmp_path):
+    """`check --crane OTHER`: a note on stderr naming both files' sha256; the plan's own crane file: none."""
+    import hashlib
+
+    from liftplan.models.crane import default_crane_path
+
+    out, _ = planned
+    own_text = default_crane_path().read_text()
+    other = tmp_path / "bigger.toml"
+    other.write_text(own_text.replace("pump_flow_lpm = 150.0", "pump_flow_lpm = 180.0", 1))
+    result = run("check", str(out / "plan.json"), "--crane", str(other))
+    assert result.returncode in (0, 1)
+    notes = [line for line in result.stderr.splitlines() if line.startswith("liftplan: note: ")]
+    assert len(notes) == 1, result.stderr
+    for text in (other.read_text(), own_text):
+        assert hashlib.sha256(text.encode()).hexdigest() in notes[0]
+    same = run("check", str(out / "plan.json"), "--crane", str(default_crane_path()))
+    assert same.returncode == 0 and "note" not in same.stderr, same.stderr

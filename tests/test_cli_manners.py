@@ -3,6 +3,7 @@ traceback, no partial file, no child process left), defaults in every --help, JS
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -140,7 +141,15 @@ def test_every_option_states_its_default():
 
 def test_info_json_has_units_and_check_json_no_class_names(tmp_path):
     run = subprocess.run([*CLI, "info", "--json"], capture_output=True, text=True, timeout=60)
-    assert json.loads(run.stdout)["units"]["system.pressure"] == "Pa"
+    info = json.loads(run.stdout)
+    # the unit in every key (issue 24): the default crane's 125 mm column cylinder at 230 bar, 150 l/min
+    assert info["system"]["pressure_Pa"] == 230e5 and info["system"]["pump_flow_m3s"] == pytest.approx(150 / 6e4)
+    column = next(c for c in info["cylinders"] if c["name"] == "column_cylinder")
+    assert column["bore_m"] == 0.125 and column["push_capacity_N"] == pytest.approx(0.95 * 230e5 * math.pi * 0.125 ** 2 / 4)
+    assert info["rated_load_kg"] == 1000.0 and "reach_m" in info and "total_mass_kg" in info
+    assert {j["unit"] for j in info["joints"]} == {"rad", "m"} and "joints.lower, joints.upper" in info["units"]
+    for key in ("bore", "push_capacity", "reach", "pressure"):
+        assert f'"{key}"' not in run.stdout
     from liftplan.planner.lift import plan_lift_toppra, read_lift
     from liftplan.planner.planfile import write_plan
 
