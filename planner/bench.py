@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import statistics
+import sys
 import tempfile
 import time
 from contextlib import contextmanager
@@ -153,13 +154,14 @@ def bench_loads(repeats: int = 7) -> dict:
     return out
 
 
-def bench_online(repeats: int = 7) -> dict:
+def bench_online(repeats: int = 7, quick: bool = False) -> dict:
     """One ruckig control cycle on the default crane including the limit update (torque bounds from
     capacity and buckling, bias and mass matrix, flow shares; one compiled function, `models.compiled`),
     calm and at sea (the sea's envelope reserve, the base moving), beside ruckig's update alone with fixed
     limits from the same states (`ruckig_update_us`); the same cycle uncompiled (LIFTPLAN_NO_COMPILE) and on
     the numeric path (Pinocchio, `cycle_limits`); the compilation of the limit function into an empty cache
-    (`compile_s`) beside its load from the cache (`compile_cached_s`)."""
+    (`compile_s`) beside its load from the cache (`compile_cached_s`). `quick`: the compiled cycles and
+    ruckig alone only."""
     from ruckig import InputParameter, OutputParameter, Ruckig
 
     from liftplan.models.compiled import UncompiledFunction, compile_function
@@ -198,12 +200,14 @@ def bench_online(repeats: int = 7) -> dict:
     res = {"online.ruckig_cycle_us": per * median_time(cycles, repeats),
            "online.ruckig_cycle_sea_us": per * median_time(lambda: cycles(sea, bases), repeats),
            "online.ruckig_update_us": per * median_time(ruckig_only, repeats),
-           "online.ruckig_cycle_nocompile_us": per * median_time(lambda: cycles(slow), max(1, repeats // 2)),
-           "online.ruckig_cycle_numeric_us": per * median_time(lambda: cycles(numeric), max(1, repeats // 2)),
            "online.compiled": bool(gen._compiled_limits().compiled),
            "online.default_lift_cycles": len(rec.t)}
     res["online.cycle_over_update"] = res["online.ruckig_cycle_us"] / res["online.ruckig_update_us"]
     res["online.cycle_sea_over_update"] = res["online.ruckig_cycle_sea_us"] / res["online.ruckig_update_us"]
+    if quick:
+        return res
+    res["online.ruckig_cycle_nocompile_us"] = per * median_time(lambda: cycles(slow), max(1, repeats // 2))
+    res["online.ruckig_cycle_numeric_us"] = per * median_time(lambda: cycles(numeric), max(1, repeats // 2))
     f = gen.limit_function()
     with empty_compile_cache():
         t0 = time.perf_counter()
@@ -215,7 +219,7 @@ def bench_online(repeats: int = 7) -> dict:
     return res
 
 
-def bench_ocp(repeats: int = 7) -> dict:
+def bench_ocp(repeats: int = 7, quick: bool = False) -> dict:
     """The default minimum-time lift as an OCP, N = 100, calm and in the default sea state (the realised
     motion known), each solved from the toppra plan of the same lift; solve times are medians of repeated
     solves with the NLP and its solver built once (`planner.ocp`):
@@ -228,7 +232,10 @@ def bench_ocp(repeats: int = 7) -> dict:
       `build_first_solve_s`: the first plan of the crane in a process with the libraries cached (building
       the NLP, loading them, the first solve);
     * the scaling table: calm solve time (IPOPT and function evaluations, no building) and iterations at
-      N = 25, 50, 100, 200 (`scaling_N<N>_s`, `scaling_N<N>_iterations`)."""
+      N = 25, 50, 100, 200 (`scaling_N<N>_s`, `scaling_N<N>_iterations`).
+
+    `quick`: the compiled solves, calm and at sea, alone (the libraries from the user's cache), one solve
+    each after the first."""
     import dataclasses
     import time as _time
 
@@ -252,6 +259,13 @@ def bench_ocp(repeats: int = 7) -> dict:
     def solves(ocp, count):
         return float(np.median([ocp.solve("time").solve_time for _ in range(max(1, count))]))
 
+    if quick:
+        for label in ("calm", "sea"):
+            ocp = build(label, compile=True)
+            first = ocp.solve("time")
+            out[f"ocp.solve_{label}_s"] = solves(ocp, 1)       # seconds each: one solve after the first
+            out[f"ocp.iterations_{label}"], out[f"ocp.success_{label}"] = first.iterations, bool(first.success)
+        return out
     with empty_compile_cache():
         t0 = _time.perf_counter()
         build("calm", compile=True)._problem("time", None, 500, 0)
@@ -413,18 +427,43 @@ AREAS: dict[str, Callable[[int], dict]] = {"dynamics": bench_dynamics, "limits":
                                            "operability": bench_operability}
 
 
-def run(areas: list[str] | None = None, repeats: int = 7) -> dict:
-    """All figures of one run, as one flat dict."""
-    unknown = set(areas or []) - set(AREAS)
+# `--quick`: the headline figures (docs/bench.md's targets) of the areas that take seconds, one repeat each;
+# the sea (its naive baseline), the Monte Carlo check and the Dask sweep run only in the full bench.
+QUICK_AREAS: dict[str, Callable[[int], dict]] = {
+    "dynamics": bench_dynamics, "limits": bench_limits, "timing": bench_timing, "loads": bench_loads,
+    "online": lambda repeats: bench_online(repeats, quick=True), "ocp": lambda repeats: bench_ocp(repeats, quick=True),
+    "io": bench_io}
+QUICK_REPEATS = 3
+# Seconds each area took on the reference machine (2 shared cores, docs/bench.md): (full at 7 repeats, quick)
+AREA_SECONDS = {"dynamics": (2, 1), "limits": (1, 1), "timing": (1, 1), "loads": (7, 3), "online": (3, 1),
+                "sea": (90, None), "ocp": (90, 8), "check": (40, None), "io": (5, 4), "operability": (125, None)}
+
+
+def estimate_s(areas: list[str] | None = None, quick: bool = False) -> float:
+    """The run's expected seconds on the reference machine (`AREA_SECONDS`): what `--help` and the
+    progress lines state."""
+    table = QUICK_AREAS if quick else AREAS
+    return float(sum(AREA_SECONDS[name][1 if quick else 0] for name in table if not areas or name in areas))
+
+
+def run(areas: list[str] | None = None, repeats: int = 7, quick: bool = False) -> dict:
+    """All figures of one run, as one flat dict; `quick`: `QUICK_AREAS` only, at most `QUICK_REPEATS` each. Before each
+    area a progress line states its expected time (`AREA_SECONDS`)."""
+    table = QUICK_AREAS if quick else AREAS
+    unknown = set(areas or []) - set(table)
     if unknown:
         from liftplan.models.errors import LiftplanError
-        raise LiftplanError(f"unknown bench area(s) {', '.join(sorted(unknown))}", key="--area",
-                            valid=", ".join(AREAS))
-    from .progress import step
+        raise LiftplanError(f"unknown bench area(s) {', '.join(sorted(unknown))}" + (" with --quick" if quick else ""),
+                            key="--area", valid=", ".join(table))
+    from .progress import enabled, step
 
     out: dict = {}
-    chosen = [name for name in AREAS if not areas or name in areas]
+    chosen = [name for name in table if not areas or name in areas]
+    if enabled():
+        print(f"bench: {len(chosen)} area(s), about {estimate_s(chosen, quick):.0f} s in all", file=sys.stderr,
+              flush=True)
     for k, name in enumerate(chosen):
-        with step(f"bench {k + 1}/{len(chosen)}: {name}", delay=0.0):
-            out.update(AREAS[name](repeats))
+        with step(f"bench {k + 1}/{len(chosen)}: {name} (about {AREA_SECONDS[name][1 if quick else 0]} s)",
+                  delay=0.0):
+            out.update(table[name](min(repeats, QUICK_REPEATS) if quick else repeats))
     return out

@@ -108,7 +108,7 @@ def cmd_bench(args) -> int:
 
     if not 1 <= args.repeats <= MAX_BENCH_REPEATS:
         raise LiftplanError(f"--repeats {args.repeats}", key="--repeats", valid=f"1 .. {MAX_BENCH_REPEATS}")
-    figures = run(args.area, repeats=args.repeats)
+    figures = run(args.area, repeats=args.repeats, quick=args.quick)
     if args.json:
         from liftplan.models.files import json_text
 
@@ -447,7 +447,7 @@ COMMANDS = {
     "urdf": (cmd_urdf, "generate the URDF of a crane parameter file",
              "liftplan urdf urdf/default_crane.toml -o urdf/default_crane.urdf"),
     "bench": (cmd_bench, "speed figures (medians of repeats, each beside its baseline)",
-              "liftplan bench --area io --repeats 1 --json    # one area, seconds; every area: liftplan bench"),
+              "liftplan bench --quick --json    # the headline figures in seconds; every figure: liftplan bench"),
     "check": (cmd_check, "cylinder, pump and slew loads of a plan.json: exit 0 when every "
               "limit holds, 1 when one is exceeded",
               "liftplan check plan.json --json    # plan.json: liftplan plan -o plan.json"),
@@ -517,6 +517,13 @@ def build_parser() -> argparse.ArgumentParser:
     parsers["bench"].add_argument("--json", action="store_true", help="one JSON object of flat keys area.figure")
     parsers["bench"].add_argument("--area", action="append", help="only this area (repeatable); none: every area")
     parsers["bench"].add_argument("--repeats", type=int, default=7, help="repeats per figure (their median is reported)")
+    from liftplan.planner.bench import QUICK_AREAS, QUICK_REPEATS, estimate_s
+
+    parsers["bench"].add_argument("--quick", action="store_true",
+                                  help=f"the headline figures of {', '.join(QUICK_AREAS)}, at most {QUICK_REPEATS} repeats each: "
+                                       f"about {estimate_s(quick=True):.0f} s (the full bench: about "
+                                       f"{estimate_s() / 60:.0f} min on 2 cores; each area states its time as it "
+                                       "starts)")
     parsers["demo"].add_argument("--out", default="liftplan-demo", help="output folder")
     p = parsers["plan"]
     p.add_argument("lift", nargs="?", default=None, help="lift description (TOML); none: the built-in lift")

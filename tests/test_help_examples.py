@@ -8,6 +8,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -34,8 +35,13 @@ def ran(tmp_path_factory):
            "LIFTPLAN_PROGRESS": "0"}
     out = {}
     for name in COMMANDS:
-        out[name] = [(line, subprocess.run(["bash", "-c", line], cwd=folder, env=env, capture_output=True,
-                                           text=True, timeout=600)) for line in example_lines(name)]
+        out[name] = []
+        for line in example_lines(name):
+            started = time.perf_counter()
+            result = subprocess.run(["bash", "-c", line], cwd=folder, env=env, capture_output=True, text=True,
+                                    timeout=600)
+            result.wall_s = time.perf_counter() - started
+            out[name].append((line, result))
     return out
 
 
@@ -53,3 +59,20 @@ def test_help_shows_the_examples(name):
                                env={**os.environ, "COLUMNS": "200"}).stdout
     for line in example_lines(name):
         assert f"  {line}\n" in help_text
+
+
+# the targets of docs/bench.md: what `bench --quick` is for
+HEADLINE = ("dynamics.casadi_map1000_ms", "dynamics.map_over_loop", "limits.eval_10k_us", "timing.toppra_cylinders_ms",
+            "timing.cylinders_over_box", "loads.check_10k_sea_s", "loads.check_over_dynamics",
+            "online.ruckig_cycle_us", "online.ruckig_cycle_sea_us", "ocp.solve_calm_s", "ocp.solve_sea_s",
+            "io.read_plan_ms", "io.read_plan_over_json_load")
+
+
+def test_bench_quick_gives_the_headline_figures_within_30_s(ran):
+    import json
+
+    (line, result), = ran["bench"]
+    assert "--quick" in line and "--json" in line
+    figures = json.loads(result.stdout)
+    assert set(HEADLINE) <= set(figures) and all(figures[k] > 0 for k in HEADLINE)
+    assert result.wall_s < 30.0, f"bench --quick took {result.wall_s:.1f} s"
