@@ -119,7 +119,7 @@ def test_lift_values_out_of_range(tmp_path, capfd, old, new, pattern):
 ])
 def test_misspelt_lift_keys_named_with_the_likely_key(tmp_path, capfd, old, new, pattern):
     """A misspelt key of a lift file: exit 2 with the key it most likely means (difflib), none when none is near."""
-    line = bad(capfd, r"lift\.toml: " + pattern, "plan", lift_file(tmp_path, replace=(old, new)))
+    line = bad(capfd, r"lift\.toml: " + pattern, "plan", lift_file(tmp_path, replace=(old, new)), "-o", tmp_path / "p.json")
     if new.startswith("colour"):
         assert "did you mean" not in line
 
@@ -131,7 +131,8 @@ def test_misspelt_lift_keys_named_with_the_likely_key(tmp_path, capfd, old, new,
 def test_pedestal_in_metres_in_an_mm_key(tmp_path, capfd):
     bad(capfd, r"lift\.toml: key 'sea\.pedestal_mm': \[20\.0, 5\.0, 5\.0\] lies less than 100 mm from G in every "
                r"axis: metres typed into an mm key\? \(in mm that would be \[20000\.0, 5000\.0, 5000\.0\]\)",
-        "plan", lift_file(tmp_path, replace=("pedestal_mm = [20000.0, 0.0, 3000.0]", "pedestal_mm = [20.0, 5.0, 5.0]")))
+        "plan", lift_file(tmp_path, replace=("pedestal_mm = [20000.0, 0.0, 3000.0]", "pedestal_mm = [20.0, 5.0, 5.0]")),
+        "-o", tmp_path / "p.json")
     # at G itself, and one axis 100 mm or more away, are plausible
     for pedestal in ("[0.0, 0.0, 0.0]", "[0.0, 0.0, 100.0]", "[-150.0, 20.0, 5.0]"):
         from liftplan.planner.lift import read_lift
@@ -168,7 +169,8 @@ def test_sea_mostly_outside_the_rao_table(tmp_path, capfd, tp, gamma):
     line = bad(capfd, rf"lift\.toml: key 'sea\.tp_s': tp_s = {tp:g} s \(hs_m = 2 m\): only [0-9.]+ % of the sea's "
                       r"wave energy lies inside the RAO table of .* rad/s.* taken as zero \(valid: a sea with at "
                       r"least 90 % of its energy inside",
-               "plan", lift_file(tmp_path, replace=("tp_s = 8.0\ngamma = 3.3", f"tp_s = {tp}\ngamma = {gamma}")))
+               "plan", lift_file(tmp_path, replace=("tp_s = 8.0\ngamma = 3.3", f"tp_s = {tp}\ngamma = {gamma}")),
+               "-o", tmp_path / "p.json")
     share = float(re.search(r"only ([0-9.]+) %", line).group(1)) / 100
     lo, hi = (float(x) for x in re.search(r"\(([0-9.e-]+) \.\. ([0-9.e-]+) rad/s", line).groups())
     # the reader's shares are trapezoid sums on the spectrum's own 400-point axis (`RAOTable.frequency_coverage`),
@@ -186,7 +188,7 @@ def test_a_sea_well_inside_the_table_passes(tmp_path):
 def test_load_far_above_the_rated_load(tmp_path, capfd):
     bad(capfd, r"lift\.toml: key 'load_kg': 1600 kg is 1\.6 x the crane's rated load of 1000 kg .*a digit too many, "
                r"or another unit\? \(valid: 0 \.\. 1\.5 x the rated load = 1500 kg",
-        "plan", lift_file(tmp_path, replace=("load_kg = 1000.0", "load_kg = 1600.0")))
+        "plan", lift_file(tmp_path, replace=("load_kg = 1000.0", "load_kg = 1600.0")), "-o", tmp_path / "p.json")
     from liftplan.planner.lift import read_lift
 
     assert read_lift(lift_file(tmp_path, replace=("load_kg = 1000.0", "load_kg = 1500.0"))).load == 1500.0
