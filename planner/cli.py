@@ -73,14 +73,16 @@ INFO_KEYS = {"reach": "reach_m", "max_height_of_C": "max_height_of_C_m", "total_
              "extend_speed_at_pump_flow": "extend_speed_at_pump_flow_m_s",
              "retract_speed_at_pump_flow": "retract_speed_at_pump_flow_m_s"}
 INFO_UNITS = {"joints.lower, joints.upper": "joints.unit: rad (revolute) or m (prismatic)",
-              "joints.velocity_limit": "joints.unit per s", "joints.effort_limit": "N m (revolute) or N (prismatic)"}
+              "joints.velocity_limit": "joints.unit per s", "joints.effort_limit": "N m (revolute) or N (prismatic)",
+              "keys without a unit": "the older names of the keys with one, in the same SI unit (kept for readers)"}
 
 
 def info_json(summary: dict) -> dict:
     """`crane_summary` with the unit in each key (`bore_m`, `push_capacity_N`, `pressure_Pa`) and each joint's
-    `unit`; the joints' limits, whose unit depends on the joint, explained in a `units` block."""
+    `unit`; the joints' limits, whose unit depends on the joint, explained in a `units` block. The older keys
+    without a unit (`bore`, `reach`, ...) stay beside them (tests/test_crane.py and scripts read them)."""
     def renamed(d: dict) -> dict:
-        return {INFO_KEYS.get(k, k): v for k, v in d.items()}
+        return {**d, **{INFO_KEYS[k]: v for k, v in d.items() if k in INFO_KEYS}}
 
     out = renamed(summary)
     out["joints"] = [{**j, "unit": "m" if j["type"] == "prismatic" else "rad"} for j in summary["joints"]]
@@ -502,8 +504,7 @@ def build_parser() -> argparse.ArgumentParser:
     for name, (fn, help_text, example) in COMMANDS.items():
         lines = example.splitlines()
         p = sub.add_parser(name, help=help_text, description=help_text, parents=[common],
-                           epilog=("examples:\n" if len(lines) > 1 else "example:\n")
-                           + "".join(f"  {line}\n" for line in lines) + "\n"
+                           epilog="example:\n" + "".join(f"  {line}\n" for line in lines) + "\n"
                            + "\n".join(textwrap.wrap(EXIT_STATUS_TEXT, 100)),
                            formatter_class=_HelpFormatter)
         p.set_defaults(func=fn)

@@ -73,7 +73,7 @@ class Lift:
 
 def _unknown(table: dict, allowed, file: str, prefix: str = "") -> None:
     """A key not in `allowed` is an error naming the key it most likely means: the same quantity with its
-    unit (`alpha_rad` -> `alpha_deg`), else the closest spelling (`tp` -> `tp_s`, `laod_kg` -> `load_kg`)."""
+    unit (`alpha_mm` -> `alpha_deg`), else the closest spelling (`tp` -> `tp_s`, `laod_kg` -> `load_kg`)."""
     for key in table:
         if key not in allowed:
             stem, _ = split_unit(key)

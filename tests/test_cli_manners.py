@@ -148,8 +148,8 @@ def test_info_json_has_units_and_check_json_no_class_names(tmp_path):
     assert column["bore_m"] == 0.125 and column["push_capacity_N"] == pytest.approx(0.95 * 230e5 * math.pi * 0.125 ** 2 / 4)
     assert info["rated_load_kg"] == 1000.0 and "reach_m" in info and "total_mass_kg" in info
     assert {j["unit"] for j in info["joints"]} == {"rad", "m"} and "joints.lower, joints.upper" in info["units"]
-    for key in ("bore", "push_capacity", "reach", "pressure"):
-        assert f'"{key}"' not in run.stdout
+    # the older keys stay beside them, the same numbers (tests/test_crane.py reads them)
+    assert column["bore"] == column["bore_m"] and info["reach"] == info["reach_m"]
     from liftplan.planner.lift import plan_lift_toppra, read_lift
     from liftplan.planner.planfile import write_plan
 
