@@ -59,18 +59,37 @@ def cmd_info(args) -> int:
 
     summary = crane_summary(load_crane(args.crane))
     if args.json:
-        _print_json({**summary, "units": INFO_UNITS})
+        _print_json(info_json(summary))
     else:
         print(_format_info(summary))
     return 0
 
 
-INFO_UNITS = {"joints.lower, joints.upper": "rad (revolute) or m (prismatic)",
-              "joints.velocity_limit": "rad/s or m/s", "joints.effort_limit": "N m or N",
-              "cylinders.bore, rod, retracted_length, stroke": "m", "cylinders.push_capacity, pull_capacity": "N",
-              "cylinders.extend_speed_at_pump_flow, retract_speed_at_pump_flow": "m/s",
-              "reach, max_height_of_C": "m", "total_mass, rated_load": "kg", "system.pressure": "Pa",
-              "system.pump_flow": "m^3/s", "system.slew_torque": "N m"}
+# `info --json`: the unit in every key's name (as plan.json has it); a joint's limits are in its own `unit`
+INFO_KEYS = {"reach": "reach_m", "max_height_of_C": "max_height_of_C_m", "total_mass": "total_mass_kg",
+             "rated_load": "rated_load_kg", "pressure": "pressure_Pa", "pump_flow": "pump_flow_m3s",
+             "slew_torque": "slew_torque_Nm", "bore": "bore_m", "rod": "rod_m", "retracted_length": "retracted_length_m",
+             "stroke": "stroke_m", "push_capacity": "push_capacity_N", "pull_capacity": "pull_capacity_N",
+             "extend_speed_at_pump_flow": "extend_speed_at_pump_flow_m_s",
+             "retract_speed_at_pump_flow": "retract_speed_at_pump_flow_m_s"}
+INFO_UNITS = {"joints.lower, joints.upper": "joints.unit: rad (revolute) or m (prismatic)",
+              "joints.velocity_limit": "joints.unit per s", "joints.effort_limit": "N m (revolute) or N (prismatic)",
+              "keys without a unit": "the older names of the keys with one, in the same SI unit (kept for readers)"}
+
+
+def info_json(summary: dict) -> dict:
+    """`crane_summary` with the unit in each key (`bore_m`, `push_capacity_N`, `pressure_Pa`) and each joint's
+    `unit`; the joints' limits, whose unit depends on the joint, explained in a `units` block. The older keys
+    without a unit (`bore`, `reach`, ...) stay beside them (tests/test_crane.py and scripts read them)."""
+    def renamed(d: dict) -> dict:
+        return {**d, **{INFO_KEYS[k]: v for k, v in d.items() if k in INFO_KEYS}}
+
+    out = renamed(summary)
+    out["joints"] = [{**j, "unit": "m" if j["type"] == "prismatic" else "rad"} for j in summary["joints"]]
+    out["cylinders"] = [renamed(c) for c in summary["cylinders"]]
+    if "system" in summary:
+        out["system"] = renamed(summary["system"])
+    return {**out, "units": INFO_UNITS}
 
 
 def cmd_urdf(args) -> int:
@@ -91,7 +110,7 @@ def cmd_bench(args) -> int:
 
     if not 1 <= args.repeats <= MAX_BENCH_REPEATS:
         raise LiftplanError(f"--repeats {args.repeats}", key="--repeats", valid=f"1 .. {MAX_BENCH_REPEATS}")
-    figures = run(args.area, repeats=args.repeats)
+    figures = run(args.area, repeats=args.repeats, quick=args.quick)
     if args.json:
         from liftplan.models.files import json_text
 
@@ -159,6 +178,7 @@ def _plan_and_write(lift, method: str, out_plan, out_report=None, objective: str
     else:
         raise LiftplanError(f"unknown planning method '{method}'", key="--method", valid="toppra, ocp")
     _raise_if_interrupted()
+    _note_solve_time(planned)
     if not planned.feasible:
         return 1, planned
     write_plan(out_plan, planned.doc)
@@ -169,10 +189,23 @@ def _plan_and_write(lift, method: str, out_plan, out_report=None, objective: str
     return (0 if planned.ok else 1), planned
 
 
+def _note_solve_time(planned) -> None:
+    """The planner's wall time: a fact of this run, so on stderr (and in --json), never in plan.json."""
+    from liftplan.planner.progress import enabled
+
+    if planned.solve_time_s is not None and enabled():
+        print(f"liftplan: {planned.doc['method']} solved in {planned.solve_time_s:.2f} s", file=sys.stderr)
+
+
 def cmd_plan(args) -> int:
     from liftplan.planner.lift import read_lift
     from liftplan.planner.planfile import limit_shares
 
+    if args.print_lift:
+        from liftplan.planner.lift import default_lift_file
+
+        print(default_lift_file().read_text(encoding="utf-8"), end="")
+        return 0
     _writable_file(args.output)
     lift = read_lift(args.lift)
     if args.start_time is not None:
@@ -200,6 +233,7 @@ def cmd_plan(args) -> int:
     else:
         if args.json:
             _print_json({"plan": str(args.output), "duration_s": planned.doc["duration_s"], "ok": planned.ok,
+                         "solve_time_s": planned.solve_time_s,
                          "limits_active_share": limit_shares(planned.doc["limits_active"]),
                          "worst": planned.check.worst.to_dict()})
         else:
@@ -231,10 +265,18 @@ def cmd_compare(args) -> int:
 
 def cmd_sea(args) -> int:
     from liftplan.models.seakeeping.report import format_sea_report, sea_report
+    from liftplan.planner.sea import MAX_PEDESTAL_MM, SEA_RANGES, check_pedestal_mm
 
+    if args.pedestal_mm is not None:
+        if not all(math.isfinite(x) and abs(x) <= MAX_PEDESTAL_MM for x in args.pedestal_mm):
+            raise LiftplanError(f"--pedestal-mm {args.pedestal_mm}", key="--pedestal-mm",
+                                valid=f"|x|, |y|, |z| <= {MAX_PEDESTAL_MM:g} mm")
+        check_pedestal_mm(args.pedestal_mm, None, "--pedestal-mm")
+        args.pedestal = [1e-3 * x for x in args.pedestal_mm]
+    elif args.pedestal is not None:
+        print("liftplan: note: --pedestal (metres) is deprecated: use --pedestal-mm X Y Z (millimetres, as "
+              "pedestal_mm in lift files)", file=sys.stderr)
     _sea_defaults(args)
-    from liftplan.planner.sea import SEA_RANGES
-
     if not (args.hs > 0 and args.tp > 0):
         raise LiftplanError(f"Hs = {args.hs} m, Tp = {args.tp} s", key="--hs/--tp", valid="both > 0")
     for option, value, key in (("--hs", args.hs, "hs_m"), ("--tp", args.tp, "tp_s"), ("--gamma", args.gamma, "gamma"),
@@ -357,7 +399,12 @@ def cmd_check(args) -> int:
         if value is not None and not (math.isfinite(value) and lo <= value <= hi):
             raise LiftplanError(f"{option} {value:g}", key=option, valid=f"{lo:g} .. {hi:g}")
     plan = read_plan(args.plan, load_crane(args.crane) if getattr(args, "crane", None) else None)
-    for note in plan.notes:
+    notes = list(plan.notes)
+    if getattr(args, "crane", None):
+        note = other_crane_note(plan.raw, plan.crane, args.plan)
+        if note:
+            notes.append(note)
+    for note in notes:
         print(f"liftplan: note: {note}", file=sys.stderr)
     buckling = None
     if args.end_factor is not None or args.safety_factor is not None:
@@ -376,6 +423,18 @@ def cmd_check(args) -> int:
     else:
         print(report.format_table())
     return 0 if report.ok else 1
+
+
+def other_crane_note(raw: dict, crane, plan_path) -> str | None:
+    """`check --crane FILE` with a crane other than the one the plan was made for: a note naming both
+    files' sha256 (None when they are the same file content)."""
+    own = raw.get("crane_file") if isinstance(raw.get("crane_file"), dict) else {}
+    digest = own.get("sha256")
+    if digest == crane.content_hash:
+        return None
+    made_for = raw.get("crane", "?")
+    return (f"checking {plan_path} against crane file {crane.source} (sha256 {crane.content_hash}), not the crane "
+            f"it was planned for, '{made_for}' (sha256 {digest or 'not stated: a format 1 plan'})")
 
 
 def cmd_size(args) -> int:
@@ -397,34 +456,41 @@ def cmd_size(args) -> int:
     return 0 if report.ok else 1
 
 
+# Each example runs as written (a shell line; `#` starts a comment), in this order, in a folder holding urdf/, examples/ of the repository
+# (tests/test_help_examples.py runs them): later examples read the files earlier ones write.
 COMMANDS = {
     "demo": (cmd_demo, "plan the default lift on the built-in crane and vessel (plan.json, report.md, "
              "PNG plots, plan.html)",
              "liftplan demo --out demo"),
     "view": (cmd_view, "show a plan.json: crane, vessel and sea animated in meshcat (live server or static HTML)",
-             "liftplan view demo/plan.json --html plan.html"),
+             "liftplan view demo/plan.json --html plan.html    # demo/plan.json: liftplan demo --out demo"),
     "plan": (cmd_plan, "plan a lift from a lift description file and write plan.json",
+             "liftplan plan --print-lift > lift.toml    # the built-in lift, to edit\n"
              "liftplan plan lift.toml --method toppra -o plan.json --report report.md"),
     "compare": (cmd_compare, "plan a lift with toppra and with the OCP; duration, pump energy and peak use side by side",
-                "liftplan compare lift.toml --json"),
+                "liftplan compare lift.toml --json    # lift.toml: liftplan plan --print-lift > lift.toml"),
     "sea": (cmd_sea, "wave statistics, vessel natural periods and crane-base motion for a sea state",
             "liftplan sea --hs 3 --tp 10 --heading 180 --json"),
     "info": (cmd_info, "joints, limits, cylinders, reach and mass of a crane",
              "liftplan info urdf/default_crane.toml --json"),
     "urdf": (cmd_urdf, "generate the URDF of a crane parameter file",
              "liftplan urdf urdf/default_crane.toml -o urdf/default_crane.urdf"),
-    "bench": (cmd_bench, "speed figures (medians of repeats, each beside its baseline)", "liftplan bench --json"),
+    "bench": (cmd_bench, "speed figures (medians of repeats, each beside its baseline)",
+              "liftplan bench --quick --json    # the headline figures in seconds; every figure: liftplan bench"),
     "export": (cmd_export, "a plan.json as a controller takes it: a ROS 2 JointTrajectory (YAML or JSON) or each "
                "cylinder's stroke, speed and valve flow reference (CSV), at the controller's rate",
                "liftplan export liftplan-demo/plan.json --format joint-trajectory --rate 100 -o trajectory.yaml"),
     "check": (cmd_check, "cylinder, pump and slew loads of a plan.json: exit 0 when every "
-              "limit holds, 1 when one is exceeded", "liftplan check plan.json --json"),
+              "limit holds, 1 when one is exceeded",
+              "liftplan check plan.json --json    # plan.json: liftplan plan -o plan.json"),
     "operability": (lambda args: _module("operability").run_cli(args), "plan the lift over a grid of sea states, "
                     "wave directions and loads on Dask: the operational limit Hs (NetCDF)",
-                    "liftplan operability lift.toml --hs 0.5:4:0.5 --tp 4:14:2 --wave-direction 0:330:30 -o op.nc"),
+                    "liftplan operability --hs 1:3:1 --tp 4:12:4 --wave-direction 0:270:90 -o op.nc    # a coarse "
+                    "grid, some 15 s; the default grid is finer"),
     "windows": (lambda args: _module("windows").run_cli(args), "weather windows of a hindcast against an "
                 "operability result: operable share per month, windows, waiting times",
-                "liftplan windows op.nc --hindcast examples/data/nora3_north_sea_2022q4.csv --best-heading"),
+                "liftplan windows op.nc --hindcast examples/data/nora3_north_sea_2022q4.csv --best-heading    "
+                "# op.nc: the example of liftplan operability"),
     "size": (cmd_size, "choose ISO 3320 cylinder bores and rods and the pump flow for "
              "lift cases in sea states", "liftplan size --crane urdf/default_crane.toml --cases examples/size_cases.toml"),
 }
@@ -457,19 +523,23 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress lines on stderr")
     parser.add_argument("-v", "--verbose", action="store_true",
                         help="on an internal error print the traceback; print warnings (one line each)")
-    # the same flag after the sub-command; SUPPRESS keeps it from resetting a -v given before it
+    # the same flags after the sub-command; SUPPRESS keeps them from resetting a -q / -v given before it
     common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
+                        help="no progress lines on stderr")
     common.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
                         help="on an internal error print the traceback; print warnings (one line each)")
     sub = parser.add_subparsers(dest="command", required=True)
     parsers = {}
     for name, (fn, help_text, example) in COMMANDS.items():
+        lines = example.splitlines()
         p = sub.add_parser(name, help=help_text, description=help_text, parents=[common],
-                           epilog=textwrap.dedent(f"example:\n  {example}\n\n") + "\n".join(
-                               textwrap.wrap(EXIT_STATUS_TEXT, 100)),
+                           epilog="example:\n" + "".join(f"  {line}\n" for line in lines) + "\n"
+                           + "\n".join(textwrap.wrap(EXIT_STATUS_TEXT, 100)),
                            formatter_class=_HelpFormatter)
         p.set_defaults(func=fn)
         parsers[name] = p
+    parser.set_defaults(sub_parsers=parsers)
     parsers["info"].add_argument("crane", nargs="?", default=None,
                                  help="crane parameter file (.toml) or URDF; default: the built-in crane")
     parsers["info"].add_argument("--json", action="store_true", help="machine-readable output (SI units)")
@@ -478,6 +548,13 @@ def build_parser() -> argparse.ArgumentParser:
     parsers["bench"].add_argument("--json", action="store_true", help="one JSON object of flat keys area.figure")
     parsers["bench"].add_argument("--area", action="append", help="only this area (repeatable); none: every area")
     parsers["bench"].add_argument("--repeats", type=int, default=7, help="repeats per figure (their median is reported)")
+    from liftplan.planner.bench import QUICK_AREAS, QUICK_REPEATS, estimate_s
+
+    parsers["bench"].add_argument("--quick", action="store_true",
+                                  help=f"the headline figures of {', '.join(QUICK_AREAS)}, at most {QUICK_REPEATS} repeats each: "
+                                       f"about {estimate_s(quick=True):.0f} s (the full bench: about "
+                                       f"{estimate_s() / 60:.0f} min on 2 cores; each area states its time as it "
+                                       "starts)")
     parsers["demo"].add_argument("--out", default="liftplan-demo", help="output folder")
     p = parsers["plan"]
     p.add_argument("lift", nargs="?", default=None, help="lift description (TOML); none: the built-in lift")
@@ -496,6 +573,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default="plan.json", help="plan file to write")
     p.add_argument("--report", default=None, help="also write a markdown report here; none: no report")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
+    p.add_argument("--print-lift", action="store_true",
+                   help="print the built-in lift file (TOML, to copy and edit) and plan nothing")
     p = parsers["view"]
     p.add_argument("plan", help="plan.json (format: docs/formats.md)")
     g = p.add_mutually_exclusive_group()
@@ -513,9 +592,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--heading", type=float, default=None,
                    help="wave direction mu (deg; 0 following, 180 head seas)" + own)
     p.add_argument("--speed", type=float, default=None, help="vessel speed (m/s)" + own)
-    p.add_argument("--pedestal", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
-                   help="crane pedestal relative to the vessel's centre of gravity G (m; x fwd, y port, z up)"
-                        + own)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--pedestal-mm", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
+                   help="crane pedestal relative to the vessel's centre of gravity G (mm, as pedestal_mm in lift "
+                        "files; x fwd, y port, z up)" + own)
+    g.add_argument("--pedestal", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
+                   help="deprecated: the pedestal in metres (use --pedestal-mm)" + own)
     p.add_argument("--vessel", default=None, help="vessel: default (analytic barge), default-bem, or an RAO table; none: the built-in lift's")
     p.add_argument("--plot", default=None, metavar="FILE", help="also draw the wave and response spectra (PNG); none: no plot")
     p.add_argument("--json", action="store_true", help="machine-readable output (SI units)")
@@ -560,6 +642,21 @@ EXIT_STATUS_TEXT = ("exit status: 0 success, 1 infeasible lift or failed check, 
                     "naming file, key and what is valid), 3 internal error (a bug: one line, the traceback in a "
                     "log file or with -v), 130 / 143 interrupted (Ctrl-C / SIGTERM), 141 stdout closed early. --json output is strict JSON: a non-finite number (NaN, an unbounded "
                     "capacity) is written null")
+
+
+def _unrecognized(parser, args, extras: list[str]) -> None:
+    """argparse's "unrecognized arguments" (exit 2), with the closest option of the sub-command for each
+    misspelt one (`--methd`: did you mean --method?)."""
+    import difflib
+
+    sub = args.sub_parsers[args.command]
+    options = sorted({o for p in (parser, sub) for a in p._actions for o in a.option_strings if o.startswith("--")})
+    parts = []
+    for extra in extras:
+        near = (difflib.get_close_matches(extra.split("=", 1)[0], options, n=1, cutoff=0.6)
+                if extra.startswith("--") else [])
+        parts.append(f"{extra} (did you mean {near[0]}?)" if near else extra)
+    sub.error(f"unrecognized arguments: {' '.join(parts)}")
 
 
 def _internal_error(err: BaseException, verbose: bool) -> None:
@@ -623,7 +720,10 @@ def main(argv: list[str] | None = None) -> int:
     import signal
     import warnings
 
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args, extras = parser.parse_known_args(argv)
+    if extras:
+        _unrecognized(parser, args, extras)
     verbose = bool(getattr(args, "verbose", False))
     if args.quiet:
         os.environ["LIFTPLAN_PROGRESS"] = "0"

@@ -40,7 +40,7 @@ from .infeasibility import ExceededLimit, Infeasibility, from_check, keep_out_vi
 from .ocp import LiftOCP
 from .path import KeepOutBox, LiftPath, pose_to_pose, solve_ik, synchronous_lift, telescope_joints
 from .planfile import motion_rows, plan_document
-from .sea import SeaState, number, read_sea, vector
+from .sea import SeaState, number, read_sea, unknown_key, vector
 from .timing import PLANNING_SHARE, BaseEnvelope, TimedLift, default_constraints, plan_time_optimal
 
 TOPPRA_ROWS_PER_INTERVAL = 2     # plan rows per toppra gridpoint interval (both ends and the midpoint)
@@ -51,6 +51,7 @@ LIMIT_KEYS = {"gridpoints": 200, "capacity_factor": 1.0}
 MAX_GRIDPOINTS = 5000
 MAX_LOAD_KG = 1e6
 MAX_KEEP_OUT = 100
+MAX_LOAD_OVER_RATED = 1.5    # a load_kg above this times the crane's rated load is taken as a typo (exit 2)
 
 
 @dataclass(frozen=True)
@@ -71,13 +72,16 @@ class Lift:
 
 
 def _unknown(table: dict, allowed, file: str, prefix: str = "") -> None:
+    """A key not in `allowed` is an error naming the key it most likely means: the same quantity with its
+    unit (`alpha_mm` -> `alpha_deg`), else the closest spelling (`tp` -> `tp_s`, `laod_kg` -> `load_kg`)."""
     for key in table:
         if key not in allowed:
             stem, _ = split_unit(key)
             near = [a for a in allowed if split_unit(a)[0] == stem]
-            hint = f"write '{near[0]}'" if near else None
-            raise LiftplanError("unknown key" + (f" (wrong or missing unit: {hint})" if hint else ""), file=file,
-                                key=prefix + key, valid=", ".join(sorted(allowed)))
+            if near:
+                raise LiftplanError(f"unknown key (wrong or missing unit: write '{near[0]}')", file=file,
+                                    key=prefix + key, valid=", ".join(sorted(allowed)))
+            raise unknown_key(key, allowed, file, prefix)
 
 
 def _pose(crane: Crane, table, file: str, name: str) -> np.ndarray | None:
@@ -102,6 +106,25 @@ def _pose(crane: Crane, table, file: str, name: str) -> np.ndarray | None:
                                 key=f"{name}.{joint}_{'mm' if i in prismatic else 'deg'}",
                                 valid=f"{crane.lower[i] * scale:.6g} .. {crane.upper[i] * scale:.6g}")
     return q
+
+
+def rated_load(crane: Crane) -> float | None:
+    """The crane's rated load (kg; `[load] rated_kg` of its parameter file), None when it states none (a URDF)."""
+    load = (crane.parameters or {}).get("load") or {}
+    rated = load.get("rated")
+    return float(rated) if rated else None
+
+
+def check_load_against_rating(crane: Crane, load: float, file: str | None = None, key: str = "load_kg") -> None:
+    """A load above MAX_LOAD_OVER_RATED times the crane's rated load is a LiftplanError: a typo (a digit too
+    many, another unit) far likelier than a lift the crane is meant for."""
+    rated = rated_load(crane)
+    if rated is not None and load > MAX_LOAD_OVER_RATED * rated:
+        raise LiftplanError(f"{load:g} kg is {load / rated:.3g} x the crane's rated load of {rated:g} kg (rated_kg of "
+                            f"{crane.source}): a digit too many, or another unit?", file=file, key=key,
+                            valid=f"0 .. {MAX_LOAD_OVER_RATED:g} x the rated load = {MAX_LOAD_OVER_RATED * rated:g} kg "
+                                  "(a heavier load: raise rated_kg in the crane file, or size the crane for it: "
+                                  "liftplan size)")
 
 
 def default_lift_file() -> Path:
@@ -133,6 +156,7 @@ def read_lift(path: str | Path | None = None) -> Lift:
     crane_path = None if crane_key == "default" else (path.parent / crane_key)
     crane = load_crane(crane_path)
     load = number(raw.get("load_kg", crane.load_mass), file, "load_kg", lo_inclusive=0.0, hi=MAX_LOAD_KG)
+    check_load_against_rating(crane, load, file)
     crane = crane.with_load(load)
     pickup = _pose(crane, raw["pickup"], file, "pickup")
     if pickup is None:
@@ -174,11 +198,13 @@ class PlannedLift:
     """A planned lift: plan.json's content, the load check behind it, and the planner's own result.
 
     An infeasible lift is a result too: `feasible` False, `message` says why, `doc` holds only the method,
-    `feasible` and `message`, and `check` is None."""
+    `feasible` and `message`, and `check` is None. `solve_time_s` is a fact of this run, not of the inputs:
+    it is kept out of `doc` (plan.json is the same file for the same inputs)."""
 
     doc: dict
     check: object            # planner.check.CheckReport, None when the lift is infeasible
     result: object           # the planner's result (planner.timing.TimedLift, planner.ocp.OCPResult)
+    solve_time_s: float | None = None     # the planner's wall time (s)
 
     @classmethod
     def infeasible(cls, method: str, result) -> "PlannedLift":
@@ -280,9 +306,8 @@ def plan_lift_toppra(lift: Lift) -> PlannedLift:
                         limits_active=[result.limits_active[k] for k in interval],
                         extra={"lift": lift.source, "segments": [
                             {"name": name, "t_start_s": float(t0), "t_end_s": float(t1)}
-                            for t0, t1, name in result.segment_times]},
-                        run={"solve_time_s": solve_time})
-    return PlannedLift(doc, check, result)
+                            for t0, t1, name in result.segment_times]})
+    return PlannedLift(doc, check, result, solve_time)
 
 
 def _sea_record(lift: Lift, horizon: float):
@@ -329,9 +354,8 @@ def plan_lift_ocp(lift: Lift, objective: str = "time", duration: float | None = 
     doc = plan_document(check, "ocp", v, a, sea_state=_ocp_sea_state(lift), base=base,
                         extra={"lift": lift.source, "objective": objective,
                                "ocp": {"intervals": N, "iterations": result.iterations,
-                                       "status": result.status, "cylinder_work_J": result.energy}},
-                        run={"solve_time_s": result.solve_time})
-    return PlannedLift(doc, check, result)
+                                       "status": result.status, "cylinder_work_J": result.energy}})
+    return PlannedLift(doc, check, result, result.solve_time)
 
 
 def _slow_duration(lift: Lift) -> float:
@@ -393,7 +417,7 @@ def compare_methods(lift: Lift, N: int = 100) -> dict:
         check = planned.check
         peak = max(x.utilisation_max for x in check.limits if x.name.endswith(".force"))
         out[name] = {"feasible": True, "duration_s": planned.doc["duration_s"], "pump_energy_J": pump_energy(check),
-                     "peak_force_utilisation": peak, "check_ok": check.ok}
+                     "peak_force_utilisation": peak, "check_ok": check.ok, "solve_time_s": planned.solve_time_s}
     if out["toppra"].get("feasible") and out["ocp"].get("feasible"):
         out["ocp_saves_s"] = out["toppra"]["duration_s"] - out["ocp"]["duration_s"]
     return out

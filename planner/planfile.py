@@ -65,14 +65,14 @@ def motion_rows(sample, breakpoints, per_interval: int):
 
 
 def plan_document(report, method: str, v, a, *, sea_state: dict | None = None, base: BaseMotion | None = None,
-                  limits_active: list | None = None, extra: dict | None = None, run: dict | None = None) -> dict:
+                  limits_active: list | None = None, extra: dict | None = None) -> dict:
     """The plan.json object of a checked trajectory: `report` is its load check (`planner.check.CheckReport`
     of t, q, v, a with `base`), which gives the crane, the times, positions, the load and the load blocks.
 
     `base`, when given, is the base motion sampled at the plan's times (the same time axis) the loads were
     checked with. `limits_active` is the planner's own binding limit per sample (None: the check's).
-    `run` holds facts of this run that differ between runs of the same inputs (solve times); everything
-    else in the document is a function of the inputs alone."""
+    The document is a function of the inputs alone (the same inputs give the same file byte for byte):
+    facts of one run (solve times) are not in it (`PlannedLift.solve_time_s`, the CLI's stderr and --json)."""
     crane, t, q = report.crane, report.t, report.q
     v, a = (np.asarray(x, dtype=float) for x in (v, a))
     load_kg = report.options["load_kg"]
@@ -88,7 +88,6 @@ def plan_document(report, method: str, v, a, *, sea_state: dict | None = None, b
            **blocks}
     if extra:
         doc.update(extra)
-    doc["run"] = dict(run or {})
     return doc
 
 
@@ -296,6 +295,15 @@ def limit_shares(limits_active: list) -> dict[str, float]:
     return dict(sorted(shares.items(), key=lambda kv: (-kv[1], kv[0])))
 
 
+DEFAULT_VESSEL_TEXT = ("the analytic default box barge 80 x 18 x 5 m (strip theory, models.seakeeping.vessel."
+                       "default_barge), the default: `vessel` in the lift's [sea] names an RAO table instead")
+
+
+def vessel_rao_text(vessel: str | None) -> str:
+    """The RAO source of a plan's sea, as the report states it: the default analytic barge, or the table."""
+    return DEFAULT_VESSEL_TEXT if vessel in (None, "default") else f"the RAO table {vessel}"
+
+
 def report_markdown(doc: dict, report, title: str = "Lift plan") -> str:
     """report.md: what was planned, how long it takes, what limits it, every cylinder's worst instant."""
     lines = [f"# {title}", "", f"- crane: `{doc['crane']}`", f"- method: {doc['method']}",
@@ -305,6 +313,7 @@ def report_markdown(doc: dict, report, title: str = "Lift plan") -> str:
         lines.append(f"- sea: Hs {sea['hs_m']:g} m, Tp {sea['tp_s']:g} s, gamma {sea['gamma']:g}, "
                      f"wave direction {sea['heading_deg']:g} deg, pedestal {sea['pedestal_m']} m from G, "
                      f"realisation seed {sea['seed']} from t = {sea['start_time_s']:g} s")
+        lines.append(f"- vessel RAOs: {vessel_rao_text(sea.get('vessel'))}")
         env = sea.get("envelope")
         if env:
             fmt = lambda v: ", ".join(f"{x:.4g}" for x in v)   # noqa: E731

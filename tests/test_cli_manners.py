@@ -3,6 +3,7 @@ traceback, no partial file, no child process left), defaults in every --help, JS
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -140,7 +141,15 @@ def test_every_option_states_its_default():
 
 def test_info_json_has_units_and_check_json_no_class_names(tmp_path):
     run = subprocess.run([*CLI, "info", "--json"], capture_output=True, text=True, timeout=60)
-    assert json.loads(run.stdout)["units"]["system.pressure"] == "Pa"
+    info = json.loads(run.stdout)
+    # the unit in every key (issue 24): the default crane's 125 mm column cylinder at 230 bar, 150 l/min
+    assert info["system"]["pressure_Pa"] == 230e5 and info["system"]["pump_flow_m3s"] == pytest.approx(150 / 6e4)
+    column = next(c for c in info["cylinders"] if c["name"] == "column_cylinder")
+    assert column["bore_m"] == 0.125 and column["push_capacity_N"] == pytest.approx(0.95 * 230e5 * math.pi * 0.125 ** 2 / 4)
+    assert info["rated_load_kg"] == 1000.0 and "reach_m" in info and "total_mass_kg" in info
+    assert {j["unit"] for j in info["joints"]} == {"rad", "m"} and "joints.lower, joints.upper" in info["units"]
+    # the older keys stay beside them, the same numbers (tests/test_crane.py reads them)
+    assert column["bore"] == column["bore_m"] and info["reach"] == info["reach_m"]
     from liftplan.planner.lift import plan_lift_toppra, read_lift
     from liftplan.planner.planfile import write_plan
 
@@ -148,3 +157,41 @@ def test_info_json_has_units_and_check_json_no_class_names(tmp_path):
     run = subprocess.run([*CLI, "check", str(plan), "--json"], capture_output=True, text=True, timeout=120)
     report = json.loads(run.stdout)
     assert report["options"]["base"] == "moving" and "BaseMotion" not in run.stdout
+
+
+def test_quiet_and_verbose_anywhere_on_the_line(tmp_path):
+    """-q and -v work before and after the sub-command (issue 24): no progress line, no solve-time note."""
+    for args in (["-q", "plan"], ["plan", "-q"], ["-v", "plan", "-q"], ["plan", "-q", "-v"]):
+        run = subprocess.run([*CLI, *args, "-o", str(tmp_path / "plan.json")], capture_output=True, text=True,
+                             timeout=120)
+        assert run.returncode == 0, run.stderr
+        assert "solved in" not in run.stderr and run.stderr == "", (args, run.stderr)
+    loud = subprocess.run([*CLI, "plan", "-o", str(tmp_path / "plan.json")], capture_output=True, text=True,
+                          timeout=120)
+    assert "liftplan: toppra solved in" in loud.stderr
+
+
+@pytest.mark.parametrize("args, meant", [
+    (["plan", "--methd", "ocp"], "--method"),
+    (["check", "plan.json", "--monte-karlo", "5"], "--monte-carlo"),
+    (["sea", "--hs", "2", "--tpp", "8"], "--tp"),
+])
+def test_a_misspelt_option_gets_a_suggestion(args, meant):
+    run = subprocess.run([*CLI, *args], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and f"did you mean {meant}?" in run.stderr, run.stderr
+
+
+def test_windows_json_heading_is_a_number(tmp_path):
+    """windows --json: the vessel's heading a number (null with --best-heading), not text (issue 24)."""
+    from fuzzing import NORA3, hand_result_bytes, hand_result_seed
+
+    op = tmp_path / "op.nc"
+    op.write_bytes(hand_result_bytes(hand_result_seed()))
+    for option, heading in ((["--vessel-heading-deg", "90"], 90.0), (["--best-heading"], None)):
+        run = subprocess.run([*CLI, "-q", "windows", str(op), "--hindcast", str(NORA3), *option, "--json"],
+                             capture_output=True, text=True, timeout=120)
+        assert run.returncode == 0, run.stderr
+        out = json.loads(run.stdout)["hindcast"]
+        assert out["vessel_heading_deg"] == heading and out["best_heading"] is (heading is None)
+        if heading is not None:
+            assert isinstance(out["vessel_heading_deg"], float)

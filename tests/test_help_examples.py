@@ -1,0 +1,78 @@
+"""Every example of every sub-command's `--help` runs as written (issue 24): each example line is run by
+the shell, in COMMANDS' order, in one temporary folder that holds the files of the repository they name
+(urdf/default_crane.toml, examples/...); later examples read what earlier ones wrote (demo/plan.json,
+lift.toml, plan.json, op.nc), as the examples' own comments say."""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from liftplan.planner.cli import COMMANDS
+
+REPO = Path(__file__).resolve().parent.parent
+NAMED_FILES = ("urdf/default_crane.toml", "examples/size_cases.toml", "examples/data/nora3_north_sea_2022q4.csv")
+
+
+def example_lines(name: str) -> list[str]:
+    return COMMANDS[name][2].splitlines()
+
+
+@pytest.fixture(scope="module")
+def ran(tmp_path_factory):
+    """Every example line run once, in order: {command: [(line, CompletedProcess)]}."""
+    folder = tmp_path_factory.mktemp("help-examples")
+    for rel in NAMED_FILES:
+        (folder / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(REPO / rel, folder / rel)
+    # `liftplan` as a user's shell finds it: the entry point installed beside this Python
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}",
+           "LIFTPLAN_PROGRESS": "0"}
+    out = {}
+    for name in COMMANDS:
+        out[name] = []
+        for line in example_lines(name):
+            started = time.perf_counter()
+            result = subprocess.run(["bash", "-c", line], cwd=folder, env=env, capture_output=True, text=True,
+                                    timeout=600)
+            result.wall_s = time.perf_counter() - started
+            out[name].append((line, result))
+    return out
+
+
+@pytest.mark.parametrize("name", list(COMMANDS))
+def test_help_example_runs_as_written(ran, name):
+    assert ran[name], f"{name} has no example"
+    for line, result in ran[name]:
+        assert line.startswith("liftplan ")
+        assert result.returncode == 0, f"{line}: exit {result.returncode}\n{result.stderr[-2000:]}"
+
+
+@pytest.mark.parametrize("name", list(COMMANDS))
+def test_help_shows_the_examples(name):
+    help_text = subprocess.run([sys.executable, "-m", "liftplan", name, "--help"], capture_output=True, text=True,
+                               env={**os.environ, "COLUMNS": "200"}).stdout
+    for line in example_lines(name):
+        assert f"  {line}\n" in help_text
+
+
+# the targets of docs/bench.md: what `bench --quick` is for
+HEADLINE = ("dynamics.casadi_map1000_ms", "dynamics.map_over_loop", "limits.eval_10k_us", "timing.toppra_cylinders_ms",
+            "timing.cylinders_over_box", "loads.check_10k_sea_s", "loads.check_over_dynamics",
+            "online.ruckig_cycle_us", "online.ruckig_cycle_sea_us", "ocp.solve_calm_s", "ocp.solve_sea_s",
+            "io.read_plan_ms", "io.read_plan_over_json_load")
+
+
+def test_bench_quick_gives_the_headline_figures_within_30_s(ran):
+    import json
+
+    (line, result), = ran["bench"]
+    assert "--quick" in line and "--json" in line
+    figures = json.loads(result.stdout)
+    assert set(HEADLINE) <= set(figures) and all(figures[k] > 0 for k in HEADLINE)
+    assert result.wall_s < 30.0, f"bench --quick took {result.wall_s:.1f} s"
