@@ -479,7 +479,7 @@ COMMANDS = {
               "liftplan bench --quick --json    # the headline figures in seconds; every figure: liftplan bench"),
     "export": (cmd_export, "a plan.json as a controller takes it: a ROS 2 JointTrajectory (YAML or JSON) or each "
                "cylinder's stroke, speed and valve flow reference (CSV), at the controller's rate",
-               "liftplan export liftplan-demo/plan.json --format joint-trajectory --rate 100 -o trajectory.yaml"),
+               "liftplan export demo/plan.json --format joint-trajectory --rate 100 -o trajectory.yaml"),
     "check": (cmd_check, "cylinder, pump and slew loads of a plan.json: exit 0 when every "
               "limit holds, 1 when one is exceeded",
               "liftplan check plan.json --json    # plan.json: liftplan plan -o plan.json"),
