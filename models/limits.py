@@ -669,6 +669,25 @@ def exceedance_probability(times, margin, margin_rate, variance, covariance, rat
     return xp.fmin(start + crossings, 1.0)
 
 
+def piecewise_exceedance_probability(times, margin, margin_rate, variance, covariance, rate_variance):
+    """`exceedance_probability` of a barrier that is smooth within pieces and may jump where they meet (a
+    time-optimal plan's acceleration jumps at its gridpoints, and with it the mean load): arrays (K, m) of K
+    pieces of m >= 2 states each, piece k + 1 starting at the instant piece k ends (numeric). The start
+    above the level, Rice's up-crossings (`crossing_intensity`, the trapezoid rule) within each piece, and at
+    each junction where the level falls from b- to b+ the chance that the load lies between,
+    Phi_c(b+ / s) - Phi_c(b- / s) (the barrier sweeping over it: Rice's intensity integrated over a jump, which
+    a trapezoid over the jump would overstate by orders of magnitude). An upper bound to first order, as
+    `exceedance_probability`; clipped at 1."""
+    t, b, bd, s2, c, r2 = (np.asarray(x, float) for x in (times, margin, margin_rate, variance, covariance,
+                                                          rate_variance))
+    s = np.sqrt(np.maximum(s2, 1e-300))
+    start = normal_tail(b[0, 0] / s[0, 0])
+    lam = crossing_intensity(b, bd, s2, c, r2)
+    crossings = np.sum(np.diff(t, axis=1) * 0.5 * (lam[:, 1:] + lam[:, :-1]))
+    jumps = np.sum(np.maximum(normal_tail(b[1:, 0] / s[1:, 0]) - normal_tail(b[:-1, -1] / s[:-1, -1]), 0.0))
+    return min(float(start + crossings + jumps), 1.0)
+
+
 def held_exceedance_probability(kappa, rate, exposure, xp=NUMERIC):
     """`exceedance_probability` of a level held kappa standard deviations above the mean in a stationary
     sea for an exposure T: Phi_c(kappa) + T nu0 exp(-kappa^2 / 2), nu0 the zero up-crossing rate."""
@@ -698,7 +717,8 @@ def union_bound(probabilities, xp=NUMERIC):
 
 
 __all__ += ["sea_row_weights", "bilinear_form", "sea_row_moments", "upcrossing_rate", "normal_tail", "normal_density",
-            "crossing_intensity", "exceedance_probability", "held_exceedance_probability", "reserve_factor",
+            "crossing_intensity", "exceedance_probability", "piecewise_exceedance_probability",
+            "held_exceedance_probability", "reserve_factor",
             "union_bound", "sea_row_groups", "spend_probability", "NEGLIGIBLE_SHARE"]
 
 def sea_row_groups(rows) -> list[tuple[int, ...]]:

@@ -14,6 +14,8 @@ sea state, limits. Read once, checked key by key, converted to SI.
     tp_s = 8.0
     probability = 0.99                  # the envelope holds over the exposure with this probability
     exposure_s = 60.0                   # optional; default: the lift's own duration
+    method = "box"                      # toppra plans against the envelope's box, or "rows": the probabilistic
+                                        #   load rows (issue 20)
     [limits]                            # optional
     gridpoints = 200
     [[keep_out]]                        # optional boxes the load and boom tip must stay out of
@@ -41,7 +43,8 @@ from .ocp import LiftOCP
 from .path import KeepOutBox, LiftPath, pose_to_pose, solve_ik, synchronous_lift, telescope_joints
 from .planfile import motion_rows, plan_document
 from .sea import SeaState, number, read_sea, vector
-from .timing import PLANNING_SHARE, BaseEnvelope, TimedLift, default_constraints, plan_time_optimal
+from .timing import (PLANNING_SHARE, BaseEnvelope, SeaRows, TimedLift, default_constraints, load_channels_of_sea,
+                     plan_time_optimal, respend, row_exceedance)
 
 TOPPRA_ROWS_PER_INTERVAL = 2     # plan rows per toppra gridpoint interval (both ends and the midpoint)
 OCP_ROWS_PER_INTERVAL = 4        # plan rows per OCP interval
@@ -205,19 +208,41 @@ def sea_motion(lift: Lift, times: np.ndarray):
 
 def sea_envelope(lift: Lift, exposure: float | None = None):
     """The toppra envelope of the lift's sea state (`timing.BaseEnvelope.of_sea`): the extremes over
-    ``exposure`` (s; default the lift file's exposure_s) at the lift's non-exceedance probability."""
+    ``exposure`` (s; default the lift file's exposure_s) at the lift's non-exceedance probability. With
+    `[sea] method = "rows"` the plan keeps the probabilistic rows' reserves instead (`sea_rows`); plan.json
+    still states this envelope, the box the sea's channels stay in."""
     return BaseEnvelope.of_sea(lift.sea, exposure)
 
 
-def sea_state_block(lift: Lift, exposure: float, envelope) -> dict | None:
+def sea_rows(lift: Lift, exposure: float, group_budgets=None, spectrum=None) -> SeaRows:
+    """The probabilistic load rows of the lift's sea (`timing.SeaRows`) over ``exposure`` at the lift's
+    probability; ``group_budgets`` None: spent evenly over the groups of rows; ``spectrum`` the sea's
+    load-channel spectrum when the caller has it."""
+    rows = lift.crane.default_data().limits.rows
+    spectrum = spectrum if spectrum is not None else load_channels_of_sea(lift.sea)
+    return SeaRows.of(spectrum, rows, exposure, lift.sea.probability, group_budgets)
+
+
+def sea_state_block(lift: Lift, exposure: float, envelope, rows: SeaRows | None = None,
+                    exceedance=None) -> dict | None:
     """plan.json's `sea_state`: the lift file's sea, the exposure and probability the envelope holds for and
-    the envelope's half-widths (base axes, SI)."""
+    the envelope's half-widths (base axes, SI); planned with the probabilistic rows, also `method` "rows" and
+    `rows` (`SeaRows.to_dict`: each group's budget, and ``exceedance`` (G,) its probability along the plan
+    with their sum, the union bound of the plan's exceedance)."""
     if lift.sea is None:
         return None
     block = lift.sea.to_dict()
     block.update({"exposure_s": float(exposure),
                   "exposure_from": "lift file" if lift.sea.exposure is not None else "lift duration",
                   "envelope": envelope.to_dict(), "planned_against": "the envelope"})
+    if rows is not None:
+        limits = lift.crane.default_data().limits
+        entry = rows.to_dict(limits.rows)
+        if exceedance is not None:
+            for group, p in zip(entry["groups"], exceedance):
+                group["exceedance_along_plan"] = float(p)
+            entry["exceedance_union_bound"] = float(min(1.0, np.sum(exceedance)))
+        block.update({"method": "rows", "planned_against": "probabilistic rows", "rows": entry})
     return block
 
 
@@ -230,27 +255,54 @@ def _ocp_sea_state(lift: Lift) -> dict | None:
 
 
 EXPOSURE_MARGIN = 1.05   # the envelope is for 5 % more than the lift's duration, so one re-plan usually settles
+# The probabilistic rows' budgets: 1 - p spent evenly over the groups of rows for the first plan, then spent
+# again from each group's exceedance probability along the plan before, ROW_RESPENDS times. Spending only
+# tells the rows that can bind from those that cannot (`spend_probability`): the first re-spend gives the
+# binding rows of the even split nearly all of 1 - p; the faster plan may bring another row to bind, which the
+# second re-spend lets share; on the lifts tried, a third changes the duration by less than 0.1 %. A fixed
+# number keeps the plan the same for the same inputs and its cost bounded (3 plans).
+ROW_RESPENDS = 2
+
+
+def _settle_exposure(lift: Lift, path, exposure: float | None, spectrum=None, group_budgets=None):
+    """Plan, widen the exposure to the duration (x EXPOSURE_MARGIN) and re-plan until the plan is no longer
+    than the exposure it was planned for; (result, envelope, exposure, rows or None)."""
+    sea = lift.sea
+    for _ in range(8):
+        envelope = sea_envelope(lift, exposure)
+        rows = sea_rows(lift, exposure, group_budgets, spectrum) if spectrum is not None else None
+        constraints = default_constraints(lift.crane, envelope, lift.capacity_factor * PLANNING_SHARE, sea_rows=rows)
+        result = plan_time_optimal(lift.crane, path, constraints, lift.gridpoints, envelope)
+        if sea is None or not result.feasible or result.duration <= exposure or sea.exposure is not None:
+            return result, envelope, exposure, rows
+        exposure = EXPOSURE_MARGIN * result.duration
+    raise LiftplanError("the lift's duration and its sea envelope did not settle in 8 re-plans")
 
 
 def _plan_in_envelope(lift: Lift, path):
     """toppra in the lift's sea: with the exposure the lift's own duration, the duration depends on the
     envelope and the envelope on the duration, so plan, widen the exposure to the duration (x
     EXPOSURE_MARGIN) and re-plan until the plan is no longer than the exposure it was planned for (the
-    envelope grows with the exposure, the duration with the envelope: a monotone iteration)."""
+    envelope grows with the exposure, the duration with the envelope: a monotone iteration). With
+    `[sea] method = "rows"` the same against the probabilistic rows (`timing.SeaRows`), their budgets spent
+    again ROW_RESPENDS times from the plan before (each group's exceedance along it, `timing.row_exceedance`).
+    (result, envelope, exposure, rows or None)."""
     sea = lift.sea
     exposure = None if sea is None else sea.exposure
     if sea is not None and exposure is None:
         calm = plan_time_optimal(lift.crane, path, default_constraints(lift.crane, capacity_factor=lift.capacity_factor
                                                                        * PLANNING_SHARE), lift.gridpoints)
         exposure = EXPOSURE_MARGIN * calm.duration if calm.feasible else sea.record_period
-    for _ in range(8):
-        envelope = sea_envelope(lift, exposure)
-        constraints = default_constraints(lift.crane, envelope, lift.capacity_factor * PLANNING_SHARE)
-        result = plan_time_optimal(lift.crane, path, constraints, lift.gridpoints, envelope)
-        if sea is None or not result.feasible or result.duration <= exposure or sea.exposure is not None:
-            return result, envelope, exposure
-        exposure = EXPOSURE_MARGIN * result.duration
-    raise LiftplanError("the lift's duration and its sea envelope did not settle in 8 re-plans")
+    if sea is None or sea.method != "rows":
+        return _settle_exposure(lift, path, exposure)
+    spectrum = load_channels_of_sea(sea)
+    budgets = None
+    for k in range(ROW_RESPENDS + 1):
+        result, envelope, exposure, rows = _settle_exposure(lift, path, exposure, spectrum, budgets)
+        if not result.feasible or k == ROW_RESPENDS:
+            return result, envelope, exposure, rows
+        budgets = respend(rows, row_exceedance(lift.crane, rows, result,
+                                               lift.capacity_factor * PLANNING_SHARE)).group_budgets
 
 
 def plan_lift_toppra(lift: Lift) -> PlannedLift:
@@ -264,7 +316,7 @@ def plan_lift_toppra(lift: Lift) -> PlannedLift:
                                                           feasible=False, message=entered.text(),
                                                           infeasibility=entered))
     started = time.perf_counter()
-    result, envelope, exposure = _plan_in_envelope(lift, path)
+    result, envelope, exposure, rows = _plan_in_envelope(lift, path)
     solve_time = time.perf_counter() - started
     if not result.feasible:
         return PlannedLift.infeasible("toppra", result)
@@ -276,7 +328,10 @@ def plan_lift_toppra(lift: Lift) -> PlannedLift:
     t, q, v, a, interval = motion_rows(result.sample, result.t, TOPPRA_ROWS_PER_INTERVAL)
     base = lift.sea.window(t) if lift.sea is not None else None
     check = check_trajectory(lift.crane, t, q, v, a, base, load_kg=lift.load)
-    doc = plan_document(check, "toppra", v, a, sea_state=sea_state_block(lift, exposure, envelope), base=base,
+    exceedance = None if rows is None else row_exceedance(lift.crane, rows, result,
+                                                          lift.capacity_factor * PLANNING_SHARE)
+    doc = plan_document(check, "toppra", v, a, sea_state=sea_state_block(lift, exposure, envelope, rows, exceedance),
+                        base=base,
                         limits_active=[result.limits_active[k] for k in interval],
                         extra={"lift": lift.source, "segments": [
                             {"name": name, "t_start_s": float(t0), "t_end_s": float(t1)}

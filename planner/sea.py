@@ -5,7 +5,8 @@ consumer (planners, the check, sizing, operability) takes.
 Keys in files (units in the key, docs/formats.md): hs_m, tp_s, gamma (JONSWAP peak enhancement),
 heading_deg (wave direction mu, Journee & Massie fig. 6.1: 0 following, 180 head seas), speed_m_s,
 pedestal_mm (the crane pedestal relative to G, body axes), seed, start_time_s, vessel (an RAO table),
-exposure_s and probability (the planning envelope). A sizing table also takes `name`, and the older
+exposure_s and probability (the planning envelope), method (what toppra plans against: "box", the
+envelope, or "rows", the probabilistic load rows). A sizing table also takes `name`, and the older
 `pedestal_m`.
 """
 from __future__ import annotations
@@ -29,7 +30,9 @@ SEA_RANGES = {"hs_m": (0.0, 30.0), "tp_s": (1.0, 50.0), "gamma": (1.0, 20.0), "h
 # key: (exclusive lower bound or None, default); hs_m and tp_s have no default
 SEA_KEYS = {"hs_m": (0.0, None), "tp_s": (0.0, None), "gamma": (1.0, 3.3), "heading_deg": (None, 180.0),
             "speed_m_s": (None, 0.0), "pedestal_mm": (None, [0.0, 0.0, 0.0]), "exposure_s": (0.0, None),
-            "seed": (None, 0), "start_time_s": (None, 0.0), "vessel": (None, None), "probability": (0.0, 0.99)}
+            "seed": (None, 0), "start_time_s": (None, 0.0), "vessel": (None, None), "probability": (0.0, 0.99),
+            "method": (None, "box")}
+SEA_METHODS = ("box", "rows")   # [sea] method: the envelope's box, or the probabilistic load rows (issue 20)
 MAX_PEDESTAL_MM = 1e6          # the pedestal lies within 1 km of G
 
 
@@ -78,6 +81,7 @@ class SeaState:
     start_time: float = 0.0            # s into the realisation where the lift starts
     vessel: str | None = None          # a vessel RAO table; None: the built-in barge
     probability: float = 0.99          # non-exceedance probability of the envelope over the exposure
+    method: str = "box"                # what toppra plans against: "box" (the envelope) or "rows" (SEA_METHODS)
 
     @property
     def heading_deg(self) -> float:
@@ -136,6 +140,11 @@ def read_sea(table: dict, file: str, prefix: str, base_dir: Path, extra_keys=())
             values[key] = None           # the lift's own duration
         elif key == "probability":
             values[key] = check_probability(number(value, file, where), file, where)
+        elif key == "method":
+            if not isinstance(value, str) or value not in SEA_METHODS:
+                raise LiftplanError(f"unknown method {value!r}", file=file, key=where,
+                                    valid=" or ".join(f'"{m}"' for m in SEA_METHODS))
+            values[key] = value
         else:
             low, high = SEA_RANGES.get(key, (None, None))
             inclusive = low is not None and (lo is None or low > lo)
@@ -143,4 +152,4 @@ def read_sea(table: dict, file: str, prefix: str, base_dir: Path, extra_keys=())
                                  lo_inclusive=low if inclusive else None, hi=high)
     return SeaState(values["hs_m"], values["tp_s"], values["gamma"], math.radians(values["heading_deg"]),
                     values["speed_m_s"], values["pedestal_mm"], values["exposure_s"], values["seed"],
-                    values["start_time_s"], values["vessel"], values["probability"])
+                    values["start_time_s"], values["vessel"], values["probability"], values["method"])

@@ -29,6 +29,12 @@ angular velocity w in its box |w_i| <= h_i enters too (`angular_velocity_reserve
 its centrifugal and gyroscopic torques, quadratic in w, bounded term by term into
 c(s), and its Coriolis torques, linear in w and in s', bounded with the largest
 s' the joint speed and pump flow limits allow at each gridpoint.
+
+The alternative to the box, `SeaRows` (issue 20, `[sea] method = "rows"`): each force row keeps
+kappa_r sigma_r of its capacity, sigma_r the standard deviation of the row's sea part from the sea's
+joint statistics (the channels with their true phases, `models.seakeeping.row_statistics`) and kappa_r
+from the row's share of the stated probability, its zero up-crossing rate and the exposure
+(`models.limits.reserve_factor`).
 """
 from __future__ import annotations
 
@@ -45,11 +51,15 @@ from liftplan.models.compiled import compile_function
 from liftplan.models.crane import Crane
 from liftplan.models.dynamics import base_inputs, inverse_dynamics, rnea_expression, symbolic_inverse_dynamics
 from liftplan.models.errors import LiftplanError
-from liftplan.models.limits import BINDING, Limits
+from liftplan.models.limits import (BINDING, Limits, piecewise_exceedance_probability, reserve_factor, sea_row_groups,
+                                    sea_row_moments, sea_row_weights, spend_probability)
 from liftplan.models.seakeeping.report import design_envelope
+from liftplan.models.seakeeping.row_statistics import LoadChannelSpectrum
+from liftplan.models.seakeeping.row_statistics import of_sea as load_channels_of_sea
 
 from .infeasibility import Infeasibility, from_toppra
 from .path import LiftPath
+from .planfile import motion_rows
 
 # The planners keep this share of every capacity (force, buckling, pump and valve flow) for themselves and
 # leave the rest in reserve: they see the motion only at their check points (toppra's gridpoints, the OCP's
@@ -324,17 +334,182 @@ def angular_velocity_reserve(crane: Crane, envelope: BaseEnvelope, q: np.ndarray
 
 
 # ------------------------------------------------------------------------------------------------
+# the probabilistic load rows (issue 20)
+# ------------------------------------------------------------------------------------------------
+
+RATE_NODES = 400           # zero up-crossing rates at which a `SeaRows` solves its reserve factors once
+LOWEST_RATE = 1e-3         # Hz, the lowest node: a slower row takes the factor of this rate (a larger one)
+
+
+@dataclass(frozen=True, eq=False)
+class SeaRows:
+    """The sea as toppra's probabilistic load rows see it: the sea's load-channel spectrum (its moment
+    matrices), the exposure T (s), the stated non-exceedance probability p and the budget of exceedance
+    probability of each group of rows with one load (`models.limits.sea_row_groups` of `rows`;
+    `models.limits.spend_probability`, summing to 1 - p). A row r keeps kappa_r sigma_r of its capacity at
+    every gridpoint: sigma_r and the up-crossing rate nu_r of its sea part from its weights
+    (`models.limits.sea_row_weights`: gain x the path terms' sensitivities and the rotation terms' Coriolis part;
+    the variance is convex in the path speed s', so the larger of s' = 0 and the largest s' any plan may have,
+    `path_speed_bound`), kappa_r = `reserve_factor`(budget_r, nu_r, T). The factors are solved once per object
+    on `RATE_NODES` rates from `LOWEST_RATE` to the sea's highest encounter frequency over 2 pi (no row's rate
+    exceeds it: m2 <= omega_e,max^2 m0), and each row takes the factor of the node at or above its rate
+    (kappa grows with the rate: never less than its own)."""
+
+    spectrum: LoadChannelSpectrum
+    exposure: float
+    probability: float
+    groups: tuple                      # tuple of tuples of row indices (`sea_row_groups`)
+    group_budgets: tuple               # (G,) probabilities, summing to 1 - p
+
+    @classmethod
+    def of(cls, spectrum: LoadChannelSpectrum, rows, exposure: float, probability: float,
+           group_budgets=None) -> "SeaRows":
+        """For `Limits.rows` ``rows``; ``group_budgets`` None: 1 - p spent evenly over the groups (no plan
+        yet: `spend_probability` of zero probabilities)."""
+        groups = tuple(sea_row_groups(rows))
+        if group_budgets is None:
+            group_budgets = spend_probability(probability, np.zeros(len(groups)))
+        budgets = np.asarray(group_budgets, float)
+        if budgets.shape != (len(groups),) or np.any(budgets <= 0):
+            raise LiftplanError(f"{budgets.size} budgets for {len(groups)} groups of rows", key="group_budgets",
+                                valid="one positive probability per group")
+        return cls(spectrum, float(exposure), float(probability), groups, tuple(float(b) for b in budgets))
+
+    @classmethod
+    def of_sea(cls, sea, rows, exposure: float, group_budgets=None) -> "SeaRows":
+        """For a `planner.sea.SeaState` (its spectrum and probability)."""
+        return cls.of(load_channels_of_sea(sea), rows, exposure, sea.probability, group_budgets)
+
+    @property
+    def row_budgets(self) -> np.ndarray:
+        """(R,) each row's budget: its group's."""
+        out = np.empty(sum(len(g) for g in self.groups))
+        for g, budget in zip(self.groups, self.group_budgets):
+            out[list(g)] = budget
+        return out
+
+    def _table(self):
+        """(nodes (K,), factors (U, K), the rows' index (R,) into the U distinct budgets), solved once."""
+        table = self.__dict__.get("_factor_table")
+        if table is None:
+            top = max(float(np.max(np.abs(self.spectrum.omega_e))) / (2.0 * math.pi), 2.0 * LOWEST_RATE)
+            nodes = np.geomspace(LOWEST_RATE, top, RATE_NODES)
+            distinct, index = np.unique(self.row_budgets, return_inverse=True)
+            factors = reserve_factor(distinct[:, None], nodes[None, :], self.exposure)
+            table = (nodes, factors, index)
+            object.__setattr__(self, "_factor_table", table)
+        return table
+
+    def factor(self, rates: np.ndarray) -> np.ndarray:
+        """(N, R) kappa of the rows at zero up-crossing rates (N, R): the factor of the rate node at or above."""
+        nodes, factors, index = self._table()
+        at = np.minimum(np.searchsorted(nodes, rates, side="left"), nodes.size - 1)
+        return factors[index[None, :], at]
+
+    def reserve(self, crane: Crane, rows, gains: np.ndarray, q: np.ndarray, qs: np.ndarray, sensitivities,
+                data=None) -> np.ndarray:
+        """(N, R) the load each row keeps for the sea at gridpoints q (N, n) of a path with tangents qs: kappa_r
+        sigma_r (class doc); ``gains`` (N, R) the rows' gains, ``sensitivities`` the six (N, n) dtau /
+        d(g_eff, alpha)_k (`path_terms`)."""
+        sdot = path_speed_bound(crane, q, qs)
+        coriolis = rotation_terms(crane, data)(q, sdot[:, None] * qs)[6:9]
+        columns = [gains[:, k] for k in range(gains.shape[1])]
+        out = None
+        for C in (None, coriolis):
+            weights = np.stack(sea_row_weights(rows, columns, list(sensitivities), C), axis=1)   # (N, R, 9)
+            st = self.spectrum.row_statistics(weights)
+            r = self.factor(st["rate"]) * st["sigma"]
+            out = r if out is None else np.maximum(out, r)
+        return out
+
+    def to_dict(self, rows=None) -> dict:
+        """plan.json's `sea_state.rows`: the exposure, the probability and each group's budget (its rows' names
+        and kinds when ``rows`` are given)."""
+        groups = []
+        for g, budget in zip(self.groups, self.group_budgets):
+            entry = {"budget": budget, "rows": list(g)}
+            if rows is not None:
+                entry["names"] = [f"{rows[i].name} ({rows[i].kind}{'' if rows[i].kind != 'torque' else ' +' if rows[i].sign > 0 else ' -'})"
+                                  for i in g]
+            groups.append(entry)
+        return {"exposure_s": self.exposure, "probability": self.probability, "groups": groups,
+                "spectrum": self.spectrum.source}
+
+
+ROW_SAMPLES = 2            # `row_exceedance`: the rows per gridpoint interval (its ends and midpoint)
+
+
+def row_exceedance(crane: Crane, sea_rows: SeaRows, plan: "TimedLift", capacity_factor: float = 1.0, data=None,
+                   limits: Limits | None = None) -> np.ndarray:
+    """(G,) each group of rows' probability of exceeding its capacity (times ``capacity_factor``) at least once
+    along a toppra plan in the sea of ``sea_rows``: `models.limits.piecewise_exceedance_probability` of the
+    group's margin (the least of its rows' capacity less their mean load gain tau_j on a level base, the one
+    load of the group) and of its sea part's moments, the weights (`sea_row_weights`, the Coriolis part at the
+    planned joint velocities) and their rates along the motion, at both ends and the middle of every gridpoint
+    interval (`planfile.motion_rows`: the acceleration jumps at the gridpoints, the margin with it)."""
+    limits = limits if limits is not None else (data if data is not None else crane.default_data()).limits
+    t, q, v, a, _ = motion_rows(plan.sample, plan.t, ROW_SAMPLES)
+    shape = (-1, ROW_SAMPLES + 1)
+    T = t.reshape(shape)
+    h = (T[:, 1] - T[:, 0])[:, None]
+
+    def rate(x):        # d/dt within each interval (equally spaced samples)
+        x = x.reshape(shape + x.shape[1:])
+        return np.gradient(x, axis=1) / h.reshape(h.shape + (1,) * (x.ndim - 2))
+
+    tau = inverse_dynamics(crane, q, v, a, None, data)
+    rows = limits.rows
+    pairs = limits.force_rows(q)
+    gains = [np.broadcast_to(np.asarray(g, float), t.shape) for g, _ in pairs]
+    S = path_terms(crane, data)(q, np.zeros_like(q), np.zeros_like(q), tuple(range(6)))[3:]
+    C = rotation_terms(crane, data)(q, v)[6:9]
+    weights = sea_row_weights(rows, gains, S, C)
+    sp = sea_rows.spectrum
+    out = np.empty(len(sea_rows.groups))
+    for k, group in enumerate(sea_rows.groups):
+        r0 = group[0]
+        load = gains[r0] * tau[:, rows[r0].joint]
+        capacity = np.min(np.stack([np.broadcast_to(capacity_factor * np.asarray(pairs[r][1], float), t.shape)
+                                    for r in group]), axis=0)
+        margin = (capacity - load).reshape(shape)
+        w = weights[r0]
+        variance, covariance, rate_variance = sea_row_moments(w.reshape(shape + (9,)), rate(w), sp.m0, sp.m2,
+                                                              sp.cross)
+        out[k] = piecewise_exceedance_probability(T, margin, rate(capacity - load), variance, covariance,
+                                                  rate_variance)
+    return out
+
+
+def respend(sea_rows: SeaRows, group_probabilities) -> SeaRows:
+    """The same rows with 1 - p spent again from each group's exceedance probability P_g along the plan made
+    with them (`row_exceedance`): the targets of `spend_probability`(p, P_g), each binding group's scaled by
+    its budget over P_g where the plan spent more than its budget (P_g roughly proportional to the budget, so
+    the next plan's P_g meets its target: a row reached by a jump of the mean load, a bang-bang switch of the
+    plan, exceeds more often than the held level its budget was solved for). A group never gets more than its
+    target, so the budgets sum to at most 1 - p."""
+    P = np.asarray(group_probabilities, float)
+    target = spend_probability(sea_rows.probability, P)
+    old = np.asarray(sea_rows.group_budgets, float)
+    scale = np.where(P > old, old / np.maximum(P, 1e-300), 1.0)
+    budgets = np.maximum(target * scale, 1e-300)
+    return SeaRows(sea_rows.spectrum, sea_rows.exposure, sea_rows.probability, sea_rows.groups,
+                   tuple(float(b) for b in budgets))
+
+
+# ------------------------------------------------------------------------------------------------
 # constraints in toppra's canonical form
 # ------------------------------------------------------------------------------------------------
 
 class ActuatorForceConstraint(LinearConstraint):
     """Rod forces, rod buckling and drive torques within their capacity (`models.limits.Limits.force_rows`:
-    gain(q) tau_j <= capacity(q)), with the base inside an envelope (module doc)."""
+    gain(q) tau_j <= capacity(q)), with the base inside an envelope (module doc), or, with ``sea_rows``, each
+    row keeping the reserve of its probabilistic row (`SeaRows`; the envelope is then not used)."""
 
     def __init__(self, crane: Crane, envelope: BaseEnvelope = CALM, capacity_factor: float = 1.0, data=None,
-                 limits: Limits | None = None):
+                 limits: Limits | None = None, sea_rows: SeaRows | None = None):
         super().__init__()
         self.crane, self.envelope, self.capacity_factor = crane, envelope, capacity_factor
+        self.sea_rows = sea_rows
         self.data = data     # None: the calling thread's own (the path terms' compiled buffers are per thread)
         self.limits = limits if limits is not None else (data if data is not None else crane.default_data()).limits
         if not self.limits.rows:
@@ -353,8 +528,11 @@ class ActuatorForceConstraint(LinearConstraint):
     def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
         grid = np.asarray(gridpoints)
         q, qs, qss = path(grid), path(grid, 1), path(grid, 2)
-        halfwidths = np.concatenate([self.envelope.gravity_halfwidth, self.envelope.angular_halfwidth])
-        active = tuple(int(k) for k in np.flatnonzero(halfwidths > 0))
+        if self.sea_rows is not None:
+            active = tuple(range(6))
+        else:
+            halfwidths = np.concatenate([self.envelope.gravity_halfwidth, self.envelope.angular_halfwidth])
+            active = tuple(int(k) for k in np.flatnonzero(halfwidths > 0))
         out = path_terms(self.crane, self.data)(q, qs, qss, active)
         a, b, c = out[0], out[1], out[2]
         sensitivities = out[3:]
@@ -365,10 +543,14 @@ class ActuatorForceConstraint(LinearConstraint):
             gain[:, k] = gain_k
             g[:, k] = self.capacity_factor * cap
         self.capacity = g.copy()
-        # worst case of the base over the envelope box, row by row: |gain| times the joint's sea reserve
-        reserve = sea_reserve(self.envelope, dict(zip(active, sensitivities)))
-        reserve = reserve + angular_velocity_reserve(self.crane, self.envelope, q, qs, self.data)
-        g -= np.abs(gain) * np.broadcast_to(reserve, q.shape)[:, self.joints]
+        if self.sea_rows is not None:
+            # each row's probabilistic reserve kappa_r sigma_r (`SeaRows`)
+            g -= self.sea_rows.reserve(self.crane, self.limits.rows, gain, q, qs, sensitivities, self.data)
+        else:
+            # worst case of the base over the envelope box, row by row: |gain| times the joint's sea reserve
+            reserve = sea_reserve(self.envelope, dict(zip(active, sensitivities)))
+            reserve = reserve + angular_velocity_reserve(self.crane, self.envelope, q, qs, self.data)
+            g -= np.abs(gain) * np.broadcast_to(reserve, q.shape)[:, self.joints]
         self.last = (grid, a, b, c, gain, g)
         # The rows gain tau_j <= g at each interval's start and end, w = (a + 2 delta b) u + b x + c at its
         # end (toppra's canlinear_colloc_to_interpolate, the last gridpoint's end its start), F the identity
@@ -485,9 +667,12 @@ class TimedLift:
         return q, v, a
 
 
-def default_constraints(crane: Crane, envelope: BaseEnvelope = CALM, capacity_factor: float = 1.0, data=None) -> list:
-    """Every limit the crane has: actuator forces, pump and valve flows (when it has cylinders), joint speeds."""
-    constraints = [JointSpeedConstraint(crane, data), ActuatorForceConstraint(crane, envelope, capacity_factor, data)]
+def default_constraints(crane: Crane, envelope: BaseEnvelope = CALM, capacity_factor: float = 1.0, data=None,
+                        sea_rows: SeaRows | None = None) -> list:
+    """Every limit the crane has: actuator forces (the sea as the envelope's box, or as ``sea_rows``), pump and
+    valve flows (when it has cylinders), joint speeds."""
+    constraints = [JointSpeedConstraint(crane, data),
+                   ActuatorForceConstraint(crane, envelope, capacity_factor, data, sea_rows=sea_rows)]
     if crane.system is not None and any(c.bore is not None for c in crane.cylinders):
         constraints.append(PumpFlowConstraint(crane, capacity_factor, data))
     return constraints
