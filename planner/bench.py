@@ -108,7 +108,7 @@ def bench_timing(repeats: int = 7) -> dict:
     path and grid."""
     from toppra.constraint import JointAccelerationConstraint, JointVelocityConstraint
 
-    from liftplan.planner.lift import read_lift
+    from liftplan.planner.lift import read_lift, sea_envelope, sea_rows
     from liftplan.planner.timing import default_constraints, plan_time_optimal
 
     lift = read_lift()
@@ -120,6 +120,14 @@ def bench_timing(repeats: int = 7) -> dict:
            "timing.toppra_box_ms": 1e3 * median_time(lambda: plan_time_optimal(crane, path, box, 200), repeats)}
     out["timing.cylinders_over_box"] = out["timing.toppra_cylinders_ms"] / out["timing.toppra_box_ms"]
     out["timing.default_lift_duration_s"] = plan_time_optimal(crane, path, full, 200).duration
+    # at sea: the probabilistic load rows (issue 20) and the envelope's box, one plan each
+    rows = sea_rows(lift, 10.0)
+    envelope = sea_envelope(lift, 10.0)
+    with_rows = default_constraints(crane, envelope, sea_rows=rows)
+    with_box = default_constraints(crane, envelope)
+    out["timing.toppra_rows_ms"] = 1e3 * median_time(lambda: plan_time_optimal(crane, path, with_rows, 200), repeats)
+    out["timing.toppra_sea_box_ms"] = 1e3 * median_time(lambda: plan_time_optimal(crane, path, with_box, 200), repeats)
+    out["timing.rows_over_box"] = out["timing.toppra_rows_ms"] / out["timing.toppra_box_ms"]
     return out
 
 

@@ -69,3 +69,13 @@ def test_any_value_is_read_or_refused_by_name(tmp_path, key, value):
         assert 0 < got <= 6 * 3600
     if key == "seed":
         assert 0 <= got < 2 ** 63
+
+
+def test_method_key(tmp_path):
+    """[sea] method: "box" by default, "rows" read, anything else refused naming sea.method and the valid values."""
+    assert read_lift().sea.method == "box"
+    assert read_lift(_lift_with(tmp_path, "method", "rows")).sea.method == "rows"
+    for bad in ("Rows", "", 1, True):
+        with pytest.raises(LiftplanError) as err:
+            read_lift(_lift_with(tmp_path, "method", bad))
+        assert "sea.method" in str(err.value) and '"box" or "rows"' in str(err.value)
