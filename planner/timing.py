@@ -401,26 +401,28 @@ class SeaRows:
         return table
 
     def factor(self, rates: np.ndarray) -> np.ndarray:
-        """(N, R) kappa of the rows at zero up-crossing rates (N, R): the factor of the rate node at or above."""
+        """(..., R) kappa of the rows at zero up-crossing rates (..., R): the factor of the rate node at or above."""
         nodes, factors, index = self._table()
         at = np.minimum(np.searchsorted(nodes, rates, side="left"), nodes.size - 1)
-        return factors[index[None, :], at]
+        return factors[index, at]
 
     def reserve(self, crane: Crane, rows, gains: np.ndarray, q: np.ndarray, qs: np.ndarray, sensitivities,
                 data=None) -> np.ndarray:
         """(N, R) the load each row keeps for the sea at gridpoints q (N, n) of a path with tangents qs: kappa_r
         sigma_r (class doc); ``gains`` (N, R) the rows' gains, ``sensitivities`` the six (N, n) dtau /
-        d(g_eff, alpha)_k (`path_terms`)."""
+        d(g_eff, alpha)_k (`path_terms`). A row's weights are its gain times its joint's (`sea_row_weights` of
+        a unit gain), so sigma_r = |gain_r| sigma_j and nu_r = nu_j: the statistics are taken once per joint."""
         sdot = path_speed_bound(crane, q, qs)
         coriolis = rotation_terms(crane, data)(q, sdot[:, None] * qs)[6:9]
-        columns = [gains[:, k] for k in range(gains.shape[1])]
-        out = None
-        for C in (None, coriolis):
-            weights = np.stack(sea_row_weights(rows, columns, list(sensitivities), C), axis=1)   # (N, R, 9)
-            st = self.spectrum.row_statistics(weights)
-            r = self.factor(st["rate"]) * st["sigma"]
-            out = r if out is None else np.maximum(out, r)
-        return out
+        joints = sorted({row.joint for row in rows})
+        first = [next(row for row in rows if row.joint == j) for j in joints]
+        unit = [np.ones(q.shape[0])] * len(first)
+        weights = np.stack([np.stack(sea_row_weights(first, unit, list(sensitivities), C), axis=1)
+                            for C in (None, coriolis)])                                 # (2, N, J, 9)
+        st = self.spectrum.row_statistics(weights)
+        at = np.array([joints.index(row.joint) for row in rows])
+        out = self.factor(st["rate"][..., at]) * st["sigma"][..., at] * np.abs(gains)[None]
+        return np.max(out, axis=0)
 
     def to_dict(self, rows=None) -> dict:
         """plan.json's `sea_state.rows`: the exposure, the probability and each group's budget (its rows' names
