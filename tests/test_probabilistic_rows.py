@@ -123,16 +123,28 @@ def test_duration_moves_with_the_row_statistics(tmp_path):
     assert stricter > base
 
 
-def test_box_path_is_unchanged(tmp_path, crane):
-    """The constraint without sea_rows is the box constraint bit for bit (the default)."""
+def test_rows_change_the_capacity_side_only(tmp_path, crane):
+    """The rows constraint and the box constraint have the same a and b rows bit for bit; their c rows differ
+    by the rows' reserve less the box's, |gain| (sea_reserve + angular_velocity_reserve) of the envelope."""
+    from liftplan.planner.timing import angular_velocity_reserve, sea_reserve
     lift = _lift(tmp_path, "box")
-    env = sea_envelope(lift, 2.0)
+    env, rows = sea_envelope(lift, 2.0), sea_rows(lift, 2.0)
     seg = lift.path().segments[0].path
     grid = np.linspace(0, 1, 50)
-    a = ActuatorForceConstraint(lift.crane, env, PLANNING_SHARE).compute_constraint_params(seg, grid)
-    b = ActuatorForceConstraint(lift.crane, env, PLANNING_SHARE, sea_rows=None).compute_constraint_params(seg, grid)
-    for x, y in zip(a[:3], b[:3]):
-        assert np.array_equal(x, y)
+    box_c = ActuatorForceConstraint(lift.crane, env, PLANNING_SHARE)
+    rows_c = ActuatorForceConstraint(lift.crane, env, PLANNING_SHARE, sea_rows=rows)
+    a = box_c.compute_constraint_params(seg, grid)
+    b = rows_c.compute_constraint_params(seg, grid)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    q, qs = seg(grid), seg(grid, 1)
+    limits = lift.crane.default_data().limits
+    gains = np.stack([np.broadcast_to(g, grid.shape) for g, _ in limits.force_rows(q)], axis=1)
+    S = path_terms(lift.crane)(q, qs, 0 * qs, tuple(range(6)))[3:]
+    box = sea_reserve(env, dict(enumerate(S))) + angular_velocity_reserve(lift.crane, env, q, qs)
+    joints = [r.joint for r in limits.rows]
+    expect = rows.reserve(lift.crane, limits.rows, gains, q, qs, S) - np.abs(gains) * box[:, joints]
+    k = len(limits.rows)
+    assert (b[2] - a[2])[:, :k] == pytest.approx(expect, rel=1e-9, abs=1e-6)
 
 
 def test_jump_of_the_barrier_by_hand():
