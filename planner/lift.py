@@ -14,8 +14,8 @@ sea state, limits. Read once, checked key by key, converted to SI.
     tp_s = 8.0
     probability = 0.99                  # the envelope holds over the exposure with this probability
     exposure_s = 60.0                   # optional; default: the lift's own duration
-    method = "box"                      # toppra plans against the envelope's box, or "rows": the probabilistic
-                                        #   load rows (issue 20)
+    method = "rows"                     # toppra plans against the probabilistic load rows (issue 20, the
+                                        #   default), or "box": the envelope's box
     [limits]                            # optional
     gridpoints = 200
     [[keep_out]]                        # optional boxes the load and boom tip must stay out of

@@ -5,8 +5,8 @@ consumer (planners, the check, sizing, operability) takes.
 Keys in files (units in the key, docs/formats.md): hs_m, tp_s, gamma (JONSWAP peak enhancement),
 heading_deg (wave direction mu, Journee & Massie fig. 6.1: 0 following, 180 head seas), speed_m_s,
 pedestal_mm (the crane pedestal relative to G, body axes), seed, start_time_s, vessel (an RAO table),
-exposure_s and probability (the planning envelope), method (what toppra plans against: "box", the
-envelope, or "rows", the probabilistic load rows). A sizing table also takes `name`, and the older
+exposure_s and probability (the planning envelope), method (what toppra plans against: "rows", the
+probabilistic load rows, the default, or "box", the envelope). A sizing table also takes `name`, and the older
 `pedestal_m`.
 """
 from __future__ import annotations
@@ -31,8 +31,8 @@ SEA_RANGES = {"hs_m": (0.0, 30.0), "tp_s": (1.0, 50.0), "gamma": (1.0, 20.0), "h
 SEA_KEYS = {"hs_m": (0.0, None), "tp_s": (0.0, None), "gamma": (1.0, 3.3), "heading_deg": (None, 180.0),
             "speed_m_s": (None, 0.0), "pedestal_mm": (None, [0.0, 0.0, 0.0]), "exposure_s": (0.0, None),
             "seed": (None, 0), "start_time_s": (None, 0.0), "vessel": (None, None), "probability": (0.0, 0.99),
-            "method": (None, "box")}
-SEA_METHODS = ("box", "rows")   # [sea] method: the envelope's box, or the probabilistic load rows (issue 20)
+            "method": (None, "rows")}
+SEA_METHODS = ("box", "rows")   # [sea] method: the envelope's box, or the probabilistic load rows (issue 20, the default)
 MAX_PEDESTAL_MM = 1e6          # the pedestal lies within 1 km of G
 
 
@@ -81,7 +81,7 @@ class SeaState:
     start_time: float = 0.0            # s into the realisation where the lift starts
     vessel: str | None = None          # a vessel RAO table; None: the built-in barge
     probability: float = 0.99          # non-exceedance probability of the envelope over the exposure
-    method: str = "box"                # what toppra plans against: "box" (the envelope) or "rows" (SEA_METHODS)
+    method: str = "rows"               # what toppra plans against: "rows" (the probabilistic load rows) or "box"
 
     @property
     def heading_deg(self) -> float:

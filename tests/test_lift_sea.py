@@ -72,9 +72,9 @@ def test_any_value_is_read_or_refused_by_name(tmp_path, key, value):
 
 
 def test_method_key(tmp_path):
-    """[sea] method: "box" by default, "rows" read, anything else refused naming sea.method and the valid values."""
-    assert read_lift().sea.method == "box"
-    assert read_lift(_lift_with(tmp_path, "method", "rows")).sea.method == "rows"
+    """[sea] method: "rows" by default, "box" read, anything else refused naming sea.method and the valid values."""
+    assert read_lift().sea.method == "rows"
+    assert read_lift(_lift_with(tmp_path, "method", "box")).sea.method == "box"
     for bad in ("Rows", "", 1, True):
         with pytest.raises(LiftplanError) as err:
             read_lift(_lift_with(tmp_path, "method", bad))
