@@ -181,3 +181,14 @@ def test_monte_carlo_of_rows_and_box(plans, tmp_path, capsys):
     assert rows.windows >= 1000 and rows.interval()[0] <= 0.01 and p99 >= 0.93
     box, p99_box = out["box"]
     assert box.exceeded <= rows.exceeded and p99_box < 0.9
+
+
+def test_a_row_the_sea_does_not_reach():
+    """Following seas (mu 0) at Tp 4 s: rows with (nearly) no sea part plan without a floating-point warning
+    (pytest turns warnings into errors) and state a finite exceedance along the plan."""
+    lift = read_lift()
+    lift = dataclasses.replace(lift, sea=dataclasses.replace(lift.sea, hs=1.0, tp=4.0, heading=0.0, method="rows"))
+    planned = plan_lift_toppra(lift)
+    assert planned.feasible
+    bound = planned.doc["sea_state"]["rows"]["exceedance_union_bound"]
+    assert 0.0 <= bound <= 1 - lift.sea.probability
