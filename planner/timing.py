@@ -477,8 +477,11 @@ def row_exceedance(crane: Crane, sea_rows: SeaRows, plan: "TimedLift", capacity_
         w = weights[r0]
         variance, covariance, rate_variance = sea_row_moments(w.reshape(shape + (9,)), rate(w), sp.m0, sp.m2,
                                                               sp.cross)
-        out[k] = piecewise_exceedance_probability(T, margin, rate(capacity - load), variance, covariance,
-                                                  rate_variance)
+        # a row the sea does not reach (sigma 0: the slew in a long-crested head sea) has u = b / s -> inf,
+        # exp(-u^2 / 2) -> 0: the overflow of u^2 on the way is the right limit
+        with np.errstate(over="ignore", under="ignore"):
+            out[k] = piecewise_exceedance_probability(T, margin, rate(capacity - load), variance, covariance,
+                                                      rate_variance)
     return out
 
 
