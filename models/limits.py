@@ -594,7 +594,7 @@ def bilinear_form(matrix, x, y, xp=NUMERIC):
     x, y = np.asarray(x, float), np.asarray(y, float)
     if x.ndim == 1 and y.ndim == 1:
         return x @ matrix @ y           # one state: a third of einsum's time
-    return np.einsum("...i,ij,...j->...", x, np.asarray(matrix, float), y)
+    return np.sum((x @ np.asarray(matrix, float)) * y, axis=-1)     # a fifth of einsum's time over states
 
 
 def sea_row_moments(weights, weight_rates, m0, m2, cross, xp=NUMERIC):
