@@ -58,7 +58,10 @@ def test_bad_lift_file_exits_2(tmp_path, edit, key):
 
 def test_infeasible_lift_exits_1_and_names_the_limit(tmp_path):
     path = tmp_path / "lift.toml"
-    path.write_text(default_lift_file().read_text().replace("load_kg = 1000.0", "load_kg = 1500.0"))
+    # 1.5 x the rated load (the most a lift file may ask) with half of every capacity: the cylinders cannot
+    # hold the load still, in any sea
+    path.write_text(default_lift_file().read_text().replace("load_kg = 1000.0", "load_kg = 1500.0")
+                    .replace("gridpoints = 200", "gridpoints = 200\ncapacity_factor = 0.5"))
     result = run("plan", str(path), "-o", str(tmp_path / "plan.json"))
     assert result.returncode == 1
     # the report is human text on stderr (JSON on stdout with --json: tests/test_infeasibility.py)
