@@ -304,10 +304,41 @@ def vessel_rao_text(vessel: str | None) -> str:
     return DEFAULT_VESSEL_TEXT if vessel in (None, "default") else f"the RAO table {vessel}"
 
 
+def verdict_text(doc: dict, report) -> str:
+    """The report's first lines: the check's verdict in the realised window, the probability the plan was made
+    to hold with (and how, or that it states none), and the governing load limit with its margin apart from
+    the joint speed that sets the pace."""
+    sea = doc.get("sea_state")
+    check = "PASS" if report.ok else "FAIL"
+    text = f"**Verdict: {check}** in the realised sea window the plan was checked in"
+    if not sea:
+        text += " (calm water)."
+    elif sea.get("planned_against") == "probabilistic rows":
+        rows = sea.get("rows", {})
+        bound = rows.get("exceedance_union_bound")
+        text += (f"; planned to hold every load limit with probability {sea['probability']:g} over its exposure "
+                 f"of {sea['exposure_s']:.1f} s (the probabilistic load rows"
+                 + (f"; along the plan the rows' union bound is {100 * bound:.2f} %" if bound is not None else "")
+                 + "). Demonstrate it by independent seas: `liftplan check PLAN.json --monte-carlo auto`.")
+    elif sea.get("planned_against") == "the envelope":
+        text += (f"; planned to hold with probability {sea['probability']:g} over its exposure of "
+                 f"{sea['exposure_s']:.1f} s (the envelope's box: a conservative bound). Demonstrate it by "
+                 "independent seas: `liftplan check PLAN.json --monte-carlo auto`.")
+    else:
+        text += "; planned against that one realisation: it states no probability for other seas."
+    governing, pace = report.governing_load, report.governing_motion
+    if governing is not None:
+        text += (f"\n\n**Governing load limit:** {governing.name} at {100 * governing.utilisation_max:.1f} % "
+                 f"(margin {100 * (1 - governing.utilisation_max):.1f} %); the pace is set by {pace.name} at "
+                 f"{100 * pace.utilisation_max:.0f} %.")
+    return text
+
+
 def report_markdown(doc: dict, report, title: str = "Lift plan") -> str:
     """report.md: what was planned, how long it takes, what limits it, every cylinder's worst instant."""
-    lines = [f"# {title}", "", f"- crane: `{doc['crane']}`", f"- method: {doc['method']}",
-             f"- payload: {doc['load_kg']:.0f} kg", f"- lift time: **{doc['duration_s']:.2f} s**"]
+    lines = [f"# {title}", "", verdict_text(doc, report), "", f"- crane: `{doc['crane']}`",
+             f"- method: {doc['method']}", f"- payload: {doc['load_kg']:.0f} kg",
+             f"- lift time: **{doc['duration_s']:.2f} s**"]
     sea = doc.get("sea_state")
     if sea:
         lines.append(f"- sea: Hs {sea['hs_m']:g} m, Tp {sea['tp_s']:g} s, gamma {sea['gamma']:g}, "
@@ -315,7 +346,7 @@ def report_markdown(doc: dict, report, title: str = "Lift plan") -> str:
                      f"realisation seed {sea['seed']} from t = {sea['start_time_s']:g} s")
         lines.append(f"- vessel RAOs: {vessel_rao_text(sea.get('vessel'))}")
         env = sea.get("envelope")
-        if env:
+        if env and sea.get("planned_against") == "the envelope":
             fmt = lambda v: ", ".join(f"{x:.4g}" for x in v)   # noqa: E731
             lines.append(f"- planned against the sea's envelope: it holds over an exposure of "
                          f"{sea['exposure_s']:.1f} s ({sea.get('exposure_from', 'lift file')}) with probability "

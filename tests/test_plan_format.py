@@ -221,3 +221,20 @@ def test_a_plan_with_the_older_run_block_is_read(planned, tmp_path):
     _, p = planned["toppra", "calm"]
     path = write_plan(tmp_path / "plan.json", {**p.doc, "run": {"solve_time_s": 0.42}})
     assert check_plan(read_plan(path)).ok
+
+def test_report_opens_with_the_verdict_the_probability_and_the_governing_load(plan_path):
+    """report.md's first lines: the check's verdict, the probability the plan was made for (or that a plan
+    against one realisation states none), and the governing load limit apart from the pace."""
+    from liftplan.planner.check import check_plan
+    from liftplan.planner.planfile import report_markdown
+
+    doc = json.loads(plan_path.read_text())
+    report = check_plan(plan_path)
+    text = report_markdown(doc, report)
+    first = text.split("- crane:")[0]
+    assert "**Verdict: PASS**" in first and f"probability {doc['sea_state']['probability']:g}" in first
+    g = report.governing_load
+    assert f"**Governing load limit:** {g.name} at {100 * g.utilisation_max:.1f} %" in first
+    assert report.governing_motion.name in first
+    one = dict(doc, sea_state={**doc["sea_state"], "planned_against": "the realised window at start_time_s"})
+    assert "states no probability" in report_markdown(one, report).split("- crane:")[0]
