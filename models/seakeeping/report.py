@@ -252,17 +252,23 @@ def check_probability(probability: float, source: str | None = None, key: str = 
     return float(probability)
 
 
+def vessel_transfer(spectrum, heading_deg: float, speed: float, vessel):
+    """The vessel (`resolve_vessel`), its RAOs (n, 6) on the sea's frequencies at one wave direction (the
+    table's coverage of the sea warned about once) and the frequencies of encounter (eq. 6.7)."""
+    v = resolve_vessel(vessel, speed, heading_deg, spectrum.omega[-1])
+    v.rao.frequency_coverage(spectrum)
+    H = v.rao.interpolate(spectrum.omega, [heading_deg])[:, 0, :]
+    return v, H, encounter_frequency(spectrum.omega, heading_deg, speed)
+
+
 def envelope_channels(hs: float, tp: float, gamma: float = 3.3, heading_deg: float = 180.0, speed: float = 0.0,
                       pedestal=(0.0, 0.0, 0.0), vessel=None, g: float = STANDARD_GRAVITY) -> tuple[dict, dict]:
     """Significant amplitudes 2 sqrt(m0) and zero-up-crossing periods T2 (eqs. 6.80-6.84) of every channel
     of the crane base motion (to first order, eqs. 6.11, 6.14)."""
     pedestal = _check_point(pedestal)
     spectrum = _sea(hs, tp, gamma)
-    v = resolve_vessel(vessel, speed, heading_deg, spectrum.omega[-1])
-    v.rao.frequency_coverage(spectrum)
+    _, H, we = vessel_transfer(spectrum, heading_deg, speed, vessel)
     omega = spectrum.omega
-    H = v.rao.interpolate(omega, [heading_deg])[:, 0, :]
-    we = encounter_frequency(omega, heading_deg, speed)
     channels = pedestal_channels(H, we, pedestal, g)
     sig, t2 = {}, {}
     wabs = np.abs(we)

@@ -28,8 +28,7 @@ import numpy as np
 from ..constants import STANDARD_GRAVITY
 from ..errors import LiftplanError
 from ..limits import bilinear_form, reserve_factor, sea_row_moments, upcrossing_rate
-from .rao import encounter_frequency
-from .report import resolve_vessel
+from .report import vessel_transfer
 from .response import _check_point, pedestal_channels
 from .spectra import WaveSpectrum, _trapezoid, jonswap
 
@@ -117,11 +116,8 @@ def load_channel_spectrum(hs: float, tp: float, gamma: float = 3.3, heading_deg:
     headings mu in degrees (0 following, 180 head seas)."""
     pedestal = _check_point(pedestal)
     spectrum = jonswap(hs, tp, gamma) if spectrum is None else spectrum
-    v = resolve_vessel(vessel, speed, heading_deg, spectrum.omega[-1])
-    v.rao.frequency_coverage(spectrum)
+    v, H, we = vessel_transfer(spectrum, heading_deg, speed, vessel)
     omega = spectrum.omega
-    H = v.rao.interpolate(omega, [heading_deg])[:, 0, :]
-    we = encounter_frequency(omega, heading_deg, speed)
     transfer = channel_transfer(H, we, pedestal, g)
     if not np.all(np.isfinite(transfer)):
         raise LiftplanError("the RAOs give non-finite load channels", file=v.name, key="vessel")
