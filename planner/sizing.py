@@ -173,6 +173,10 @@ def read_cases(path, crane: Crane) -> SizingInput:
     seas = []
     for i, s in enumerate(tables("sea_states") or [{"name": "calm"}]):
         where = f"sea_states[{i}]."
+        if "method" in s:      # a planner's key: read_sea takes it, sizing would ignore it
+            raise LiftplanError("sizing takes each sea state's envelope on either side of the level-base forces; "
+                                "method chooses what a planner plans against", file=src, key=where + "method",
+                                valid="no method key in [[sea_states]]")
         if "hs_m" in s:
             sea = read_sea({k: x for k, x in s.items() if k != "name"}, src, where, path.parent)
             seas.append(NamedSea(name_of(s, f"Hs {sea.hs:g} m", where), sea))

@@ -213,6 +213,7 @@ def test_start_time_option_bounded(tmp_path, capfd):
     ("samples = 101", "samples = 10000000", r"key 'samples'.*<= 10000"),
     ("tp_s = 6.5", "tp_s = 1e-300", r"key 'sea_states\[1\]\.tp_s'"),
     ("hs_m = 1.5", "hs_m = 1e300", r"key 'sea_states\[1\]\.hs_m'"),
+    ("hs_m = 1.5", 'hs_m = 1.5\nmethod = "rows"', r"key 'sea_states\[1\]\.method': sizing takes"),
 ])
 def test_sizing_cases_bad(tmp_path, capfd, old, new, pattern):
     assert old in CASES
