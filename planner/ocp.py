@@ -73,11 +73,13 @@ from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
+import pinocchio as pin
 
 from liftplan.models.basemotion import STANDARD_GRAVITY, BaseMotion
 from liftplan.models.compiled import compilation_disabled
 from liftplan.models.crane import Crane
 from liftplan.models.dynamics import frame_position_expressions, symbolic_inverse_dynamics
+from liftplan.models.hanging import hanging_still, symbolic_hybrid_dynamics
 from liftplan.models.errors import LiftplanError
 from liftplan.models.cylinder import CylinderSizes
 from liftplan.models.limits import SYMBOLIC, Limits
@@ -109,6 +111,8 @@ class OCPResult:
     infeasibility: object = None   # planner.infeasibility.Infeasibility when failed
     nlp_time: float = math.nan     # s in IPOPT and the function evaluations (CasADi's t_wall_total), no building
     jerk: np.ndarray | None = None   # the executable OCP's (`ExecutableOCP`): per interval, constant on it
+    # the swing OCP's (`SwingOCP`): the hanging load's pins (q_p, v_p) at the nodes, (N + 1, p) each
+    passive: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def feasible(self) -> bool:
@@ -298,7 +302,7 @@ class LiftOCP:
         n = crane.nq
         sym, xp = ca.SX.sym, SYMBOLIC
         q, v, a, bv, ba, bg = sym("q", n), sym("v", n), sym("a", n), sym("bv", 6), sym("ba", 6), sym("bg", 3)
-        tau = symbolic_inverse_dynamics(crane)(q, v, a, bv, ba, bg)
+        tau, extra = self._torques(q, v, a, bv, ba, bg)
         L, J = limits.kinematics(q, xp)
         use = {"push": [], "pull": [], "buckling": [], "torque": []}
         for row, (gain, cap) in zip(limits.rows, limits.force_rows(q, xp, L, J)):
@@ -307,8 +311,18 @@ class LiftOCP:
         forces = limits.rod_forces(q, tau, xp, J)
         power = [forces[i] * rates[i] for i in range(len(limits.joints))]    # F l', the cylinders' rates first
         stack = [ca.vertcat(*use[k]) if use[k] else ca.SX(0, 1) for k in ("push", "pull", "buckling", "torque")]
-        return ca.Function("node_limits", [q, v, a, bv, ba, bg],
+        return ca.Function("node_limits", [q, v, a, bv, ba, bg, *extra],
                            stack + [ca.vertcat(*rates) if rates else ca.SX(0, 1), ca.vertcat(*power)])
+
+    def _torques(self, q, v, a, bv, ba, bg) -> tuple:
+        """The joint torques the limits hold at (q, v, a, base) and the node function's further inputs: the
+        rigid-body inverse dynamics and none here (`SwingOCP`: the hybrid dynamics, the pins' states as inputs)."""
+        return symbolic_inverse_dynamics(self.crane)(q, v, a, bv, ba, bg), []
+
+    def _node_extra(self, label: str, node, control, h) -> tuple:
+        """The node function's further inputs at a checkpoint from its block's local variables (`_torques`):
+        none here."""
+        return ()
 
     def _row_share_function(self, capacity_factor: float) -> ca.Function:
         """q -> per row of `Limits.rows` (in their order) |gain_r| / (capacity_factor cap_r): the share of its
@@ -417,7 +431,8 @@ class LiftOCP:
             bv, ba, bg = B[0:6], B[6:12], B[12:15]
         else:
             bv, ba, bg = ca.DM.zeros(6), ca.DM.zeros(6), ca.DM([0, 0, -STANDARD_GRAVITY])
-        push, pull, buck, drive, rates, power = self.node(q, v, a, bv, ba, bg)
+        push, pull, buck, drive, rates, power = self.node(q, v, a, bv, ba, bg,
+                                                          *self._node_extra(label, local["node"], local["acc"], h))
         if row_params:      # each row keeps kappa_r |gain_r| sigma_r of its capacity for the sea
             held = self.row_share(q) * p[base_params:base_params + row_params]
             kinds = [row.kind for row in self.limits.rows]
@@ -488,19 +503,24 @@ class LiftOCP:
         control k, node k + 1, T); the i-th derivative x_i at the interval's end is
         sum_{k >= i} h^(k - i) / (k - i)! x_k + h^(m - i) / (m - i)! u, m the order."""
         width, acc_width, N = layout.blocks["node"].shape[0], layout.blocks["acc"].shape[0], self.N
-        m = self.order
-        part = width // m
         w, inv_N = ca.SX.sym("w", 2 * width + acc_width + 1), ca.SX.sym("inv_N")
         x0, acc, x1, T = w[:width], w[width:width + acc_width], w[width + acc_width:-1], w[-1]
         h = T * inv_N
-        d = [x0[i * part:(i + 1) * part] for i in range(m)] + [acc]
-        rows = ca.vertcat(*[x1[i * part:(i + 1) * part] - sum(h ** (k - i) / math.factorial(k - i) * d[k]
-                                                             for k in range(i, m + 1)) for i in range(m)])
+        rows = self._exact_rows(x0, acc, x1, h)
         node = layout.blocks["node"]
         index = np.vstack([node[:, :-1], layout.blocks["acc"], node[:, 1:], np.full((1, N), layout.blocks["T"][0])])
         zero = np.zeros((width, N))
         return Family("dynamics", ca.Function(f"{self._block_prefix}dynamics", [w, inv_N], [rows]), index, zero, zero,
                       ["dynamics"] * width, _per_interval(N))
+
+    def _exact_rows(self, x0, control, x1, h):
+        """The exact integrator's rows of one interval (`_dynamics`): x1 minus the states the control takes x0
+        to in h."""
+        m = self.order
+        part = x0.shape[0] // m
+        d = [x0[i * part:(i + 1) * part] for i in range(m)] + [control]
+        return ca.vertcat(*[x1[i * part:(i + 1) * part] - sum(h ** (k - i) / math.factorial(k - i) * d[k]
+                                                             for k in range(i, m + 1)) for i in range(m)])
 
     def _keep_out_family(self, layout, middle: bool) -> Family | None:
         """C and the boom tip outside every box at every node (or the middle of every interval): the smooth
@@ -890,9 +910,13 @@ class LiftOCP:
             problem, x, np.asarray(problem.nlp.g_function(x, p), float).ravel(), lbx, ubx, lbg, ubg)
         ends = [np.maximum(np.asarray(self.node.map(self.N)(*points[k])[5]), 0).sum() for k in ("start", "end")]
         work = float(sum(ends) * Tv / self.N / len(ends))
-        return OCPResult(success, status, np.linspace(0, Tv, self.N + 1), Q.T, V.T, A.T, Tv, work,
-                         self._peak(points), iterations, elapsed, violations, nlp_time=nlp_time,
-                         jerk=self._jerk(x, layout))
+        return self._finish(OCPResult(success, status, np.linspace(0, Tv, self.N + 1), Q.T, V.T, A.T, Tv, work,
+                                      self._peak(points), iterations, elapsed, violations, nlp_time=nlp_time,
+                                      jerk=self._jerk(x, layout)), x, layout)
+
+    def _finish(self, result: OCPResult, x: np.ndarray, layout) -> OCPResult:
+        """What a variant adds to the result from the solution x (`SwingOCP`: the pins' states); nothing here."""
+        return result
 
     def _node_accelerations(self, points: dict) -> np.ndarray:
         """The acceleration at every node (n, N + 1): each interval's own, the last repeated at the end."""
@@ -1171,3 +1195,226 @@ class ExecutableOCP(LiftOCP):
             rates = np.stack(self.limits.rates(qk, vk), axis=0)
             guess.append((f"ext_{label}", np.maximum(rates, 0), 1))
         self._guess, self._guess_duration = guess, duration
+
+
+# the swing OCP's end conditions (`SwingOCP`): the free swing left after set-down, within these
+SWING_RESIDUAL_ANGLE_DEG = 0.5       # deg, every pin's angle from hanging still
+SWING_RESIDUAL_RATE_DEG_S = 1.5      # deg/s, every pin's rate (about omega x 0.5 deg at the default crane's 2.1 s)
+SWING_RK4_STEPS = 1                  # RK4 steps per interval for the pins (omega h ~ 0.2 at N = 100)
+
+
+class SwingOCP(LiftOCP):
+    """The lift of a hanging load as an optimal control problem (issue 21 item 3): `LiftOCP` with the load's
+    passive pins (q_p, v_p) as further states at every node, so that the plan sets the load down still.
+
+    Why on `LiftOCP` (piecewise-constant accelerations) and not `ExecutableOCP` (jerk): the swing is steered by
+    the timing of the acceleration's steps (the switching-time view of anti-sway), which the accelerations as
+    controls have already; the jerk's force-rate rows are another question and would double the block sizes.
+
+    The pins' equations are `models.hanging`'s hybrid dynamics (`symbolic_hybrid_dynamics`): the actuated
+    joints prescribed, the pins free, no torque at them but their viscous damping,
+
+        M_pp(q) q_p'' = -(h_p(q, q', base) + M_pa(q) q_a'') - D q_p',
+
+    integrated on every interval by `rk4_steps` classical Runge-Kutta steps under the interval's exact actuated
+    motion q_a(tau) = q_k + tau v_k + tau^2 / 2 a_k, v_a(tau) = v_k + tau a_k (the same polynomial the
+    actuated rows integrate exactly): the dynamics rows of the pins are y_{k+1} - RK4^m(y_k; q_a, v_a, a_k, h),
+    y = (q_p, v_p). The limit checkpoints hold the cylinder and drive rows with the actuated torques of the
+    same hybrid dynamics, tau_a = (RNEA(q, q', [a_a; a_p]))_a, the swing's inertial loads included; at the
+    middle of an interval the pins' state is RK4 over h / 2 from the interval's start.
+
+    Boundary conditions: the load hangs still at the start (q_p = `models.hanging.hanging_still` of the pick-up
+    pose, v_p = 0); at set-down the free swing left is bounded, one row on its energy about the hanging-still
+    pose q_e of the end pose, linearised (the crane at rest after the end, M_pp and K_pp = M_pp (-d a_p / d q_p)
+    there, both constant):
+
+        E = 1/2 v_p^T M_pp v_p + 1/2 (q_p - q_e)^T K_pp (q_p - q_e) <= E_max,
+        E_max = min_i min(theta_max^2 / (2 (K_pp^-1)_ii), omega_max^2 / (2 (M_pp^-1)_ii)),
+
+    since on the ellipsoid E the largest |q_p,i - q_e,i| is sqrt(2 E (K^-1)_ii) and the largest |v_p,i|
+    sqrt(2 E (M^-1)_ii), and E is conserved by the undamped swing and only lost to the damping: every pin's
+    angle from hanging still stays within theta_max (`residual_angle`, rad) and its rate within omega_max
+    (`residual_rate`, rad/s) all the time after set-down, what `planner.check` reports as the residual swing
+    (to the linearisation: these are fractions of a degree). Optionally (`swing_bound`, rad) the pendulum line's
+    angle from the vertical at every node within a bound (clearance during the lift).
+
+    The sea: against the probabilistic rows (`sea_rows`) as `LiftOCP` (every row keeps kappa_r sigma_r of its
+    capacity, the reserves at the rigid equivalent's sea parts), with the pins' dynamics in calm water, a level
+    base: the sea's own random swing is not planned, it is the check's and the Monte Carlo's (the plan is
+    judged there with the realised base moving the pins). A realised base motion (`base`) is refused."""
+
+    _block_prefix = "swing_"
+    _BOUND_GROUPS = {**LiftOCP._BOUND_GROUPS, "qp": "swing pins (hanging still at the start)",
+                     "vp": "swing pin rates (at rest at the start)"}
+
+    def __init__(self, crane: Crane, pickup, transport, *, residual_angle: float = math.radians(SWING_RESIDUAL_ANGLE_DEG),
+                 residual_rate: float = math.radians(SWING_RESIDUAL_RATE_DEG_S), swing_bound: float | None = None,
+                 rk4_steps: int = SWING_RK4_STEPS, **options):
+        if crane.hanging is None:
+            raise LiftplanError(f"crane '{crane.name}' has no hanging load: the swing OCP needs one",
+                                file=crane.source, key="tip.hanging", valid="a crane file with [tip] hanging = true")
+        if options.get("base") is not None:
+            raise LiftplanError("the swing OCP plans against the sea's probabilistic rows, not in one realised base "
+                                "motion (its pins would have to see the base's motion)", key="sea.method",
+                                valid='"rows" (the default) for a hanging load')
+        for value, key in ((residual_angle, "residual_angle"), (residual_rate, "residual_rate")):
+            if not (math.isfinite(value) and value > 0):
+                raise LiftplanError(f"{key} {value!r}", key=key, valid="a number > 0 (rad, rad/s)")
+        if swing_bound is not None and not (math.isfinite(swing_bound) and 0 < swing_bound < math.pi / 2):
+            raise LiftplanError(f"swing bound {swing_bound!r}", key="swing_bound", valid="0 < bound < pi/2 (rad)")
+        if not (isinstance(rk4_steps, (int, np.integer)) and 1 <= rk4_steps <= 20):
+            raise LiftplanError(f"rk4_steps {rk4_steps!r}", key="rk4_steps", valid="an integer 1 to 20")
+        self.hybrid = symbolic_hybrid_dynamics(crane)
+        self.npas = len(crane.hanging.passive)
+        self.residual_angle, self.residual_rate, self.swing_bound = residual_angle, residual_rate, swing_bound
+        self.rk4_steps = int(rk4_steps)
+        super().__init__(crane, pickup, transport, **options)
+        self.p_start = hanging_still(crane, self.q0)
+        self.p_end = hanging_still(crane, self.q1)
+        self.M_end, self.K_end = self._linearised(self.q1, self.p_end)
+        self.E_max = self._energy_limit(self.M_end, self.K_end)
+        n, p, sym = crane.nq, self.npas, ca.SX.sym
+        y, q0, v0, a, h = sym("y", 2 * p), sym("q0", n), sym("v0", n), sym("a", n), sym("h")
+        self._step = ca.Function("swing_interval", [y, q0, v0, a, h], [self._rk4(y, q0, v0, a, h)])
+
+    # --- the pins' equations ------------------------------------------------------------------
+    def _calm(self):
+        return ca.DM.zeros(6), ca.DM.zeros(6), ca.DM([0.0, 0.0, -STANDARD_GRAVITY])
+
+    def _rk4(self, y, q0, v0, a, h):
+        """The pins' state (q_p, v_p) after h under the actuated motion q0 + tau v0 + tau^2 / 2 a (class
+        docstring): `rk4_steps` classical Runge-Kutta steps, the base level and still."""
+        p, base = self.npas, self._calm()
+        m = self.rk4_steps
+        dt = h / m
+
+        def rate(state, tau):
+            a_p = self.hybrid(q0 + tau * v0 + tau ** 2 / 2 * a, v0 + tau * a, a, state[:p], state[p:], *base)[0]
+            return ca.vertcat(state[p:], a_p)
+
+        for i in range(m):
+            tau = i * dt
+            k1 = rate(y, tau)
+            k2 = rate(y + dt / 2 * k1, tau + dt / 2)
+            k3 = rate(y + dt / 2 * k2, tau + dt / 2)
+            k4 = rate(y + dt * k3, tau + dt)
+            y = y + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return y
+
+    def _linearised(self, q, q_p) -> tuple[np.ndarray, np.ndarray]:
+        """M_pp and K_pp of the pins at rest at (q, q_p), the crane at rest, the base level: M_pp from
+        Pinocchio's CRBA of the full tree, K_pp = M_pp (-d a_p / d q_p) from the hybrid dynamics."""
+        s = self.crane.hanging
+        data = s.model.createData()
+        M = pin.crba(s.model, data, s.full(q, q_p))
+        M_pp = M[np.ix_(s.passive, s.passive)]
+        M_pp = np.triu(M_pp) + np.triu(M_pp, 1).T       # crba fills the upper triangle
+        qp = ca.SX.sym("qp", self.npas)
+        zero = ca.DM.zeros(self.crane.nq)
+        a_p = self.hybrid(ca.DM(q), zero, zero, qp, ca.DM.zeros(self.npas), *self._calm())[0]
+        A = -np.asarray(ca.Function("dap", [qp], [ca.jacobian(a_p, qp)])(q_p), float)
+        K = M_pp @ A
+        return M_pp, 0.5 * (K + K.T)
+
+    def _energy_limit(self, M, K) -> float:
+        """E_max of the class docstring."""
+        Ki, Mi = np.linalg.inv(K), np.linalg.inv(M)
+        return float(min(np.min(self.residual_angle ** 2 / (2 * np.diag(Ki))),
+                         np.min(self.residual_rate ** 2 / (2 * np.diag(Mi)))))
+
+    def residual_energy(self, q_p, v_p) -> float:
+        """E of the class docstring at the end pose over E_max: <= 1 is within the residual bounds."""
+        d, v = np.asarray(q_p, float) - self.p_end, np.asarray(v_p, float)
+        return float(0.5 * v @ self.M_end @ v + 0.5 * d @ self.K_end @ d) / self.E_max
+
+    # --- the transcription: node = (q, v, q_p, v_p) (or s, s', q_p, v_p) ------------------------
+    def _state_layout(self, layout: _Layout) -> None:
+        super()._state_layout(layout)
+        N, p = self.N, self.npas
+        q_lo, q_hi = np.full((p, N + 1), -math.pi), np.full((p, N + 1), math.pi)
+        q_lo[:, 0] = q_hi[:, 0] = self.p_start
+        v_lo, v_hi = np.full((p, N + 1), -np.inf), np.full((p, N + 1), np.inf)
+        v_lo[:, 0] = v_hi[:, 0] = 0.0
+        passive = [layout.add("qp", (p, N + 1), q_lo, q_hi), layout.add("vp", (p, N + 1), v_lo, v_hi)]
+        layout.blocks["node"] = np.vstack([layout.blocks["node"], *passive])
+
+    def _kinematics(self, node, acc):
+        return super()._kinematics(node[:node.shape[0] - 2 * self.npas], acc)
+
+    def _exact_rows(self, x0, control, x1, h):
+        """The actuated joints' exact rows (`LiftOCP`) and the pins' RK4 rows (class docstring)."""
+        k = x0.shape[0] - 2 * self.npas
+        rows = super()._exact_rows(x0[:k], control, x1[:k], h)
+        q0, v0, a = self._kinematics(x0, control)
+        return ca.vertcat(rows, x1[k:] - self._rk4(x0[k:], q0, v0, a, h))
+
+    def _torques(self, q, v, a, bv, ba, bg) -> tuple:
+        """The actuated torques of the hybrid dynamics (class docstring), the pins' (q_p, v_p) as inputs."""
+        qp, vp = ca.SX.sym("qp", self.npas), ca.SX.sym("vp", self.npas)
+        return self.hybrid(q, v, a, qp, vp, bv, ba, bg)[1], [qp, vp]
+
+    def _node_extra(self, label: str, node, control, h) -> tuple:
+        y = node[node.shape[0] - 2 * self.npas:]
+        if label == "middle":
+            q0, v0, a = self._kinematics(node, control)
+            y = self._rk4(y, q0, v0, a, h / 2)
+        return y[:self.npas], y[self.npas:]
+
+    def _extra_families(self, layout) -> list:
+        """The residual swing's energy row at the last node (class docstring) and, with a swing bound, the
+        pendulum line's angle from the vertical at every node after the first."""
+        p, N = self.npas, self.N
+        node = layout.blocks["node"]
+        width = node.shape[0]
+        y = ca.SX.sym("y", 2 * p)
+        d, v = y[:p] - ca.DM(self.p_end), y[p:]
+        energy = (0.5 * ca.mtimes([v.T, ca.DM(self.M_end), v]) + 0.5 * ca.mtimes([d.T, ca.DM(self.K_end), d])) / self.E_max
+        none = ca.SX.sym("p", 0)
+        out = [Family("swing_residual", ca.Function(f"{self._block_prefix}residual", [y, none], [energy]),
+                      node[width - 2 * p:, N:N + 1], np.full((1, 1), -np.inf), np.ones((1, 1)),
+                      ["residual swing at set-down (energy)"], np.zeros((0, 1)))]
+        if self.swing_bound is not None:
+            w = ca.SX.sym("w", width)
+            q = self._kinematics(w, ca.SX.zeros(self.crane.nq if self.path is None else 1))[0]
+            zero = ca.DM.zeros(self.crane.nq)
+            line = self.hybrid(q, zero, zero, w[width - 2 * p:width - p], ca.DM.zeros(p), *self._calm())[2]
+            cosine = -line[2] / ca.norm_2(line)        # the line against gravity, -z of the level base
+            out.append(Family("swing_bound", ca.Function(f"{self._block_prefix}bound", [w, none], [cosine]),
+                              node[:, 1:], np.full((1, N), math.cos(self.swing_bound)), np.full((1, N), np.inf),
+                              ["swing angle during the lift"], np.zeros((0, N))))
+        return out
+
+    # --- numbers at a solution ----------------------------------------------------------------
+    def _points(self, x: np.ndarray, layout, T0: float | None = None) -> dict:
+        """`LiftOCP`'s points, each followed by the pins' (q_p, v_p) there (the middle: RK4 over h / 2)."""
+        out = super()._points(x, layout, T0)
+        QP, VP = x[layout.blocks["qp"]], x[layout.blocks["vp"]]
+        h = float(x[layout.blocks["T"][0]]) / self.N
+        q, v, a = out["start"][:3]
+        middle = np.asarray(self._step.map(self.N)(np.vstack([QP[:, :-1], VP[:, :-1]]), q, v, a, h / 2), float)
+        passive = {"start": (QP[:, :-1], VP[:, :-1]), "end": (QP[:, 1:], VP[:, 1:]),
+                   "middle": (middle[:self.npas], middle[self.npas:])}
+        return {label: value + passive[label] for label, value in out.items()}
+
+    def _finish(self, result: OCPResult, x: np.ndarray, layout) -> OCPResult:
+        result.passive = (x[layout.blocks["qp"]].T.copy(), x[layout.blocks["vp"]].T.copy())
+        return result
+
+    def warm_start(self, t, q, v, a) -> None:
+        """`LiftOCP`'s warm start, and the pins' states at the nodes by the OCP's own integrator along the
+        guess's piecewise-constant accelerations (hanging still at the start): a guess without defects in the
+        pins' rows."""
+        super().warm_start(t, q, v, a)
+        t, q, v = (np.asarray(x, float) for x in (t, q, v))
+        nodes = np.linspace(t[0], t[-1], self.N + 1)
+        qs = np.stack([np.interp(nodes, t, q[:, j]) for j in range(q.shape[1])], axis=0)
+        vs = np.stack([np.interp(nodes, t, v[:, j]) for j in range(v.shape[1])], axis=0)
+        h = (t[-1] - t[0]) / self.N
+        acc = np.diff(vs, axis=1) / h
+        y = np.r_[self.p_start, np.zeros(self.npas)]
+        states = [y]
+        for k in range(self.N):
+            y = np.asarray(self._step(y, qs[:, k], vs[:, k], acc[:, k], h), float).ravel()
+            states.append(y)
+        Y = np.array(states).T
+        self._guess += [("qp", Y[:self.npas], 0), ("vp", Y[self.npas:], 1)]
