@@ -48,7 +48,7 @@ from liftplan.models.params import UNITS, split_unit
 
 from .check import check_trajectory
 from .infeasibility import ExceededLimit, Infeasibility, from_check, keep_out_violations, suggestion
-from .ocp import ExecutableOCP, LiftOCP
+from .ocp import ExecutableOCP, LiftOCP, SwingOCP
 from .path import KeepOutBox, LiftPath, pose_to_pose, solve_ik, synchronous_lift, telescope_joints
 from .montecarlo import monte_carlo_auto
 from .planfile import motion_rows, plan_document, plan_of_document
@@ -498,9 +498,16 @@ def plan_lift_ocp(lift: Lift, objective: str = "time", duration: float | None = 
     same lift. In a sea it plans against the probabilistic load rows (`[sea] method = "rows"`, the default:
     every row keeps the reserve toppra's rows keep, at the OCP's own states), or in one realised window of the
     sea (`method = "realisation"`: a wave-predicted sea; its plan states no probability). A failed solve is a
-    result (`result.success` False, its status and violated constraints), not an exception."""
+    result (`result.success` False, its status and violated constraints), not an exception. A hanging load
+    (`crane.hanging`) is planned with its pins as states (`planner.ocp.SwingOCP`: set down still; against the
+    rows, not in a realised sea); the plan holds the actuated joints, the check simulates the swing on its own."""
     sea = lift.sea
     realised = _ocp_in_realisation(lift, "the OCP", "--method ocp")
+    hanging = lift.crane.hanging is not None
+    if hanging and realised:
+        raise LiftplanError("the OCP plans a hanging load against the sea's probabilistic rows, not in one realised "
+                            "window (its pins would have to see the base's motion)", file=lift.source,
+                            key="sea.method", valid='"rows" for a crane with a hanging load')
     warm = warm or _toppra_warm_start(lift)
     if warm.result.feasible:
         r = warm.result
@@ -514,8 +521,9 @@ def plan_lift_ocp(lift: Lift, objective: str = "time", duration: float | None = 
     record = _sea_record(lift, horizon) if realised else None
     rows = _ocp_rows(lift, warm, guess_duration) if sea is not None and not realised else None
     cf = lift.capacity_factor * PLANNING_SHARE
-    ocp = LiftOCP(lift.planning_crane, lift.pickup, lift.transport, N=N, base=record, start_time=0.0,
-                  horizon=horizon, keep_out=lift.keep_out, capacity_factor=cf, sea_rows=rows)
+    ocp = (SwingOCP if hanging else LiftOCP)(lift.planning_crane, lift.pickup, lift.transport, N=N, base=record,
+                                             start_time=0.0, horizon=horizon, keep_out=lift.keep_out,
+                                             capacity_factor=cf, sea_rows=rows)
     ocp.warm_start(*guess)
     result, rows, exceedance = _solve_respending(lift, ocp, rows, objective, duration)
     result.message = "" if result.success else (f"IPOPT: {result.status}; violated: " + ", ".join(

@@ -319,10 +319,14 @@ class LiftOCP:
         rigid-body inverse dynamics and none here (`SwingOCP`: the hybrid dynamics, the pins' states as inputs)."""
         return symbolic_inverse_dynamics(self.crane)(q, v, a, bv, ba, bg), []
 
-    def _node_extra(self, label: str, node, control, h) -> tuple:
+    def _node_extra(self, label: str, local: dict, h) -> tuple:
         """The node function's further inputs at a checkpoint from its block's local variables (`_torques`):
         none here."""
         return ()
+
+    def _checkpoint_parts(self, label: str, layout) -> list:
+        """Further local variables of a checkpoint's block, (name, index (k, N)): none here."""
+        return []
 
     def _row_share_function(self, capacity_factor: float) -> ca.Function:
         """q -> per row of `Limits.rows` (in their order) |gain_r| / (capacity_factor cap_r): the share of its
@@ -416,6 +420,8 @@ class LiftOCP:
         parts += [("ext", m)] if flows else []
         parts += [("power", ncyl)] if energy else []
         parts += [("peak", 1)] if peak else []
+        extra_parts = self._checkpoint_parts(label, layout)
+        parts += [(name, index.shape[0]) for name, index in extra_parts]
         w = ca.SX.sym("w", sum(k for _, k in parts))
         local, at = {}, 0
         for name, k in parts:
@@ -432,7 +438,7 @@ class LiftOCP:
         else:
             bv, ba, bg = ca.DM.zeros(6), ca.DM.zeros(6), ca.DM([0, 0, -STANDARD_GRAVITY])
         push, pull, buck, drive, rates, power = self.node(q, v, a, bv, ba, bg,
-                                                          *self._node_extra(label, local["node"], local["acc"], h))
+                                                          *self._node_extra(label, local, h))
         if row_params:      # each row keeps kappa_r |gain_r| sigma_r of its capacity for the sea
             held = self.row_share(q) * p[base_params:base_params + row_params]
             kinds = [row.kind for row in self.limits.rows]
@@ -492,6 +498,7 @@ class LiftOCP:
             blocks["power"] = layout.blocks[f"power_{label}"]
         if peak:
             blocks["peak"] = np.full((1, K), layout.blocks["peak"][0])
+        blocks.update(extra_parts)
         index = np.vstack([blocks[name] for name, _ in parts])
         lo, hi = np.concatenate(lower), np.concatenate(upper)
         return Family(f"limits_{label}", function, index, np.tile(lo[:, None], (1, K)),
@@ -1201,6 +1208,7 @@ class ExecutableOCP(LiftOCP):
 SWING_RESIDUAL_ANGLE_DEG = 0.5       # deg, every pin's angle from hanging still
 SWING_RESIDUAL_RATE_DEG_S = 1.5      # deg/s, every pin's rate (about omega x 0.5 deg at the default crane's 2.1 s)
 SWING_RK4_STEPS = 1                  # RK4 steps per interval for the pins (omega h ~ 0.2 at N = 100)
+SWING_ACCELERATION_WEIGHT = 1e-4     # s^3: the swing OCP's acceleration penalty (`SwingOCP._objective`)
 
 
 class SwingOCP(LiftOCP):
@@ -1221,7 +1229,7 @@ class SwingOCP(LiftOCP):
     actuated rows integrate exactly): the dynamics rows of the pins are y_{k+1} - RK4^m(y_k; q_a, v_a, a_k, h),
     y = (q_p, v_p). The limit checkpoints hold the cylinder and drive rows with the actuated torques of the
     same hybrid dynamics, tau_a = (RNEA(q, q', [a_a; a_p]))_a, the swing's inertial loads included; at the
-    middle of an interval the pins' state is RK4 over h / 2 from the interval's start.
+    middle of an interval the pins' state is the cubic Hermite interpolant of both nodes' (`_node_extra`).
 
     Boundary conditions: the load hangs still at the start (q_p = `models.hanging.hanging_still` of the pick-up
     pose, v_p = 0); at set-down the free swing left is bounded, one row on its energy about the hanging-still
@@ -1353,12 +1361,26 @@ class SwingOCP(LiftOCP):
         qp, vp = ca.SX.sym("qp", self.npas), ca.SX.sym("vp", self.npas)
         return self.hybrid(q, v, a, qp, vp, bv, ba, bg)[1], [qp, vp]
 
-    def _node_extra(self, label: str, node, control, h) -> tuple:
-        y = node[node.shape[0] - 2 * self.npas:]
-        if label == "middle":
-            q0, v0, a = self._kinematics(node, control)
-            y = self._rk4(y, q0, v0, a, h / 2)
-        return y[:self.npas], y[self.npas:]
+    def _node_extra(self, label: str, local: dict, h) -> tuple:
+        """The pins' (q_p, v_p) at a checkpoint: the node's own at the start and end of an interval; in the
+        middle the cubic Hermite interpolant of both nodes' (q_p, v_p) at h / 2,
+        q_m = (q_k + q_k+1) / 2 + h / 8 (v_k - v_k+1), v_m = 3 / (2 h) (q_k+1 - q_k) - (v_k + v_k+1) / 4
+        (error O(h^4), (omega h)^4 / 384 of the swing at most: 5e-6 at N = 100; a half RK4 step from the start
+        costs four more hybrid dynamics in the block, 7 times its Hessian's time)."""
+        node, p = local["node"], self.npas
+        y = node[node.shape[0] - 2 * p:]
+        if label != "middle":
+            return y[:p], y[p:]
+        y1 = local["next_pins"]
+        q0, v0, q1, v1 = y[:p], y[p:], y1[:p], y1[p:]
+        return (q0 + q1) / 2 + h / 8 * (v0 - v1), 3 / (2 * h) * (q1 - q0) - (v0 + v1) / 4
+
+    def _checkpoint_parts(self, label: str, layout) -> list:
+        """The middle of an interval: its end node's pins too (`_node_extra`)."""
+        if label != "middle":
+            return []
+        node = layout.blocks["node"]
+        return [("next_pins", node[node.shape[0] - 2 * self.npas:, 1:])]
 
     def _extra_families(self, layout) -> list:
         """The residual swing's energy row at the last node (class docstring) and, with a swing bound, the
@@ -1386,14 +1408,13 @@ class SwingOCP(LiftOCP):
 
     # --- numbers at a solution ----------------------------------------------------------------
     def _points(self, x: np.ndarray, layout, T0: float | None = None) -> dict:
-        """`LiftOCP`'s points, each followed by the pins' (q_p, v_p) there (the middle: RK4 over h / 2)."""
+        """`LiftOCP`'s points, each followed by the pins' (q_p, v_p) there (the middle: `_node_extra`'s)."""
         out = super()._points(x, layout, T0)
         QP, VP = x[layout.blocks["qp"]], x[layout.blocks["vp"]]
         h = float(x[layout.blocks["T"][0]]) / self.N
-        q, v, a = out["start"][:3]
-        middle = np.asarray(self._step.map(self.N)(np.vstack([QP[:, :-1], VP[:, :-1]]), q, v, a, h / 2), float)
-        passive = {"start": (QP[:, :-1], VP[:, :-1]), "end": (QP[:, 1:], VP[:, 1:]),
-                   "middle": (middle[:self.npas], middle[self.npas:])}
+        middle = ((QP[:, :-1] + QP[:, 1:]) / 2 + h / 8 * (VP[:, :-1] - VP[:, 1:]),
+                  3 / (2 * h) * (QP[:, 1:] - QP[:, :-1]) - (VP[:, :-1] + VP[:, 1:]) / 4)
+        passive = {"start": (QP[:, :-1], VP[:, :-1]), "end": (QP[:, 1:], VP[:, 1:]), "middle": middle}
         return {label: value + passive[label] for label, value in out.items()}
 
     def _finish(self, result: OCPResult, x: np.ndarray, layout) -> OCPResult:
@@ -1418,3 +1439,23 @@ class SwingOCP(LiftOCP):
             states.append(y)
         Y = np.array(states).T
         self._guess += [("qp", Y[:self.npas], 0), ("vp", Y[self.npas:], 1)]
+
+    def _objective(self, objective: str, layout, weights: dict | None):
+        """`LiftOCP`'s objective plus SWING_ACCELERATION_WEIGHT int |a / v_max|^2 dt (s, each joint's
+        acceleration over its speed limit): with the swing's end condition minimum time is no longer unique
+        where no row binds (many switching patterns leave the same swing), and IPOPT's iterates wander along
+        those directions; the small penalty picks one."""
+        base, N = super()._objective(objective, layout, weights), self.N
+        speed = self.limits.speed_limit
+        scale = np.where(np.isfinite(speed) & (speed > 0), speed, 1.0)
+        if self.path is not None:
+            qa, qb = self.path
+            scale = np.array([1.0 / float(np.max(np.abs(qb - qa) / scale))])
+        inverse = np.tile(1.0 / scale, N)
+
+        def f(x):
+            T = x[int(layout.blocks["T"][0])]
+            a = x[layout.blocks["acc"].ravel(order="F").tolist()] * ca.DM(inverse)
+            return base(x) + SWING_ACCELERATION_WEIGHT * ca.sumsqr(a) * T / N
+
+        return f
