@@ -261,15 +261,30 @@ def bench_ocp(repeats: int = 7, quick: bool = False) -> dict:
       rows, `planner.lift.executable_ocp`, N = `EXECUTABLE_NODES`) warm-started from the same toppra plan (at
       sea against the same rows),
       compiled, beside `solve_{calm,sea}_s` of the same run (`executable_over_rigid_{calm,sea}`), with its
-      iterations and lift time (`duration_executable_{calm,sea}_s`).
+      iterations and lift time (`duration_executable_{calm,sea}_s`);
+    * `solve_swing_{calm,sea}_s` (issue 21): the hanging load's OCP (`planner.ocp.SwingOCP`, the pins as states)
+      on the default lift with the crane urdf/hanging_crane.toml, N = 100, compiled, warm-started from that
+      lift's toppra plan, calm and against the probabilistic rows at Hs 2 m (the budgets of toppra's plan, as
+      `solve_sea_s`), beside the rigid-load `solve_{calm,sea}_s` of the same run (`swing_over_rigid_*`); the
+      residual swing after set-down (the largest pin angle from hanging still, `planner.swing.simulate_swing`
+      of the plan) of its calm plan, `swing_residual_deg`, and of the rigid-equivalent OCP's (`LiftOCP` on the
+      same crane, the hanging mass at the pivot: the unshaped plan), `swing_rigid_residual_deg`, with both lift
+      times (`swing_duration_s`, `swing_rigid_duration_s`; at sea `swing_duration_sea_s`).
 
     `quick`: the compiled solves, calm and at sea, alone (the libraries from the user's cache), one solve
-    each after the first (the executable ones only in the full bench: --quick stays within its 30 s)."""
+    each after the first (the executable and swing ones only in the full bench: --quick stays within its 30 s)."""
     import dataclasses
     import time as _time
 
-    from liftplan.planner.lift import _ocp_rows, _sea_record, executable_ocp, plan_lift_toppra, read_lift
-    from liftplan.planner.ocp import LiftOCP
+    import tempfile
+    from pathlib import Path
+
+    from liftplan.models.crane import default_crane_path
+    from liftplan.planner.lift import (OCP_ROWS_PER_INTERVAL, _ocp_rows, _sea_record, default_lift_file, executable_ocp,
+                                       plan_lift_toppra, read_lift)
+    from liftplan.planner.ocp import LiftOCP, SwingOCP
+    from liftplan.planner.planfile import motion_rows
+    from liftplan.planner.swing import simulate_swing
     from liftplan.planner.timing import PLANNING_SHARE
 
     lift = read_lift()
@@ -302,6 +317,39 @@ def bench_ocp(repeats: int = 7, quick: bool = False) -> dict:
             out[f"ocp.success_executable_{label}"] = bool(first.success)
             out[f"ocp.duration_executable_{label}_s"] = first.duration
             out[f"ocp.executable_over_rigid_{label}"] = out[f"ocp.solve_executable_{label}_s"] / out[f"ocp.solve_{label}_s"]
+
+    def swing(count):
+        hanging = default_crane_path().with_name("hanging_crane.toml")
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "hanging_lift.toml"
+            path.write_text(default_lift_file().read_text().replace('crane = "default"', f'crane = "{hanging}"'))
+            hanging_lift = read_lift(path)
+        hanging_cases = {"calm": dataclasses.replace(hanging_lift, sea=None), "sea": hanging_lift}
+
+        def residual(case, result):
+            t, q, v, a, _ = motion_rows(result.sample, result.t, OCP_ROWS_PER_INTERVAL)
+            return float(np.degrees(np.max(simulate_swing(case.crane, t, q, v, a).residual_angle)))
+
+        for label, case in hanging_cases.items():
+            planned = plan_lift_toppra(case)
+            warm = planned.result
+            rows = _ocp_rows(case, planned, warm.duration) if label == "sea" else None
+            options = dict(N=100, sea_rows=rows, capacity_factor=PLANNING_SHARE, compile=True)
+            ocp = SwingOCP(case.planning_crane, case.pickup, case.transport, **options)
+            ocp.warm_start(warm.t, warm.q, warm.v, warm.a)
+            first = ocp.solve("time")
+            out[f"ocp.solve_swing_{label}_s"] = solves(ocp, count)
+            out[f"ocp.iterations_swing_{label}"], out[f"ocp.success_swing_{label}"] = first.iterations, bool(first.success)
+            out[f"ocp.swing_over_rigid_{label}"] = out[f"ocp.solve_swing_{label}_s"] / out[f"ocp.solve_{label}_s"]
+            if label == "calm":
+                plain = LiftOCP(case.planning_crane, case.pickup, case.transport, **options)
+                plain.warm_start(warm.t, warm.q, warm.v, warm.a)
+                unshaped = plain.solve("time")
+                out["ocp.swing_residual_deg"] = residual(case, first)
+                out["ocp.swing_rigid_residual_deg"] = residual(case, unshaped)
+                out["ocp.swing_duration_s"], out["ocp.swing_rigid_duration_s"] = first.duration, unshaped.duration
+            else:
+                out["ocp.swing_duration_sea_s"] = first.duration
 
     if quick:
         for label in ("calm", "sea", "sea_realisation"):
@@ -339,6 +387,7 @@ def bench_ocp(repeats: int = 7, quick: bool = False) -> dict:
         out[f"ocp.scaling_N{N}_s"], out[f"ocp.scaling_N{N}_iterations"] = r.nlp_time, r.iterations
         out[f"ocp.scaling_N{N}_duration_s"] = r.duration
     executable(min(repeats, 3))
+    swing(min(repeats, 3))
     return out
 
 
