@@ -1211,6 +1211,90 @@ SWING_RK4_STEPS = 1                  # RK4 steps per interval for the pins (omeg
 SWING_ACCELERATION_WEIGHT = 1e-4     # s^3: the swing OCP's acceleration penalty (`SwingOCP._objective`)
 
 
+def scaled_pendulum(crane: Crane, factor: float) -> Crane:
+    """The crane with its hanging load's pendulum `factor` times as long: every offset below pin 1 (pin 2's from
+    pin 1, the hanging bodies' centres of mass from their pins) scaled, masses and the inertias about the
+    centres of mass kept; the actuated model (q, the limits) as it is. What a planner robust to the pendulum's
+    length plans against besides the nominal (`SwingOCP(pendulum_factors=...)`)."""
+    if crane.hanging is None:
+        raise LiftplanError(f"crane '{crane.name}' has no hanging load", file=crane.source, key="tip.hanging")
+    if not (math.isfinite(factor) and factor > 0):
+        raise LiftplanError(f"pendulum factor {factor!r}", key="pendulum_factors", valid="numbers > 0")
+    s = crane.hanging
+    model = pin.Model(s.model)
+    pins = set(int(i) for i in s.passive)
+    for j in range(1, model.njoints):
+        if model.idx_qs[j] not in pins:
+            continue
+        if j != s.pivot_full_joint:
+            placement = model.jointPlacements[j]
+            model.jointPlacements[j] = pin.SE3(placement.rotation, factor * placement.translation)
+        inertia = model.inertias[j]
+        model.inertias[j] = pin.Inertia(inertia.mass, factor * inertia.lever, inertia.inertia)
+    return replace(crane, hanging=replace(s, model=model))
+
+
+class _Pendulum:
+    """One model of the hanging load the swing OCP integrates: its hybrid dynamics (`symbolic_hybrid_dynamics`),
+    the pins hanging still at both ends, M_pp and K_pp at the end and the residual energy bound E_max
+    (`SwingOCP`'s class docstring)."""
+
+    def __init__(self, crane: Crane, q0, q1, residual_angle: float, residual_rate: float):
+        self.crane, self.hybrid = crane, symbolic_hybrid_dynamics(crane)
+        self.npas = len(crane.hanging.passive)
+        self.start, self.end = hanging_still(crane, q0), hanging_still(crane, q1)
+        self.M, self.K = self._linearised(q1, self.end)
+        Ki, Mi = np.linalg.inv(self.K), np.linalg.inv(self.M)
+        self.E_max = float(min(np.min(residual_angle ** 2 / (2 * np.diag(Ki))),
+                               np.min(residual_rate ** 2 / (2 * np.diag(Mi)))))
+
+    def _linearised(self, q, q_p) -> tuple[np.ndarray, np.ndarray]:
+        """M_pp and K_pp of the pins at rest at (q, q_p), the crane at rest, the base level: M_pp from
+        Pinocchio's CRBA of the full tree, K_pp = M_pp (-d a_p / d q_p) from the hybrid dynamics."""
+        s = self.crane.hanging
+        M = pin.crba(s.model, s.model.createData(), s.full(q, q_p))
+        M_pp = M[np.ix_(s.passive, s.passive)]
+        M_pp = np.triu(M_pp) + np.triu(M_pp, 1).T       # crba fills the upper triangle
+        qp = ca.SX.sym("qp", self.npas)
+        zero = ca.DM.zeros(self.crane.nq)
+        a_p = self.hybrid(ca.DM(q), zero, zero, qp, ca.DM.zeros(self.npas), *_calm_base())[0]
+        A = -np.asarray(ca.Function("dap", [qp], [ca.jacobian(a_p, qp)])(q_p), float)
+        K = M_pp @ A
+        return M_pp, 0.5 * (K + K.T)
+
+    def energy(self, y):
+        """E / E_max at the end (class docstring of `SwingOCP`), y = (q_p, v_p): symbolic or numeric."""
+        p = self.npas
+        d, v = y[:p] - self.end, y[p:]
+        if isinstance(y, np.ndarray):
+            return float(0.5 * v @ self.M @ v + 0.5 * d @ self.K @ d) / self.E_max
+        return (0.5 * ca.mtimes([v.T, ca.DM(self.M), v]) + 0.5 * ca.mtimes([d.T, ca.DM(self.K), d])) / self.E_max
+
+    def rk4(self, y, q0, v0, a, h, steps: int):
+        """The pins' state (q_p, v_p) after h under the actuated motion q0 + tau v0 + tau^2 / 2 a (`SwingOCP`'s
+        class docstring): `steps` classical Runge-Kutta steps, the base level and still."""
+        p, base = self.npas, _calm_base()
+        dt = h / steps
+
+        def rate(state, tau):
+            a_p = self.hybrid(q0 + tau * v0 + tau ** 2 / 2 * a, v0 + tau * a, a, state[:p], state[p:], *base)[0]
+            return ca.vertcat(state[p:], a_p)
+
+        for i in range(steps):
+            tau = i * dt
+            k1 = rate(y, tau)
+            k2 = rate(y + dt / 2 * k1, tau + dt / 2)
+            k3 = rate(y + dt / 2 * k2, tau + dt / 2)
+            k4 = rate(y + dt * k3, tau + dt)
+            y = y + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return y
+
+
+def _calm_base():
+    """The base inputs of calm water: level and still."""
+    return ca.DM.zeros(6), ca.DM.zeros(6), ca.DM([0.0, 0.0, -STANDARD_GRAVITY])
+
+
 class SwingOCP(LiftOCP):
     """The lift of a hanging load as an optimal control problem (issue 21 item 3): `LiftOCP` with the load's
     passive pins (q_p, v_p) as further states at every node, so that the plan sets the load down still.
@@ -1246,6 +1330,12 @@ class SwingOCP(LiftOCP):
     (to the linearisation: these are fractions of a degree). Optionally (`swing_bound`, rad) the pendulum line's
     angle from the vertical at every node within a bound (clearance during the lift).
 
+    Robust to the pendulum's length (`pendulum_factors`, e.g. (0.8, 1.25)): the load's pins integrated also for
+    the pendulum that many times as long (`scaled_pendulum`), each with its own pin states (hanging still at
+    its start) and its own residual-energy row at the end (the same bounds), their torques not held (the
+    nominal's are): the plan sets down still whichever of those pendulums hangs there, and the ones between
+    (the residual is smooth in the length) - a multi-model form of the robust (ZVD-like) shaper.
+
     The sea: against the probabilistic rows (`sea_rows`) as `LiftOCP` (every row keeps kappa_r sigma_r of its
     capacity, the reserves at the rigid equivalent's sea parts), with the pins' dynamics in calm water, a level
     base: the sea's own random swing is not planned, it is the check's and the Monte Carlo's (the plan is
@@ -1257,7 +1347,7 @@ class SwingOCP(LiftOCP):
 
     def __init__(self, crane: Crane, pickup, transport, *, residual_angle: float = math.radians(SWING_RESIDUAL_ANGLE_DEG),
                  residual_rate: float = math.radians(SWING_RESIDUAL_RATE_DEG_S), swing_bound: float | None = None,
-                 rk4_steps: int = SWING_RK4_STEPS, **options):
+                 rk4_steps: int = SWING_RK4_STEPS, pendulum_factors: tuple = (), **options):
         if crane.hanging is None:
             raise LiftplanError(f"crane '{crane.name}' has no hanging load: the swing OCP needs one",
                                 file=crane.source, key="tip.hanging", valid="a crane file with [tip] hanging = true")
@@ -1272,89 +1362,56 @@ class SwingOCP(LiftOCP):
             raise LiftplanError(f"swing bound {swing_bound!r}", key="swing_bound", valid="0 < bound < pi/2 (rad)")
         if not (isinstance(rk4_steps, (int, np.integer)) and 1 <= rk4_steps <= 20):
             raise LiftplanError(f"rk4_steps {rk4_steps!r}", key="rk4_steps", valid="an integer 1 to 20")
-        self.hybrid = symbolic_hybrid_dynamics(crane)
         self.npas = len(crane.hanging.passive)
         self.residual_angle, self.residual_rate, self.swing_bound = residual_angle, residual_rate, swing_bound
         self.rk4_steps = int(rk4_steps)
+        self.pendulum_factors = tuple(float(f) for f in pendulum_factors)
+        models = [crane] + [scaled_pendulum(crane, f) for f in self.pendulum_factors]
+        self.hybrid = symbolic_hybrid_dynamics(crane)        # before LiftOCP builds its node function
         super().__init__(crane, pickup, transport, **options)
-        self.p_start = hanging_still(crane, self.q0)
-        self.p_end = hanging_still(crane, self.q1)
-        self.M_end, self.K_end = self._linearised(self.q1, self.p_end)
-        self.E_max = self._energy_limit(self.M_end, self.K_end)
+        self.pendulums = [_Pendulum(c, self.q0, self.q1, residual_angle, residual_rate) for c in models]
+        self.p_start, self.p_end = self.pendulums[0].start, self.pendulums[0].end
         n, p, sym = crane.nq, self.npas, ca.SX.sym
         y, q0, v0, a, h = sym("y", 2 * p), sym("q0", n), sym("v0", n), sym("a", n), sym("h")
-        self._step = ca.Function("swing_interval", [y, q0, v0, a, h], [self._rk4(y, q0, v0, a, h)])
-
-    # --- the pins' equations ------------------------------------------------------------------
-    def _calm(self):
-        return ca.DM.zeros(6), ca.DM.zeros(6), ca.DM([0.0, 0.0, -STANDARD_GRAVITY])
-
-    def _rk4(self, y, q0, v0, a, h):
-        """The pins' state (q_p, v_p) after h under the actuated motion q0 + tau v0 + tau^2 / 2 a (class
-        docstring): `rk4_steps` classical Runge-Kutta steps, the base level and still."""
-        p, base = self.npas, self._calm()
-        m = self.rk4_steps
-        dt = h / m
-
-        def rate(state, tau):
-            a_p = self.hybrid(q0 + tau * v0 + tau ** 2 / 2 * a, v0 + tau * a, a, state[:p], state[p:], *base)[0]
-            return ca.vertcat(state[p:], a_p)
-
-        for i in range(m):
-            tau = i * dt
-            k1 = rate(y, tau)
-            k2 = rate(y + dt / 2 * k1, tau + dt / 2)
-            k3 = rate(y + dt / 2 * k2, tau + dt / 2)
-            k4 = rate(y + dt * k3, tau + dt)
-            y = y + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        return y
-
-    def _linearised(self, q, q_p) -> tuple[np.ndarray, np.ndarray]:
-        """M_pp and K_pp of the pins at rest at (q, q_p), the crane at rest, the base level: M_pp from
-        Pinocchio's CRBA of the full tree, K_pp = M_pp (-d a_p / d q_p) from the hybrid dynamics."""
-        s = self.crane.hanging
-        data = s.model.createData()
-        M = pin.crba(s.model, data, s.full(q, q_p))
-        M_pp = M[np.ix_(s.passive, s.passive)]
-        M_pp = np.triu(M_pp) + np.triu(M_pp, 1).T       # crba fills the upper triangle
-        qp = ca.SX.sym("qp", self.npas)
-        zero = ca.DM.zeros(self.crane.nq)
-        a_p = self.hybrid(ca.DM(q), zero, zero, qp, ca.DM.zeros(self.npas), *self._calm())[0]
-        A = -np.asarray(ca.Function("dap", [qp], [ca.jacobian(a_p, qp)])(q_p), float)
-        K = M_pp @ A
-        return M_pp, 0.5 * (K + K.T)
-
-    def _energy_limit(self, M, K) -> float:
-        """E_max of the class docstring."""
-        Ki, Mi = np.linalg.inv(K), np.linalg.inv(M)
-        return float(min(np.min(self.residual_angle ** 2 / (2 * np.diag(Ki))),
-                         np.min(self.residual_rate ** 2 / (2 * np.diag(Mi)))))
+        self._steps = [ca.Function("swing_interval", [y, q0, v0, a, h], [m.rk4(y, q0, v0, a, h, self.rk4_steps)])
+                       for m in self.pendulums]
 
     def residual_energy(self, q_p, v_p) -> float:
-        """E of the class docstring at the end pose over E_max: <= 1 is within the residual bounds."""
-        d, v = np.asarray(q_p, float) - self.p_end, np.asarray(v_p, float)
-        return float(0.5 * v @ self.M_end @ v + 0.5 * d @ self.K_end @ d) / self.E_max
+        """E / E_max of the class docstring for the nominal pendulum: <= 1 is within the residual bounds."""
+        return self.pendulums[0].energy(np.r_[np.asarray(q_p, float), np.asarray(v_p, float)])
 
-    # --- the transcription: node = (q, v, q_p, v_p) (or s, s', q_p, v_p) ------------------------
+    # --- the transcription: node = (q, v, then q_p, v_p of each pendulum) (or s, s', ...) -------------
+    @property
+    def _passive_width(self) -> int:
+        return 2 * self.npas * (1 + len(self.pendulum_factors))
+
     def _state_layout(self, layout: _Layout) -> None:
         super()._state_layout(layout)
         N, p = self.N, self.npas
-        q_lo, q_hi = np.full((p, N + 1), -math.pi), np.full((p, N + 1), math.pi)
-        q_lo[:, 0] = q_hi[:, 0] = self.p_start
-        v_lo, v_hi = np.full((p, N + 1), -np.inf), np.full((p, N + 1), np.inf)
-        v_lo[:, 0] = v_hi[:, 0] = 0.0
-        passive = [layout.add("qp", (p, N + 1), q_lo, q_hi), layout.add("vp", (p, N + 1), v_lo, v_hi)]
+        passive = []
+        for k, m in enumerate(self.pendulums):
+            q_lo, q_hi = np.full((p, N + 1), -math.pi), np.full((p, N + 1), math.pi)
+            q_lo[:, 0] = q_hi[:, 0] = m.start
+            v_lo, v_hi = np.full((p, N + 1), -np.inf), np.full((p, N + 1), np.inf)
+            v_lo[:, 0] = v_hi[:, 0] = 0.0
+            suffix = "" if k == 0 else f"_{k}"
+            passive += [layout.add(f"qp{suffix}", (p, N + 1), q_lo, q_hi),
+                        layout.add(f"vp{suffix}", (p, N + 1), v_lo, v_hi)]
         layout.blocks["node"] = np.vstack([layout.blocks["node"], *passive])
 
     def _kinematics(self, node, acc):
-        return super()._kinematics(node[:node.shape[0] - 2 * self.npas], acc)
+        return super()._kinematics(node[:node.shape[0] - self._passive_width], acc)
 
     def _exact_rows(self, x0, control, x1, h):
-        """The actuated joints' exact rows (`LiftOCP`) and the pins' RK4 rows (class docstring)."""
-        k = x0.shape[0] - 2 * self.npas
-        rows = super()._exact_rows(x0[:k], control, x1[:k], h)
+        """The actuated joints' exact rows (`LiftOCP`) and each pendulum's RK4 rows (class docstring)."""
+        k = x0.shape[0] - self._passive_width
+        rows = [super()._exact_rows(x0[:k], control, x1[:k], h)]
         q0, v0, a = self._kinematics(x0, control)
-        return ca.vertcat(rows, x1[k:] - self._rk4(x0[k:], q0, v0, a, h))
+        for m in self.pendulums:
+            width = 2 * m.npas
+            rows.append(x1[k:k + width] - m.rk4(x0[k:k + width], q0, v0, a, h, self.rk4_steps))
+            k += width
+        return ca.vertcat(*rows)
 
     def _torques(self, q, v, a, bv, ba, bg) -> tuple:
         """The actuated torques of the hybrid dynamics (class docstring), the pins' (q_p, v_p) as inputs."""
@@ -1362,44 +1419,46 @@ class SwingOCP(LiftOCP):
         return self.hybrid(q, v, a, qp, vp, bv, ba, bg)[1], [qp, vp]
 
     def _node_extra(self, label: str, local: dict, h) -> tuple:
-        """The pins' (q_p, v_p) at a checkpoint: the node's own at the start and end of an interval; in the
-        middle the cubic Hermite interpolant of both nodes' (q_p, v_p) at h / 2,
+        """The nominal pins' (q_p, v_p) at a checkpoint: the node's own at the start and end of an interval; in
+        the middle the cubic Hermite interpolant of both nodes' (q_p, v_p) at h / 2,
         q_m = (q_k + q_k+1) / 2 + h / 8 (v_k - v_k+1), v_m = 3 / (2 h) (q_k+1 - q_k) - (v_k + v_k+1) / 4
         (error O(h^4), (omega h)^4 / 384 of the swing at most: 5e-6 at N = 100; a half RK4 step from the start
         costs four more hybrid dynamics in the block, 7 times its Hessian's time)."""
         node, p = local["node"], self.npas
-        y = node[node.shape[0] - 2 * p:]
+        k = node.shape[0] - self._passive_width
+        y = node[k:k + 2 * p]
         if label != "middle":
             return y[:p], y[p:]
         y1 = local["next_pins"]
-        q0, v0, q1, v1 = y[:p], y[p:], y1[:p], y1[p:]
-        return (q0 + q1) / 2 + h / 8 * (v0 - v1), 3 / (2 * h) * (q1 - q0) - (v0 + v1) / 4
+        return _hermite_middle(y[:p], y[p:], y1[:p], y1[p:], h)
 
     def _checkpoint_parts(self, label: str, layout) -> list:
-        """The middle of an interval: its end node's pins too (`_node_extra`)."""
+        """The middle of an interval: its end node's nominal pins too (`_node_extra`)."""
         if label != "middle":
             return []
-        node = layout.blocks["node"]
-        return [("next_pins", node[node.shape[0] - 2 * self.npas:, 1:])]
+        return [("next_pins", np.vstack([layout.blocks["qp"], layout.blocks["vp"]])[:, 1:])]
 
     def _extra_families(self, layout) -> list:
-        """The residual swing's energy row at the last node (class docstring) and, with a swing bound, the
-        pendulum line's angle from the vertical at every node after the first."""
+        """Each pendulum's residual-energy row at the last node (class docstring) and, with a swing bound, the
+        nominal pendulum line's angle from the vertical at every node after the first."""
         p, N = self.npas, self.N
         node = layout.blocks["node"]
         width = node.shape[0]
-        y = ca.SX.sym("y", 2 * p)
-        d, v = y[:p] - ca.DM(self.p_end), y[p:]
-        energy = (0.5 * ca.mtimes([v.T, ca.DM(self.M_end), v]) + 0.5 * ca.mtimes([d.T, ca.DM(self.K_end), d])) / self.E_max
+        y = ca.SX.sym("y", self._passive_width)
+        energy = ca.vertcat(*[m.energy(y[2 * p * i:2 * p * (i + 1)]) for i, m in enumerate(self.pendulums)])
+        count = len(self.pendulums)
         none = ca.SX.sym("p", 0)
+        groups = ["residual swing at set-down (energy)"] + [f"residual swing at set-down, pendulum x {f:g} (energy)"
+                                                             for f in self.pendulum_factors]
         out = [Family("swing_residual", ca.Function(f"{self._block_prefix}residual", [y, none], [energy]),
-                      node[width - 2 * p:, N:N + 1], np.full((1, 1), -np.inf), np.ones((1, 1)),
-                      ["residual swing at set-down (energy)"], np.zeros((0, 1)))]
+                      node[width - self._passive_width:, N:N + 1], np.full((count, 1), -np.inf), np.ones((count, 1)),
+                      groups, np.zeros((0, 1)))]
         if self.swing_bound is not None:
             w = ca.SX.sym("w", width)
             q = self._kinematics(w, ca.SX.zeros(self.crane.nq if self.path is None else 1))[0]
             zero = ca.DM.zeros(self.crane.nq)
-            line = self.hybrid(q, zero, zero, w[width - 2 * p:width - p], ca.DM.zeros(p), *self._calm())[2]
+            k = width - self._passive_width
+            line = self.hybrid(q, zero, zero, w[k:k + p], ca.DM.zeros(p), *_calm_base())[2]
             cosine = -line[2] / ca.norm_2(line)        # the line against gravity, -z of the level base
             out.append(Family("swing_bound", ca.Function(f"{self._block_prefix}bound", [w, none], [cosine]),
                               node[:, 1:], np.full((1, N), math.cos(self.swing_bound)), np.full((1, N), np.inf),
@@ -1408,13 +1467,12 @@ class SwingOCP(LiftOCP):
 
     # --- numbers at a solution ----------------------------------------------------------------
     def _points(self, x: np.ndarray, layout, T0: float | None = None) -> dict:
-        """`LiftOCP`'s points, each followed by the pins' (q_p, v_p) there (the middle: `_node_extra`'s)."""
+        """`LiftOCP`'s points, each followed by the nominal pins' (q_p, v_p) there (the middle: `_node_extra`'s)."""
         out = super()._points(x, layout, T0)
         QP, VP = x[layout.blocks["qp"]], x[layout.blocks["vp"]]
         h = float(x[layout.blocks["T"][0]]) / self.N
-        middle = ((QP[:, :-1] + QP[:, 1:]) / 2 + h / 8 * (VP[:, :-1] - VP[:, 1:]),
-                  3 / (2 * h) * (QP[:, 1:] - QP[:, :-1]) - (VP[:, :-1] + VP[:, 1:]) / 4)
-        passive = {"start": (QP[:, :-1], VP[:, :-1]), "end": (QP[:, 1:], VP[:, 1:]), "middle": middle}
+        passive = {"start": (QP[:, :-1], VP[:, :-1]), "end": (QP[:, 1:], VP[:, 1:]),
+                   "middle": _hermite_middle(QP[:, :-1], VP[:, :-1], QP[:, 1:], VP[:, 1:], h)}
         return {label: value + passive[label] for label, value in out.items()}
 
     def _finish(self, result: OCPResult, x: np.ndarray, layout) -> OCPResult:
@@ -1422,9 +1480,9 @@ class SwingOCP(LiftOCP):
         return result
 
     def warm_start(self, t, q, v, a) -> None:
-        """`LiftOCP`'s warm start, and the pins' states at the nodes by the OCP's own integrator along the
-        guess's piecewise-constant accelerations (hanging still at the start): a guess without defects in the
-        pins' rows."""
+        """`LiftOCP`'s warm start, and every pendulum's pin states at the nodes by the OCP's own integrator along
+        the guess's piecewise-constant accelerations (hanging still at the start): a guess without defects in
+        the pins' rows."""
         super().warm_start(t, q, v, a)
         t, q, v = (np.asarray(x, float) for x in (t, q, v))
         nodes = np.linspace(t[0], t[-1], self.N + 1)
@@ -1432,19 +1490,21 @@ class SwingOCP(LiftOCP):
         vs = np.stack([np.interp(nodes, t, v[:, j]) for j in range(v.shape[1])], axis=0)
         h = (t[-1] - t[0]) / self.N
         acc = np.diff(vs, axis=1) / h
-        y = np.r_[self.p_start, np.zeros(self.npas)]
-        states = [y]
-        for k in range(self.N):
-            y = np.asarray(self._step(y, qs[:, k], vs[:, k], acc[:, k], h), float).ravel()
-            states.append(y)
-        Y = np.array(states).T
-        self._guess += [("qp", Y[:self.npas], 0), ("vp", Y[self.npas:], 1)]
+        for i, (m, step) in enumerate(zip(self.pendulums, self._steps)):
+            y = np.r_[m.start, np.zeros(self.npas)]
+            states = [y]
+            for k in range(self.N):
+                y = np.asarray(step(y, qs[:, k], vs[:, k], acc[:, k], h), float).ravel()
+                states.append(y)
+            Y = np.array(states).T
+            suffix = "" if i == 0 else f"_{i}"
+            self._guess += [(f"qp{suffix}", Y[:self.npas], 0), (f"vp{suffix}", Y[self.npas:], 1)]
 
     def _objective(self, objective: str, layout, weights: dict | None):
         """`LiftOCP`'s objective plus SWING_ACCELERATION_WEIGHT int |a / v_max|^2 dt (s, each joint's
         acceleration over its speed limit): with the swing's end condition minimum time is no longer unique
         where no row binds (many switching patterns leave the same swing), and IPOPT's iterates wander along
-        those directions; the small penalty picks one."""
+        those directions (51 iterations where 22 do with it, at +0.02 % lift time); the small penalty picks one."""
         base, N = super()._objective(objective, layout, weights), self.N
         speed = self.limits.speed_limit
         scale = np.where(np.isfinite(speed) & (speed > 0), speed, 1.0)
@@ -1459,3 +1519,8 @@ class SwingOCP(LiftOCP):
             return base(x) + SWING_ACCELERATION_WEIGHT * ca.sumsqr(a) * T / N
 
         return f
+
+
+def _hermite_middle(q0, v0, q1, v1, h):
+    """(q, v) at h / 2 of the cubic Hermite interpolant through (q0, v0) at 0 and (q1, v1) at h."""
+    return (q0 + q1) / 2 + h / 8 * (v0 - v1), 3 / (2 * h) * (q1 - q0) - (v0 + v1) / 4
