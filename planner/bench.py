@@ -757,7 +757,7 @@ QUICK_AREAS: dict[str, Callable[[int], dict]] = {
 QUICK_REPEATS = 3
 # Seconds each area took on the reference machine (2 shared cores, docs/bench.md): (full at 7 repeats, quick)
 AREA_SECONDS = {"dynamics": (2, 1), "limits": (1, 1), "timing": (1, 1), "loads": (7, 3), "online": (3, 1),
-                "sea": (90, None), "ocp": (100, 8), "check": (40, None), "io": (5, 4), "operability": (125, None),
+                "sea": (90, None), "ocp": (115, 8), "check": (40, None), "io": (5, 4), "operability": (125, None),
                 "windows": (10, None), "forecast": (1, None), "size": (120, None)}
 
 
