@@ -5,13 +5,14 @@ hanging mass as a point at the pivot: today's plan, which leaves the swing to ch
 from __future__ import annotations
 
 import dataclasses
-import math
+import os
+import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from liftplan.models.crane import load_crane
+from liftplan.models.crane import crane_from_text, load_crane
 from liftplan.models.errors import LiftplanError
 from liftplan.models.hanging import hanging_still
 from liftplan.planner.lift import default_lift_file, plan_lift_ocp, plan_lift_toppra, read_lift
@@ -132,3 +133,40 @@ def test_refusals(lift, tmp_path):
     with pytest.raises(LiftplanError) as err:
         plan_lift_ocp(realised)
     assert err.value.key == "sea.method"
+
+
+def _longer(factor: float):
+    """urdf/hanging_crane.toml with every offset below pin 1 (pin 2's, the link's, rotator's and grapple's
+    centres of mass, the load's below the grapple) times `factor`, by hand on the file's text: the true crane
+    when the planner's pendulum is 1 / factor of its length; loaded as the default lift loads it."""
+    text = HANGING.read_text()
+    for key in ("pin2_at_mm", "link_com_mm", "rotator_com_mm", "gripper_com_mm"):
+        line = re.search(rf"^{key} = \[([^\]]*)\]", text, re.M)
+        values = ", ".join(str(float(x) * factor) for x in line.group(1).split(","))
+        text = text.replace(line.group(0), f"{key} = [{values}]")
+    line = re.search(r"^load_below_gripper_mm = ([0-9.]+)", text, re.M)
+    text = text.replace(line.group(0), f"load_below_gripper_mm = {float(line.group(1)) * factor}")
+    return crane_from_text(text, "toml", f"hanging_x{factor:g}.toml")
+
+
+@pytest.mark.skipif(not os.environ.get("LIFTPLAN_SLOW"), reason="LIFTPLAN_SLOW=1: the robust swing OCP (its own blocks)")
+def test_robust_to_the_pendulum_length(lift, rigid):
+    """The issue's robustness goal: the planner's pendulum 20 % shorter or longer than the true one, the plan's
+    residual swing judged on the true crane (its crane file, offsets scaled by hand) at most 10 % of the
+    rigid-equivalent plan's there. The plan robust over pendulum lengths x 0.8 and x 1.25 (`pendulum_factors`)
+    meets it both ways."""
+    top = plan_lift_toppra(lift).result
+    ocp = SwingOCP(lift.planning_crane, lift.pickup, lift.transport, N=100, pendulum_factors=(0.8, 1.25),
+                   capacity_factor=lift.capacity_factor * PLANNING_SHARE)
+    ocp.warm_start(top.t, top.q, top.v, top.a)
+    result = ocp.solve("time")
+    assert result.success
+    rigid_result = rigid[0]
+    assert result.duration <= 1.05 * rigid_result.duration
+    for factor in (1.25, 1 / 1.2):      # the planner's pendulum 20 % shorter, 20 % longer than the true one
+        true = _longer(factor).with_load(lift.load)
+        residual = []
+        for plan in (result, rigid_result):
+            t, q, v, a, _ = motion_rows(plan.sample, plan.t, ROWS)
+            residual.append(np.max(simulate_swing(true, t, q, v, a).residual_angle))
+        assert residual[0] <= 0.1 * residual[1], (factor, np.degrees(residual))
