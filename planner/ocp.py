@@ -1239,8 +1239,8 @@ class _Pendulum:
     the pins hanging still at both ends, M_pp and K_pp at the end and the residual energy bound E_max
     (`SwingOCP`'s class docstring)."""
 
-    def __init__(self, crane: Crane, q0, q1, residual_angle: float, residual_rate: float):
-        self.crane, self.hybrid = crane, symbolic_hybrid_dynamics(crane)
+    def __init__(self, crane: Crane, q0, q1, residual_angle: float, residual_rate: float, hybrid=None):
+        self.crane, self.hybrid = crane, (symbolic_hybrid_dynamics(crane) if hybrid is None else hybrid)
         self.npas = len(crane.hanging.passive)
         self.start, self.end = hanging_still(crane, q0), hanging_still(crane, q1)
         self.M, self.K = self._linearised(q1, self.end)
@@ -1263,11 +1263,9 @@ class _Pendulum:
         return M_pp, 0.5 * (K + K.T)
 
     def energy(self, y):
-        """E / E_max at the end (class docstring of `SwingOCP`), y = (q_p, v_p): symbolic or numeric."""
+        """E / E_max at the end (class docstring of `SwingOCP`) of the pins' y = (q_p, v_p) (CasADi)."""
         p = self.npas
         d, v = y[:p] - self.end, y[p:]
-        if isinstance(y, np.ndarray):
-            return float(0.5 * v @ self.M @ v + 0.5 * d @ self.K @ d) / self.E_max
         return (0.5 * ca.mtimes([v.T, ca.DM(self.M), v]) + 0.5 * ca.mtimes([d.T, ca.DM(self.K), d])) / self.E_max
 
     def rk4(self, y, q0, v0, a, h, steps: int):
@@ -1369,16 +1367,12 @@ class SwingOCP(LiftOCP):
         models = [crane] + [scaled_pendulum(crane, f) for f in self.pendulum_factors]
         self.hybrid = symbolic_hybrid_dynamics(crane)        # before LiftOCP builds its node function
         super().__init__(crane, pickup, transport, **options)
-        self.pendulums = [_Pendulum(c, self.q0, self.q1, residual_angle, residual_rate) for c in models]
-        self.p_start, self.p_end = self.pendulums[0].start, self.pendulums[0].end
+        self.pendulums = [_Pendulum(c, self.q0, self.q1, residual_angle, residual_rate,
+                                    self.hybrid if k == 0 else None) for k, c in enumerate(models)]
         n, p, sym = crane.nq, self.npas, ca.SX.sym
         y, q0, v0, a, h = sym("y", 2 * p), sym("q0", n), sym("v0", n), sym("a", n), sym("h")
         self._steps = [ca.Function("swing_interval", [y, q0, v0, a, h], [m.rk4(y, q0, v0, a, h, self.rk4_steps)])
                        for m in self.pendulums]
-
-    def residual_energy(self, q_p, v_p) -> float:
-        """E / E_max of the class docstring for the nominal pendulum: <= 1 is within the residual bounds."""
-        return self.pendulums[0].energy(np.r_[np.asarray(q_p, float), np.asarray(v_p, float)])
 
     # --- the transcription: node = (q, v, then q_p, v_p of each pendulum) (or s, s', ...) -------------
     @property
