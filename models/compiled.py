@@ -24,16 +24,34 @@ import tempfile
 import threading
 import time
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
+from liftplan.models.errors import LiftplanError
+
 COMPILE_TIMEOUT_S = 300.0
 # -O1: as fast as -O2 for these straight-line functions (the OCP's blocks solve in the same time) and
 # compiled in 60 % of its time (5.4 s against 8.5 s for the OCP's blocks)
-COMPILE_FLAGS = ("-O1", "-fPIC", "-shared")
+OPTIMISATION = "-O1"
+# LIFTPLAN_COMPILE_OPT=-O0 trades speed for compile time: the OCP's blocks compile some 3 x faster (1.9 s
+# against 6.0 s for the largest) and the solves run some 1.4 x slower: for a test suite that builds many
+# variants once each (tests/conftest.py), not for plans
+OPTIMISATIONS = ("-O0", "-O1", "-O2")
+SHARED_FLAGS = ("-fPIC", "-shared")
+
+
+def compile_flags() -> tuple[str, ...]:
+    """The C compiler's flags: `OPTIMISATION`, or LIFTPLAN_COMPILE_OPT (one of `OPTIMISATIONS`), and the
+    shared-library flags."""
+    level = os.environ.get("LIFTPLAN_COMPILE_OPT", "") or OPTIMISATION
+    if level not in OPTIMISATIONS:
+        raise LiftplanError(f"LIFTPLAN_COMPILE_OPT={level!r}", key="LIFTPLAN_COMPILE_OPT",
+                            valid=", ".join(OPTIMISATIONS))
+    return (level, *SHARED_FLAGS)
 
 
 def compilation_disabled() -> bool:
@@ -164,15 +182,20 @@ def _compile_lock(path: Path):
                 fcntl.flock(handle, fcntl.LOCK_UN)
 
 
-@functools.lru_cache(maxsize=None)
 def _toolchain(compiler: str) -> bytes:
+    """`_toolchain_of` the compiler with today's flags."""
+    return _toolchain_of(compiler, compile_flags())
+
+
+@functools.lru_cache(maxsize=None)
+def _toolchain_of(compiler: str, flags: tuple[str, ...]) -> bytes:
     """What else a library depends on besides its source: CasADi's version, the compiler and its version,
     the flags, the machine (a home directory shared by x86 and ARM machines keeps one library of each)."""
     try:
         version = subprocess.run([compiler, "--version"], capture_output=True, timeout=30).stdout
     except (OSError, subprocess.SubprocessError):
         version = b""
-    return b"\n".join([ca.__version__.encode(), compiler.encode(), version, " ".join(COMPILE_FLAGS).encode(),
+    return b"\n".join([ca.__version__.encode(), compiler.encode(), version, " ".join(flags).encode(),
                        platform.machine().encode(), platform.system().encode()])
 
 
@@ -218,7 +241,7 @@ def library_of(functions, name: str) -> Path:
             _remove_stale_partials(folder)
             partial = folder / f".{library.name}.{os.getpid()}.{threading.get_ident()}.tmp"   # one per writer
             try:
-                subprocess.run([_compiler(), *COMPILE_FLAGS, str(c_file), "-o", str(partial), "-lm"],
+                subprocess.run([_compiler(), *compile_flags(), str(c_file), "-o", str(partial), "-lm"],
                                check=True, capture_output=True, timeout=COMPILE_TIMEOUT_S)
                 os.replace(partial, library)
             finally:
@@ -230,13 +253,47 @@ def external_functions(functions, name: str, force: bool = False) -> list:
     """These casadi.Functions as `casadi.external` functions of one compiled library from the cache (for
     CasADi itself to call, e.g. inside a map or a solver), or the functions themselves where compilation is
     disabled or fails (module docstring)."""
-    functions = list(functions)
-    if (compilation_disabled() and not force) or _compiler() is None:
-        return functions
+    return external_function_groups([(functions, name)], force)[0]
+
+
+def _size(f: ca.Function) -> int:
+    """A function's instruction count (0 where CasADi has none for it)."""
     try:
-        library = library_of(functions, name)
-        return [ca.external(f.name(), str(library)) for f in functions]
-    except (OSError, RuntimeError, subprocess.SubprocessError) as error:   # a broken compiler or cache
-        warnings.warn(f"compiling {name} failed ({type(error).__name__}: {str(error).splitlines()[0][:200]}); "
-                      "running it uncompiled (the same results, slower)", RuntimeWarning, stacklevel=2)
-        return functions
+        return int(f.n_instructions())
+    except RuntimeError:
+        return 0
+
+
+def external_function_groups(groups, force: bool = False) -> list[list]:
+    """`external_functions` of each (functions, name) of `groups`, one library per group, the compilers of the
+    groups not yet in the cache run side by side on the machine's cores (the compiler is a subprocess: the
+    threads waiting on it hold no lock), so an NLP of several families (`planner.structured_nlp`) compiles in
+    about the time of its largest library rather than their sum."""
+    groups = [(list(functions), name) for functions, name in groups]
+    if (compilation_disabled() and not force) or _compiler() is None:
+        return [functions for functions, _ in groups]
+
+    def one(group):
+        functions, name = group
+        try:
+            library = library_of(functions, name)
+            return [ca.external(f.name(), str(library)) for f in functions], None
+        except (OSError, RuntimeError, subprocess.SubprocessError) as error:   # a broken compiler or cache
+            return functions, (f"compiling {name} failed ({type(error).__name__}: "
+                               f"{str(error).splitlines()[0][:200]}); running it uncompiled (the same results, "
+                               "slower)")
+
+    workers = max(1, min(len(groups), os.cpu_count() or 1))
+    if workers == 1:
+        made = [one(group) for group in groups]
+    else:
+        # the largest first (their instruction counts; the compiler's time grows with them): the others fill
+        # the cores beside them
+        order = sorted(range(len(groups)), key=lambda i: -sum(_size(f) for f in groups[i][0]))
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            done = dict(zip(order, pool.map(one, [groups[i] for i in order])))
+        made = [done[i] for i in range(len(groups))]
+    for _, failure in made:      # warned here, in the caller's thread, where warning filters apply
+        if failure is not None:
+            warnings.warn(failure, RuntimeWarning, stacklevel=3)
+    return [functions for functions, _ in made]

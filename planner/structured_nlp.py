@@ -5,7 +5,7 @@ start, end and middle of one interval. CasADi's own derivatives of the expanded 
 large graph (the Hessian of the OCP at N = 100 is 2 million SX instructions and most of a solve). Here each
 family is one small function rows = F(w, p) of its local variables w (a few states, controls, slacks and
 T) and parameters p; its Jacobian dF/dw and the upper triangle of the Hessian of lam^T F are derived once,
-on the block, optionally compiled to C (`models.compiled.external_functions`), mapped over the family's K
+on the block, optionally compiled to C (`models.compiled.external_function_groups`, side by side), mapped over the family's K
 copies, and placed into IPOPT's `jac_g` and `hess_lag` by index maps fixed at build time:
 
     J[row(f, k, i), x_index(f, j, k)]            = dF_i/dw_j (w_k)          (no two blocks share a row)
@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from liftplan.models.compiled import external_functions
+from liftplan.models.compiled import external_function_groups
 
 
 @dataclass
@@ -88,8 +88,9 @@ class StructuredNLP:
             g = ca.vertcat(*[ca.vec(f.function.map(f.copies)(W, P)) for f, (W, P) in zip(families, local)])
         else:
             blocks = [block_derivatives(f.function) for f in families]
-            functions = [external_functions(triple, f"{name}_{f.name}") if compile else triple
-                         for f, (triple, _, _) in zip(families, blocks)]
+            triples = [triple for triple, _, _ in blocks]
+            functions = (external_function_groups([(triple, f"{name}_{f.name}") for f, triple in zip(families, triples)])
+                         if compile else triples)
             self.compiled = compile and all(F.class_name() == "External" for F, _, _ in functions)
             g = ca.vertcat(*[ca.vec(F.map(f.copies)(W, P)) for f, (F, _, _), (W, P) in zip(families, functions, local)])
             jac = self._jacobian(x, blocks, functions, local)

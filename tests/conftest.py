@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import importlib.metadata
+import os
 from pathlib import Path
 
 import pytest
@@ -11,6 +12,12 @@ from liftplan.planner.lift import plan_lift_toppra, read_lift
 from liftplan.planner.planfile import read_plan, write_plan
 
 ROBOTS = "cmeel.prefix/share/example-robot-data/robots"
+
+# The suite builds some sixty compiled variants once each (cranes, sea methods, objectives) and solves each a
+# few times: unoptimised C compiles 3 x faster and solves 1.4 x slower (models/compiled.py), half the suite's
+# time on an empty cache. The same expressions: the results are the same to rounding. Set it to -O1 to test
+# the libraries a plan uses.
+os.environ.setdefault("LIFTPLAN_COMPILE_OPT", "-O0")
 
 
 def example_robot_urdf(relative: str) -> Path:
