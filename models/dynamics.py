@@ -34,7 +34,8 @@ from .cylinder import joint_motion_axis
 from .errors import LiftplanError
 
 __all__ = ["BaseMotion", "BaseState", "inverse_dynamics", "forward_dynamics", "mass_matrix",
-           "inverse_dynamics_derivatives", "symbolic_inverse_dynamics", "symbolic_forward_dynamics",
+           "inverse_dynamics_derivatives", "symbolic_inverse_dynamics", "symbolic_payload_inverse_dynamics",
+           "symbolic_forward_dynamics",
            "gravity_torque", "base_inputs"]
 
 
@@ -260,6 +261,18 @@ def symbolic_inverse_dynamics(crane: Crane) -> ca.Function:
     tau = rnea_expression(crane.model, q, v, a, bv, ba, bg)
     return ca.Function("inverse_dynamics", [q, v, a, bv, ba, bg], [tau],
                        ["q", "v", "a", "base_velocity", "base_acceleration", "base_gravity"], ["tau"])
+
+
+def symbolic_payload_inverse_dynamics(crane: Crane) -> ca.Function:
+    """casadi.Function tau = ID(q, v, a, base_velocity, base_acceleration, base_gravity, payload):
+    `symbolic_inverse_dynamics` with the payload's mass (kg) an input, a point mass where `Crane.with_load` puts
+    it (`payload_expression_model`): one function, and one compiled library, for every load of a crane."""
+    q, v, a, bv, ba, bg = _symbols(crane)
+    m = ca.SX.sym("payload")
+    model, point_mass = payload_expression_model(crane, m)
+    tau = rnea_expression(model, q, v, a, bv, ba, bg, point_mass)
+    return ca.Function("inverse_dynamics_payload", [q, v, a, bv, ba, bg, m], [tau],
+                       ["q", "v", "a", "base_velocity", "base_acceleration", "base_gravity", "payload"], ["tau"])
 
 
 def symbolic_forward_dynamics(crane: Crane) -> ca.Function:

@@ -480,14 +480,16 @@ def bench_operability(repeats: int = 7) -> dict:
     out["operability.ocp_cell_s"] = _time.perf_counter() - t0
     out["operability.ocp_cell_feasible"] = bool(rec["feasible"])
     out.update(_load_sweep_compile(op, spec))
+    out.update(_load_sweep_compile(op, ocp, "operability.ocp_"))
     return out
 
 
-def _load_sweep_compile(op, spec) -> dict:
-    """`operability.load_sweep_compile_s`: what compiling adds to one toppra cell at each of three loads (the
-    cells in an empty compile cache less the same cells with the libraries cached; the lift read afresh each
-    time), beside `operability.one_load_compile_s`, the same for one cell at one load: the payload is a
-    parameter of the compiled terms, so three loads compile what one does (ratio about 1, not 3)."""
+def _load_sweep_compile(op, spec, prefix: str = "operability.") -> dict:
+    """`operability.load_sweep_compile_s`: what compiling adds to one cell of `spec` (toppra's; the OCP's with
+    the prefix `operability.ocp_`) at each of three loads (the cells in an empty compile cache less the same
+    cells with the libraries cached; the lift read afresh each time), beside `operability.one_load_compile_s`,
+    the same for one cell at one load: the payload is a parameter of the compiled terms and blocks, so three
+    loads compile what one does (ratio about 1, not 3)."""
     import time as _time
 
     def cells(loads, empty: bool) -> float:
@@ -501,9 +503,9 @@ def _load_sweep_compile(op, spec) -> dict:
     out = {}
     for key, loads in (("one_load", (1000.0,)), ("load_sweep", (500.0, 1000.0, 1400.0))):
         cells(loads, False)                                  # the user's cache holds the libraries
-        out[f"operability.{key}_compile_s"] = max(cells(loads, True) - cells(loads, False), 0.0)
-    out["operability.load_sweep_over_one"] = (out["operability.load_sweep_compile_s"]
-                                              / max(out["operability.one_load_compile_s"], 1e-9))
+        out[f"{prefix}{key}_compile_s"] = max(cells(loads, True) - cells(loads, False), 0.0)
+    out[f"{prefix}load_sweep_over_one"] = (out[f"{prefix}load_sweep_compile_s"]
+                                           / max(out[f"{prefix}one_load_compile_s"], 1e-9))
     return out
 
 
@@ -708,7 +710,7 @@ QUICK_AREAS: dict[str, Callable[[int], dict]] = {
 QUICK_REPEATS = 3
 # Seconds each area took on the reference machine (2 shared cores, docs/bench.md): (full at 7 repeats, quick)
 AREA_SECONDS = {"dynamics": (2, 1), "limits": (1, 1), "timing": (1, 1), "loads": (7, 3), "online": (3, 1),
-                "sea": (90, None), "ocp": (100, 8), "check": (40, None), "io": (5, 4), "operability": (125, None),
+                "sea": (90, None), "ocp": (100, 8), "check": (40, None), "io": (5, 4), "operability": (170, None),
                 "windows": (10, None), "forecast": (1, None), "size": (120, None)}
 
 

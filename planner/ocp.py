@@ -77,7 +77,7 @@ import numpy as np
 from liftplan.models.basemotion import STANDARD_GRAVITY, BaseMotion
 from liftplan.models.compiled import compilation_disabled
 from liftplan.models.crane import Crane
-from liftplan.models.dynamics import frame_position_expressions, symbolic_inverse_dynamics
+from liftplan.models.dynamics import frame_position_expressions, symbolic_payload_inverse_dynamics
 from liftplan.models.errors import LiftplanError
 from liftplan.models.cylinder import CylinderSizes
 from liftplan.models.limits import SYMBOLIC, Limits
@@ -163,10 +163,12 @@ def _path_parameter(qa, qb, q, key: str) -> float:
     return s
 
 
-def _per_interval(N: int, rows: np.ndarray | None = None) -> np.ndarray:
-    """A family's parameters: `rows` (np, K) and then 1/N in every copy."""
+def _per_interval(N: int, rows: np.ndarray | None = None, payload: float | None = None) -> np.ndarray:
+    """A family's parameters: `rows` (np, K), the payload (kg) where given, and then 1/N in every copy."""
     rows = np.zeros((0, N)) if rows is None else rows
-    return np.vstack([rows, np.full((1, rows.shape[1]), 1.0 / N)])
+    K = rows.shape[1]
+    mass = np.zeros((0, K)) if payload is None else np.full((1, K), float(payload))
+    return np.vstack([rows, mass, np.full((1, K), 1.0 / N)])
 
 
 class _Layout:
@@ -291,14 +293,16 @@ class LiftOCP:
 
     # --- the blocks ---------------------------------------------------------------------------
     def _node_function(self, capacity_factor: float) -> ca.Function:
-        """(q, v, a, base) -> push, pull and buckling use of every cylinder, drive-torque use (both signs),
-        the rate of every oil consumer (`Limits.rates`) and the power F l' (W) of every cylinder: the
-        symbolic path of the crane's `models.limits.Limits`."""
+        """(q, v, a, base, payload) -> push, pull and buckling use of every cylinder, drive-torque use (both
+        signs), the rate of every oil consumer (`Limits.rates`) and the power F l' (W) of every cylinder: the
+        symbolic path of the crane's `models.limits.Limits`. The payload (kg) is an input, a parameter of the
+        blocks (`symbolic_payload_inverse_dynamics`): one compiled library for every load of a crane."""
         crane, limits = self.crane, self.limits
         n = crane.nq
         sym, xp = ca.SX.sym, SYMBOLIC
         q, v, a, bv, ba, bg = sym("q", n), sym("v", n), sym("a", n), sym("bv", 6), sym("ba", 6), sym("bg", 3)
-        tau = symbolic_inverse_dynamics(crane)(q, v, a, bv, ba, bg)
+        payload = sym("payload")
+        tau = symbolic_payload_inverse_dynamics(crane)(q, v, a, bv, ba, bg, payload)
         L, J = limits.kinematics(q, xp)
         use = {"push": [], "pull": [], "buckling": [], "torque": []}
         for row, (gain, cap) in zip(limits.rows, limits.force_rows(q, xp, L, J)):
@@ -307,7 +311,7 @@ class LiftOCP:
         forces = limits.rod_forces(q, tau, xp, J)
         power = [forces[i] * rates[i] for i in range(len(limits.joints))]    # F l', the cylinders' rates first
         stack = [ca.vertcat(*use[k]) if use[k] else ca.SX(0, 1) for k in ("push", "pull", "buckling", "torque")]
-        return ca.Function("node_limits", [q, v, a, bv, ba, bg],
+        return ca.Function("node_limits", [q, v, a, bv, ba, bg, payload],
                            stack + [ca.vertcat(*rates) if rates else ca.SX(0, 1), ca.vertcat(*power)])
 
     def _row_share_function(self, capacity_factor: float) -> ca.Function:
@@ -406,9 +410,9 @@ class LiftOCP:
         local, at = {}, 0
         for name, k in parts:
             local[name], at = w[at:at + k], at + k
-        # p: the base sample (B0, slope, T0) at sea, then 1/N (a parameter, not a constant of the compiled
-        # code: one library serves every N)
-        p = ca.SX.sym("p", base_params + row_params + 1)
+        # p: the base sample (B0, slope, T0) at sea (or the rows' reserves), the payload, then 1/N (parameters,
+        # not constants of the compiled code: one library serves every load and every N)
+        p = ca.SX.sym("p", base_params + row_params + 2)
         T = local["T"]
         h = T * p[-1]
         q, v, a, jerk = self._at_point(label, local["node"], local["acc"], h)
@@ -417,7 +421,7 @@ class LiftOCP:
             bv, ba, bg = B[0:6], B[6:12], B[12:15]
         else:
             bv, ba, bg = ca.DM.zeros(6), ca.DM.zeros(6), ca.DM([0, 0, -STANDARD_GRAVITY])
-        push, pull, buck, drive, rates, power = self.node(q, v, a, bv, ba, bg)
+        push, pull, buck, drive, rates, power = self.node(q, v, a, bv, ba, bg, p[-2])
         if row_params:      # each row keeps kappa_r |gain_r| sigma_r of its capacity for the sea
             held = self.row_share(q) * p[base_params:base_params + row_params]
             kinds = [row.kind for row in self.limits.rows]
@@ -481,7 +485,7 @@ class LiftOCP:
         lo, hi = np.concatenate(lower), np.concatenate(upper)
         return Family(f"limits_{label}", function, index, np.tile(lo[:, None], (1, K)),
                       np.tile(hi[:, None], (1, K)), groups,
-                      _per_interval(N, np.zeros((base_params + row_params, K))))
+                      _per_interval(N, np.zeros((base_params + row_params, K)), self.crane.load_mass))
 
     def _dynamics(self, layout) -> Family:
         """q'' = a (or, of `order` 3, the jerk j the control) integrated exactly on every interval: w = (node k,
@@ -747,8 +751,8 @@ class LiftOCP:
         return {group: np.concatenate(rows) for group, rows in out.items()}
 
     def _points(self, x: np.ndarray, layout, T0: float | None = None) -> dict:
-        """q, v, a and the base inputs at every checkpoint of a solution x: label -> (q, v, a, bv, ba, bg),
-        each (dim, N)."""
+        """q, v, a, the base inputs and the payload at every checkpoint of a solution x: label -> (q, v, a, bv,
+        ba, bg, payload), each (dim, N): the node function's inputs."""
         N = self.N
         T = float(x[layout.blocks["T"][0]])
         points = self._point_states(x, layout, T / N)
@@ -760,7 +764,7 @@ class LiftOCP:
                 B0, slope = self._base_sample(label, T0 if T0 is not None else T)
                 B = B0 + slope * (T - (T0 if T0 is not None else T))
                 base = (B[0:6], B[6:12], B[12:15])
-            out[label] = (q, v, a) + base
+            out[label] = (q, v, a) + base + (np.full((1, N), float(self.crane.load_mass)),)
         return out
 
     def _point_states(self, x: np.ndarray, layout, h: float) -> dict:
@@ -995,10 +999,10 @@ class ExecutableOCP(LiftOCP):
         the symbolic path of `models.limits`."""
         crane, limits = self.crane, self.limits
         n, sym = crane.nq, ca.SX.sym
-        q, v, a, j = sym("q", n), sym("v", n), sym("a", n), sym("j", n)
+        q, v, a, j, payload = sym("q", n), sym("v", n), sym("a", n), sym("j", n), sym("payload")
         base = [sym("bv", 6), sym("ba", 6), sym("bg", 3)]
         rate = [sym("dbv", 6), sym("dba", 6), sym("dbg", 3)]
-        tau = symbolic_inverse_dynamics(crane)(q, v, a, *base)
+        tau = symbolic_payload_inverse_dynamics(crane)(q, v, a, *base, payload)
         L, J = limits.kinematics(q, SYMBOLIC)
         # the rod force as the check has it: times the lift's load factor (`Limits.load_factor`)
         force = limits.load_factor * limits.rod_forces(q, tau, SYMBOLIC, J)
@@ -1012,8 +1016,9 @@ class ExecutableOCP(LiftOCP):
         dj = sym("dj", n)
         jump = limits.load_factor * limits.rod_forces(q, ca.mtimes(ca.jacobian(tau, a), dj), SYMBOLIC, J)
         jumps = limits.force_rate_jump_rows(jump, frequency, SYMBOLIC)
-        self.rate_jump = ca.Function("force_rate_jump", [q, dj], [ca.vertcat(*jumps) if jumps else ca.SX(0, 1)])
-        return ca.Function("force_rate", [q, v, a, j, *base, *rate], [out])
+        self.rate_jump = ca.Function("force_rate_jump", [q, dj, payload],
+                                     [ca.vertcat(*jumps) if jumps else ca.SX(0, 1)])
+        return ca.Function("force_rate", [q, v, a, j, *base, *rate, payload], [out])
 
     def _state_layout(self, layout: _Layout) -> None:
         """`LiftOCP`'s, and the jerk before the start and after the end (zero: at rest, `j_rest`)."""
@@ -1032,13 +1037,14 @@ class ExecutableOCP(LiftOCP):
         dj = w[width + cw:] - w[width:width + cw]
         if self.path is not None:
             dj = ca.DM(self.path[1] - self.path[0]) * dj[0]
-        rows = self.rate_jump(q, dj)
+        p = ca.SX.sym("p", 1)           # the payload (kg), a parameter as in the checkpoints
+        rows = self.rate_jump(q, dj, p[0])
         acc, rest = layout.blocks["acc"], layout.blocks["j_rest"]
         index = np.vstack([layout.blocks["node"], np.hstack([rest, acc]), np.hstack([acc, rest])])
         K, m = N + 1, rows.shape[0]
-        return [Family("force_rate_jumps", ca.Function(f"{self._block_prefix}force_rate_jumps", [w, ca.SX.sym("p", 0)],
-                                                       [rows]), index, np.full((m, K), -1.0), np.full((m, K), 1.0),
-                       ["cylinder force rate jumps (nodes)"] * m, np.zeros((0, K)))]
+        return [Family("force_rate_jumps", ca.Function(f"{self._block_prefix}force_rate_jumps", [w, p], [rows]),
+                       index, np.full((m, K), -1.0), np.full((m, K), 1.0), ["cylinder force rate jumps (nodes)"] * m,
+                       np.full((1, K), float(self.crane.load_mass)))]
 
     # --- the transcription's switch: states q, v, a; control j -------------------------------------
     def _kinematics(self, node, control):
@@ -1091,7 +1097,7 @@ class ExecutableOCP(LiftOCP):
         if not len(self.limits.joints):
             return
         rate = p[31:46] if base_params else ca.DM.zeros(15)
-        add(self.rate(q, v, a, j, *base, rate[0:6], rate[6:12], rate[12:15]), -1.0, 1.0,
+        add(self.rate(q, v, a, j, *base, rate[0:6], rate[6:12], rate[12:15], p[-2]), -1.0, 1.0,
             f"cylinder force rate ({label} of intervals)")
 
     def _base_param_count(self) -> int:

@@ -10,7 +10,8 @@ import pytest
 from liftplan.models.basemotion import BaseMotion, BaseState
 from liftplan.models.crane import load_crane
 from liftplan.models.dynamics import (forward_dynamics, inverse_dynamics, inverse_dynamics_derivatives, mass_matrix,
-                             symbolic_forward_dynamics, symbolic_inverse_dynamics)
+                             symbolic_forward_dynamics, symbolic_inverse_dynamics,
+                             symbolic_payload_inverse_dynamics)
 
 from conftest import example_robot_urdf
 from liftplan.models.constants import STANDARD_GRAVITY
@@ -48,6 +49,22 @@ def test_symbolic_equals_numeric_with_moving_base(any_crane):
     for q, v, a, base in random_states(any_crane, rng, 200):
         tau = inverse_dynamics(any_crane, q, v, a, base)
         tau_sym = np.array(f(q, v, a, base.velocity, base.acceleration, base.gravity_in_base())).ravel()
+        worst = max(worst, relative_error(tau_sym, tau))
+    assert worst < 1e-9
+
+
+@pytest.mark.parametrize("mass", [0.0, 400.0, 1125.0, 2500.0])
+def test_payload_as_an_input_equals_pinocchio_with_that_load(crane, mass):
+    """The payload an input of the symbolic dynamics (one function for every load, what the OCP's blocks
+    compile once): Pinocchio's RNEA of the crane carrying that load (`Crane.with_load`, Pinocchio merging
+    the link's inertia), with the base moving, at 100 random states."""
+    f = symbolic_payload_inverse_dynamics(crane)
+    loaded = crane.with_load(mass)
+    rng = np.random.default_rng(int(mass))
+    worst = 0.0
+    for q, v, a, base in random_states(crane, rng, 100):
+        tau = inverse_dynamics(loaded, q, v, a, base)
+        tau_sym = np.array(f(q, v, a, base.velocity, base.acceleration, base.gravity_in_base(), mass)).ravel()
         worst = max(worst, relative_error(tau_sym, tau))
     assert worst < 1e-9
 

@@ -157,6 +157,36 @@ def test_without_compilation_the_same_plan(calm, monkeypatch):
     assert plain.duration == pytest.approx(MAIN_DURATIONS[("calm", 25)], rel=1e-5)
 
 
+def _block_sources(ocp: LiftOCP) -> dict:
+    """The C text of each of the OCP's blocks (what the compiled library is hashed and built from)."""
+    import casadi as ca
+    out = {}
+    for family in ocp._problem("time", None, 500, 0).families:
+        source = ca.CodeGenerator(f"{family.name}.c", {"with_header": False})
+        source.add(family.function)
+        out[family.name] = source.dump()
+    return out
+
+
+def test_one_library_for_every_load_and_each_loads_plan_holds_its_check(calm):
+    """The payload is a parameter of the OCP's blocks (issue 23): the blocks of two loads are the same C text
+    (one compiled library for a sweep over loads), the payload in their parameters; and the plan at the
+    other load holds every limit of that load replayed with Pinocchio's dynamics (a payload parameter wired
+    wrong would plan the lighter load)."""
+    light = dataclasses.replace(calm, crane=calm.crane.with_load(300.0), load=300.0)
+    heavy = dataclasses.replace(calm, crane=calm.crane.with_load(1400.0), load=1400.0)
+    ocps = [LiftOCP(x.planning_crane, x.pickup, x.transport, N=25, compile=False) for x in (light, heavy)]
+    assert _block_sources(ocps[0]) == _block_sources(ocps[1])
+    for ocp, mass in zip(ocps, (300.0, 1400.0)):
+        params = ocp._problem("time", None, 500, 0).checkpoints["middle"].params
+        assert np.all(params[-2] == mass)
+    results = [plan_lift_ocp(x, "time", N=25).result for x in (light, heavy)]
+    assert all(r.success for r in results)
+    assert results[1].duration > results[0].duration
+    worst = replay_worst(heavy.planning_crane, results[1], heavy.load)
+    assert 0.99 <= max(worst.values()) <= 1.001, worst
+
+
 # The minimum pump energy of the calm lift at N = 20 in 10 s from a cosine pose-to-pose warm start, measured
 # with main at 821c66c (casadi.Opti, CasADi's derivatives of the whole, IPOPT's filter): the structured NLP
 # must find the same optimum (with the KKT-error globalisation it found one 0.02 % higher)
