@@ -31,7 +31,7 @@ from typing import Callable, Iterable
 import numpy as np
 
 from liftplan.models.errors import LiftplanError
-from liftplan.models.files import json_text
+from liftplan.models.files import atomic_path, json_text
 
 from .lift import default_lift_file, plan_lift_ocp, plan_lift_toppra, pump_energy, read_lift
 from .planfile import Plan, plan_of_document
@@ -664,8 +664,6 @@ def to_dataset(spec: SweepSpec, grid: Grid, records: dict[str, dict]):
 def write_dataset(ds, path) -> Path:
     """NetCDF-3 (scipy's writer) through a temporary file and a rename; no fill value on the coordinates
     (CF 2.5.1: a coordinate variable has no missing values)."""
-    from liftplan.models.files import atomic_path
-
     path = Path(path)
     encoding = {d: {"_FillValue": None} for d in DIMS}
     data = bytes(ds.to_netcdf(None, engine="scipy", format="NETCDF3_64BIT", encoding=encoding))

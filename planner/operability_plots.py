@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from liftplan.models.files import atomic_path
+
 from .operability_result import DirectionArc, limit_reached, operational_limit
 
 # the four states of a hindcast step (planner.windows.STATES), in the order of the monthly bars
@@ -28,8 +30,6 @@ def _pyplot():
 
 def _save(fig, path) -> Path:
     """Through a temporary file and a rename; no timestamp in the PNG, so the bytes repeat."""
-    from liftplan.models.files import atomic_path
-
     plt = _pyplot()
     path = Path(path)
     try:
