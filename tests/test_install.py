@@ -6,6 +6,7 @@ import os
 import shutil
 import subprocess
 import sys
+import sysconfig
 import venv
 from pathlib import Path
 
@@ -16,14 +17,22 @@ REPO = Path(__file__).resolve().parent.parent
 
 @pytest.fixture(scope="module")
 def fresh_env(tmp_path_factory):
-    """A new virtual environment with the wheel of this checkout (and its dependencies) installed."""
+    """A new virtual environment with the wheel of this checkout installed, its dependencies those of the
+    environment running the tests (a site directory after its own, .pth files and all): the wheel's own
+    content is what is tested here; resolving the dependencies from the registry is what CI's fresh
+    environment (`.ci/run`) and the README's install command do. The new environment's own site-packages
+    comes first, so `liftplan` (and every file of it) is the wheel's, never the running one's."""
     root = tmp_path_factory.mktemp("install")
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(root / "dist"), str(REPO)],
                    check=True, timeout=600)
     wheel = next((root / "dist").glob("liftplan-*.whl"))
     venv.EnvBuilder(with_pip=True).create(root / "venv")
     python = root / "venv" / "bin" / "python"
-    subprocess.run([str(python), "-m", "pip", "install", "-q", str(wheel)], check=True, timeout=900)
+    site = Path(subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                               capture_output=True, text=True, check=True).stdout.strip())
+    ours = sysconfig.get_paths()["purelib"]
+    (site / "zz_test_dependencies.pth").write_text(f"import site; site.addsitedir({ours!r})\n")
+    subprocess.run([str(python), "-m", "pip", "install", "-q", "--no-deps", str(wheel)], check=True, timeout=900)
     return root, python
 
 
@@ -33,6 +42,9 @@ def test_wheel_installs_one_package_that_a_users_models_folder_does_not_shadow(f
                                capture_output=True, text=True, check=True).stdout.strip())
     top_level = {p.name for p in site.iterdir() if p.is_dir() and not p.name.endswith((".dist-info", "__pycache__"))}
     assert "liftplan" in top_level and not {"models", "planner", "liftplan_urdf"} & top_level
+    where = subprocess.run([str(python), "-c", "import liftplan, liftplan.planner.cli as c; print(c.__file__)"],
+                           capture_output=True, text=True, check=True, cwd=root).stdout.strip()
+    assert Path(where).is_relative_to(site), where          # the wheel's liftplan, not the running one's
     project = root / "user-project"
     (project / "models").mkdir(parents=True)
     (project / "models" / "__init__.py").write_text("raise ImportError('the user models package was imported')\n")
