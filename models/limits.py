@@ -637,10 +637,11 @@ def sea_row_weights(rows, gains, sensitivities, coriolis=None, xp=NUMERIC):
 
 
 def bilinear_form(matrix, x, y, xp=NUMERIC):
-    """x^T A y for a constant (k, k) matrix A: x, y (..., k) numpy arrays (vectorised over the leading
-    axes) or CasADi column vectors of one state."""
+    """x^T A y for a (k, k) matrix A: x, y (..., k) numpy arrays (vectorised over the leading axes) or CasADi
+    column vectors of one state (A a constant, or a CasADi symbol: a matrix given at run time)."""
     if xp.symbolic:
-        return xp.ca.bilin(xp.ca.DM(np.asarray(matrix, float)), x, y)
+        A = matrix if isinstance(matrix, (xp.ca.SX, xp.ca.MX)) else xp.ca.DM(np.asarray(matrix, float))
+        return xp.ca.bilin(A, x, y)
     x, y = np.asarray(x, float), np.asarray(y, float)
     if x.ndim == 1 and y.ndim == 1:
         return x @ matrix @ y           # one state: a third of einsum's time

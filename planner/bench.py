@@ -189,7 +189,7 @@ def bench_online(repeats: int = 7, quick: bool = False) -> dict:
     from ruckig import InputParameter, OutputParameter, Ruckig
 
     from liftplan.models.compiled import UncompiledFunction, compile_function
-    from liftplan.planner.lift import read_lift, sea_envelope, sea_motion
+    from liftplan.planner.lift import read_lift, sea_envelope, sea_motion, sea_rows
     from liftplan.planner.online import OnlineGenerator
 
     lift = read_lift()
@@ -213,7 +213,9 @@ def bench_online(repeats: int = 7, quick: bool = False) -> dict:
             inp.current_position, inp.current_velocity, inp.current_acceleration = list(q), list(v), list(a)
             otg.update(inp, out)
 
-    sea = OnlineGenerator(crane, cycle=0.01, envelope=sea_envelope(lift, exposure=60.0))
+    # at sea: the probabilistic rows the planners plan against (the default), and the envelope's box
+    sea = OnlineGenerator(crane, cycle=0.01, sea_rows=sea_rows(lift, exposure=60.0))
+    sea_box = OnlineGenerator(crane, cycle=0.01, envelope=sea_envelope(lift, exposure=60.0))
     window = sea_motion(lift, np.arange(len(states)) * 0.05)
     bases = [window.at(t) for t in window.t]
     slow = OnlineGenerator(crane, cycle=0.01)
@@ -223,6 +225,7 @@ def bench_online(repeats: int = 7, quick: bool = False) -> dict:
     per = 1e6 / len(states)
     res = {"online.ruckig_cycle_us": per * median_time(cycles, repeats),
            "online.ruckig_cycle_sea_us": per * median_time(lambda: cycles(sea, bases), repeats),
+           "online.ruckig_cycle_sea_box_us": per * median_time(lambda: cycles(sea_box, bases), repeats),
            "online.ruckig_update_us": per * median_time(ruckig_only, repeats),
            "online.compiled": bool(gen._compiled_limits().compiled),
            "online.default_lift_cycles": len(rec.t)}

@@ -16,6 +16,15 @@ Every control cycle (`OnlineGenerator.step`):
 3. ruckig's time-optimal, jerk-limited state-to-state trajectory from the current (q, v, a), none of
    them zero in general, to the target, one cycle of it taken.
 
+The sea (a moving base whose future the generator does not know): each axis keeps a torque reserve for it in
+step 1, either the probabilistic rows of the planners (`sea_rows`, `planner.timing.SeaRows`: joint j keeps
+max_r kappa_r sigma_j at every cycle, sigma_j the standard deviation of its torque's sea part at the current
+state, w_j^T m0 w_j with w_j its weights on the sea's load channels, and kappa_r each of its rows' factor for
+its budget over the exposure at the up-crossing rate sqrt(w^T m2 w / w^T m0 w) / 2 pi; Journee & Massie
+6.78-6.85 and Rice, as `SeaRows.statistics`; the two quadratic forms one compiled function of (q, v) with the
+sea's moment matrices as inputs, `row_moment_function`) or the envelope's box (`envelope`, its worst corner
+at every instant: a conservative bound).
+
 Deck-motion compensation (`compensate_deck_motion`): the target is the load point C held at a
 clearance above a moving landing spot (a supply vessel's deck in the same wave field as the crane's
 vessel: `models.seakeeping.record.sea_record` with the same sea and seed at its own position, eq. 6.8);
@@ -36,12 +45,12 @@ from ruckig import InputParameter, OutputParameter, Result, Ruckig, RuckigError,
 from liftplan.models.basemotion import BaseMotion, BaseState
 from liftplan.models.compiled import compile_function
 from liftplan.models.dynamics import base_inputs, inverse_dynamics, symbolic_inverse_dynamics
-from liftplan.models.limits import NUMERIC, SYMBOLIC, total_flow
+from liftplan.models.limits import NUMERIC, SYMBOLIC, sea_row_moments, sea_row_weights, total_flow, upcrossing_rate
 from liftplan.models.crane import Crane
 from liftplan.models.errors import LiftplanError
 from liftplan.models.hydraulics import joint_torque_bounds
 
-from .timing import CALM, BaseEnvelope, envelope_torque_reserve
+from .timing import CALM, BaseEnvelope, SeaRows, envelope_torque_reserve, path_terms, rotation_terms
 
 
 @dataclass
@@ -78,13 +87,19 @@ class OnlineGenerator:
     cycle: the control period (s); jerk: the jerk limit per axis (rad/s^3 or m/s^3; default 4x the
     nominal acceleration per second); nominal_acceleration: the shape of the acceleration box (default
     the joint speed limit reached in 0.5 s); capacity_factor: the share of every actuator's capacity the
-    generator may use; envelope: a base-motion reserve, as in the toppra planner."""
+    generator may use; sea_rows: the sea's probabilistic rows the planners plan against (`SeaRows`, its
+    exposure that of the motion), or envelope: the sea's box (module docstring); neither: calm."""
 
     def __init__(self, crane: Crane, cycle: float = 0.01, *, jerk=None, nominal_acceleration=None,
-                 capacity_factor: float = 0.9, envelope: BaseEnvelope = CALM, axes=None):
+                 capacity_factor: float = 0.9, envelope: BaseEnvelope = CALM, sea_rows: SeaRows | None = None,
+                 axes=None):
         if not cycle > 0:
             raise LiftplanError(f"control cycle {cycle}", key="cycle", valid="> 0 s")
+        if sea_rows is not None and not envelope.is_calm:
+            raise LiftplanError("online motion keeps a reserve for the sea's probabilistic rows or for its box, "
+                                "not both", key="sea_rows", valid="sea_rows or envelope")
         self.crane, self.cycle, self.capacity_factor, self.envelope = crane, cycle, capacity_factor, envelope
+        self.sea_rows = sea_rows
         n = crane.nq
         self.work = crane.make_data()            # this generator's own buffers (one per control thread)
         self.limits = self.work.limits
@@ -109,6 +124,52 @@ class OnlineGenerator:
         self.inp.enabled = [i in self.axes for i in range(n)]
         self.inp.target_acceleration = [0.0] * n
         self._at_rest = [0.0] * n
+        self._moments_fn, self._n = None, n
+        if sea_rows is not None:
+            rows = self.limits.rows
+            self._row_joints = np.array(sorted({row.joint for row in rows}))
+            at = np.array([int(np.searchsorted(self._row_joints, row.joint)) for row in rows])   # each row's joint
+            # the rows grouped by joint (for one maximum of the rows' factors per joint) and each row's joint
+            self._row_order = np.argsort(at, kind="stable")
+            self._row_starts = np.flatnonzero(np.r_[True, np.diff(at[self._row_order]) > 0])
+            self._row_at = at
+
+    def row_moment_function(self) -> ca.Function:
+        """(q, v, m0, m2) -> the variance w_j^T m0 w_j and rate variance w_j^T m2 w_j of the sea part of each
+        joint with load rows (in `Limits.rows`' joint order), w_j its weights on the nine load channels
+        (`models.limits.sea_row_weights` of a unit gain: the planners' sensitivities, `path_terms`, and the
+        Coriolis terms at v, `rotation_terms`); m0, m2 the sea's moment matrices (9 x 9) as inputs, so one
+        library serves every sea."""
+        crane, n, sym = self.crane, self.crane.nq, ca.SX.sym
+        q, v, m0, m2 = sym("q", n), sym("v", n), sym("m0", 9, 9), sym("m2", 9, 9)
+        rows = self.limits.rows
+        first = [next(row for row in rows if row.joint == j) for j in self._row_joints]
+        sensitivities = path_terms(crane, self.work).symbolic_sensitivities(q)
+        coriolis = rotation_terms(crane, self.work).symbolic(q, v)[6:9]
+        weights = sea_row_weights(first, [1.0] * len(first), sensitivities, coriolis, SYMBOLIC)
+        moments = [sea_row_moments(w, None, m0, m2, None, SYMBOLIC) for w in weights]
+        return ca.Function("online_row_moments", [q, v, m0, m2],
+                           [ca.vertcat(*[m[0] for m in moments]), ca.vertcat(*[m[2] for m in moments])],
+                           ["q", "v", "m0", "m2"], ["variance", "rate_variance"])
+
+    def row_reserve(self, q, v) -> np.ndarray:
+        """The torque each joint keeps for the sea's probabilistic rows at (q, v) (module docstring): max over
+        its rows of kappa_r sigma_j (N m or N); zero without rows."""
+        reserve = np.zeros(self._n)
+        if self.sea_rows is None:
+            return reserve
+        if self._moments_fn is None:
+            self._moments_fn = compile_function(self.row_moment_function())
+            spectrum = self.sea_rows.spectrum
+            self._moments_fn.inputs[2][:] = np.ravel(spectrum.m0, order="F")
+            self._moments_fn.inputs[3][:] = np.ravel(spectrum.m2, order="F")
+        f = self._moments_fn
+        f.inputs[0][:], f.inputs[1][:] = q, v
+        variance, rate_variance = f.evaluate()
+        kappa = self.sea_rows.factor(upcrossing_rate(variance, rate_variance)[self._row_at])
+        # sigma is the joint's: kappa_r sigma_j is largest at the joint's largest kappa_r
+        reserve[self._row_joints] = np.sqrt(variance) * np.maximum.reduceat(kappa[self._row_order], self._row_starts)
+        return reserve
 
     # --- limits ---------------------------------------------------------------------------------
     def _bias(self, q, v, base: BaseState | None) -> np.ndarray:
@@ -117,14 +178,15 @@ class OnlineGenerator:
             return pin.rnea(self.crane.model, self.data, q, v, np.zeros_like(q))
         return inverse_dynamics(self.crane, q, v, np.zeros_like(q), base, self.work)
 
-    def cycle_limits(self, q, v, target, base: BaseState | None = None) -> CycleLimits:
+    def cycle_limits(self, q, v, target, base: BaseState | None = None, row_reserve=None) -> CycleLimits:
         """The velocity and acceleration limits per axis at this configuration (module docstring), on the
-        numeric path (Pinocchio's RNEA and CRBA); `step` takes the same from `limit_function`."""
+        numeric path (Pinocchio's RNEA and CRBA); `step` takes the same from `limit_function`. row_reserve:
+        the rows' reserve to hold (None: `row_reserve` at this state)."""
         crane = self.crane
         lower, upper = joint_torque_bounds(crane, q, data=self.work)
-        reserve = 0.0
+        reserve = self.row_reserve(q, v) if row_reserve is None else np.asarray(row_reserve, float)
         if not self.envelope.is_calm:   # the sea's share: gravity tilt and base acceleration, worst direction
-            reserve = envelope_torque_reserve(crane, q, self.envelope, self.work)
+            reserve = reserve + envelope_torque_reserve(crane, q, self.envelope, self.work)
         M = pin.crba(crane.model, self.data, q)
         M = np.triu(M) + np.triu(M, 1).T          # Pinocchio fills the upper triangle
         up, down, acceleration, margin, scale = self._limits_from(q, target, lower, upper, self._bias(q, v, base),
@@ -186,22 +248,23 @@ class OnlineGenerator:
         return np.array(up, float), np.array(down, float)
 
     def limit_function(self) -> ca.Function:
-        """(q, v, target, base velocity, acceleration, gravity) -> velocity and acceleration limits, torque
-        margins, acceleration scale: `cycle_limits` on the symbolic path (`models.limits`, the symbolic
-        Newton-Euler of `models.dynamics`, its mass matrix d tau / d a), one CasADi function."""
+        """(q, v, target, base velocity, acceleration, gravity, row reserve) -> velocity and acceleration
+        limits, torque margins, acceleration scale: `cycle_limits` on the symbolic path (`models.limits`, the
+        symbolic Newton-Euler of `models.dynamics`, its mass matrix d tau / d a), one CasADi function; the rows'
+        reserve is an input (numbers from `row_reserve`, each cycle)."""
         crane, n, sym = self.crane, self.crane.nq, ca.SX.sym
         q, v, target, bv, ba, bg = sym("q", n), sym("v", n), sym("target", n), sym("bv", 6), sym("ba", 6), sym("bg", 3)
-        a = sym("a", n)
+        a, held = sym("a", n), sym("row_reserve", n)
         tau = symbolic_inverse_dynamics(crane)(q, v, a, bv, ba, bg)
         M = ca.substitute(ca.jacobian(tau, a), a, ca.DM.zeros(n))
         bias = ca.substitute(tau, a, ca.DM.zeros(n))
         lower, upper = self.limits.torque_bounds(q, SYMBOLIC)
-        reserve = 0.0
+        reserve = held
         if not self.envelope.is_calm:
-            reserve = envelope_torque_reserve(crane, q, self.envelope, symbolic=True)
+            reserve = reserve + envelope_torque_reserve(crane, q, self.envelope, symbolic=True)
         out = self._limits_from(q, target, lower, upper, bias, reserve, M, SYMBOLIC)
-        return ca.Function("online_limits", [q, v, target, bv, ba, bg], [ca.vertcat(x) for x in out],
-                           ["q", "v", "target", "base_velocity", "base_acceleration", "base_gravity"],
+        return ca.Function("online_limits", [q, v, target, bv, ba, bg, held], [ca.vertcat(x) for x in out],
+                           ["q", "v", "target", "base_velocity", "base_acceleration", "base_gravity", "row_reserve"],
                            ["speed_up", "speed_down", "max_acceleration", "torque_margin", "scale"])
 
     def _compiled_limits(self):
@@ -216,9 +279,11 @@ class OnlineGenerator:
         buffers = f.inputs
         buffers[0][:], buffers[1][:], buffers[2][:] = q, v, target
         if base is not None or not self._base_written:     # a level base is written once
-            for buf, x in zip(buffers[3:], self._level if base is None else base_inputs(base)):
+            for buf, x in zip(buffers[3:6], self._level if base is None else base_inputs(base)):
                 buf[:] = x
             self._base_written = base is None
+        if self.sea_rows is not None:
+            buffers[6][:] = self.row_reserve(q, v)
         up, down, acceleration, margin, scale = f.evaluate()
         return self._checked(q, CycleLimits(up.copy(), -down, acceleration.copy(), margin.copy()), float(scale[0]))
 

@@ -276,6 +276,11 @@ class _PathTerms:
         zero = np.zeros_like(q)
         return self(q, zero, zero, range(6))[3:9]
 
+    def symbolic_sensitivities(self, q) -> list:
+        """The same six at a symbolic state q (a CasADi n-vector), at this crane's payload."""
+        zero = ca.DM.zeros(self.n)
+        return self._torque_function(tuple(range(6))).function(q, zero, zero, self.payload)[3:9]
+
 
 def path_terms(crane: Crane, data=None) -> _PathTerms:
     """The crane's path terms, built once into its work buffer (`CraneData.symbolic`)."""

@@ -119,7 +119,8 @@ def test_compiled_limits_equal_uncompiled_and_pinocchio(crane, sea):
     for q, v, target in zip(Q, V, T):
         base = (BaseState(pin.exp3(rng.normal(scale=0.05, size=3)), rng.normal(scale=0.3, size=6),
                           rng.normal(scale=0.3, size=6)) if sea else None)
-        inputs = (q, v, target, *base_inputs(base))
+        held = rng.uniform(0.0, 2e3, crane.nq)          # a reserve for the sea's rows, an input
+        inputs = (q, v, target, *base_inputs(base), held)
         a = [x.copy() for x in fast(*inputs)]
         b = slow(*inputs)
         for x, y in zip(a, b):
@@ -127,7 +128,7 @@ def test_compiled_limits_equal_uncompiled_and_pinocchio(crane, sea):
             assert np.array_equal(finite, np.isfinite(x))
             np.testing.assert_allclose(x[finite], y[finite], rtol=1e-12, atol=1e-12 * (1 + np.max(np.abs(y[finite]))))
         if a[4][0] > 0:          # a state the actuators can hold: the numeric path gives the same limits
-            ref = gen.cycle_limits(q, v, target, base)
+            ref = gen.cycle_limits(q, v, target, base, row_reserve=held)
             np.testing.assert_allclose(a[0], ref.max_velocity, rtol=1e-9)
             np.testing.assert_allclose(-a[1], ref.min_velocity, rtol=1e-9)
             np.testing.assert_allclose(a[2], ref.max_acceleration, rtol=1e-9, atol=1e-12)
@@ -225,3 +226,72 @@ def test_flow_limited_speeds_by_hand(crane):
     cylinder_joints = [j for j, *_ in consumers[:-1]]
     assert np.any(up[cylinder_joints] < vlim[cylinder_joints])
     assert np.any(down[cylinder_joints] < vlim[cylinder_joints])
+
+
+def _raise_lift(tmp_path):
+    """The boom raise at full reach of tests/test_probabilistic_rows.py (1125 kg, Hs 4 m): its loads, not its
+    speeds, bind."""
+    from test_probabilistic_rows import LIFT
+
+    from liftplan.planner.lift import read_lift
+
+    path = tmp_path / "raise.toml"
+    path.write_text(LIFT.format(method="rows"))
+    return read_lift(path)
+
+
+def test_row_reserve_is_the_planners_rows(tmp_path):
+    """The reserve online motion keeps for the sea's probabilistic rows (the compiled symbolic path: weights
+    and moment matrices in one function) equals the planners' (`SeaRows.statistics`: the batched numeric
+    path terms, the spectrum's own statistics) at 200 random states with random joint velocities: max over
+    a joint's rows of kappa_r sigma_j."""
+    from liftplan.planner.lift import sea_rows
+    from liftplan.planner.timing import path_terms
+
+    lift = _raise_lift(tmp_path)
+    crane = lift.planning_crane
+    rows = crane.default_data().limits.rows
+    sea = sea_rows(lift, 3.0)
+    gen = OnlineGenerator(crane, cycle=0.01, sea_rows=sea)
+    rng = np.random.default_rng(3)
+    Q, V, _ = _random_states(crane, rng, 200)
+    V = V * 0.3
+    sigma, rate = sea.statistics(crane, rows, Q, path_terms(crane).sensitivities(Q), V)
+    held = sea.factor(rate) * sigma
+    for q, v, h in zip(Q, V, held):
+        expected = np.zeros(crane.nq)
+        for r, row in enumerate(rows):
+            expected[row.joint] = max(expected[row.joint], h[r])
+        np.testing.assert_allclose(gen.row_reserve(q, v), expected, rtol=1e-9, atol=1e-9)
+    assert np.all(held > 0)
+
+
+def test_online_against_rows_between_calm_and_box(tmp_path):
+    """On a lift its loads bind: online motion keeping the rows' reserve is slower than in calm water (the
+    reserve is held) and faster than with the box's (the channels add with their phases, not each at its
+    worst corner, as toppra's rows: tests/test_probabilistic_rows.py), and holds every load in a realised window
+    of its sea; both reserves at once are refused."""
+    from liftplan.planner.lift import sea_envelope, sea_rows
+
+    lift = _raise_lift(tmp_path)
+    crane = lift.planning_crane
+
+    def duration(**options):
+        rec = OnlineGenerator(crane, cycle=0.01, capacity_factor=1.0, **options).run(lift.pickup, lift.transport)
+        assert rec.finished
+        return rec
+
+    calm = duration()
+    exposure = float(calm.t[-1])
+    rows = duration(sea_rows=sea_rows(lift, exposure))
+    box = duration(envelope=sea_envelope(lift, exposure))
+    assert calm.t[-1] < rows.t[-1] < box.t[-1]
+    r = rows.arrays()
+    t = np.r_[0.0, r["t"]]
+    stack = lambda x0, x: np.vstack([x0, x])      # noqa: E731
+    zero = np.zeros(crane.nq)
+    report = check_trajectory(crane, t, stack(lift.pickup, r["q"]), stack(zero, r["v"]), stack(zero, r["a"]),
+                              base=lift.sea.window(t), load_kg=lift.load)
+    assert report.ok, report.worst
+    with pytest.raises(LiftplanError, match="not both"):
+        OnlineGenerator(crane, cycle=0.01, sea_rows=sea_rows(lift, exposure), envelope=sea_envelope(lift, exposure))
