@@ -255,6 +255,20 @@ def force_rate_jump_row(jump, capacity, frequency, ring_share=RING_SHARE):
     return jump / (2 * math.pi * frequency * ring_share * capacity)
 
 
+# the hanging load's residual swing (`load.swing`, issue 21): the free swing a plan leaves after set-down, every
+# pin's angle from hanging still and its rate, within these (a grapple placed still: 0.5 deg, and the rate of
+# that amplitude at a pendulum of about 2 s, 2 pi / 2.1 s x 0.5 deg ~ 1.5 deg/s)
+RESIDUAL_SWING_ANGLE = math.radians(0.5)     # rad
+RESIDUAL_SWING_RATE = math.radians(1.5)      # rad/s
+
+
+def residual_swing_use(angle, rate, angle_bound=RESIDUAL_SWING_ANGLE, rate_bound=RESIDUAL_SWING_RATE) -> float:
+    """The utilisation of `load.swing`: the residual swing's largest share of its bounds, max(|angle| /
+    angle_bound, |rate| / rate_bound) over the pins (angle, rate per pin: rad, rad/s). The OCP that sets the
+    load down still holds the same bounds through the swing's energy (`planner.ocp.SwingOCP`)."""
+    return float(max(np.max(np.abs(angle)) / angle_bound, np.max(np.abs(rate)) / rate_bound))
+
+
 # ----------------------------------------------------------------------------------------------
 # the crane's limits
 # ----------------------------------------------------------------------------------------------

@@ -512,6 +512,10 @@ def format_report(r: CheckReport) -> str:
                      f"{res['settle_s']:.1f} s at rest: {math.degrees(res['angle_max_rad']):.2f} deg, pins "
                      f"{', '.join(f'{math.degrees(x):.2f}' for x in res['pin_angle_max_rad'])} deg, "
                      f"{', '.join(f'{math.degrees(x):.2f}' for x in res['pin_rate_max_rad_s'])} deg/s")
+        lim = res["limit"]
+        lines.append(f"  {lim['name']}: the residual swing at {100 * lim['utilisation']:.0f} % of a load set down still "
+                     f"({math.degrees(lim['angle_rad']):.1f} deg, {math.degrees(lim['rate_rad_s']):.1f} deg/s per pin; "
+                     "reported, not judged: the verdict is on the loads)")
     if r.ok:
         w = r.worst
         lines.append(f"PASS: every limit holds; the most utilised is {w.name} at {100 * w.utilisation_max:.0f} % "

@@ -43,6 +43,7 @@ from liftplan.models.crane import Crane
 from liftplan.models.errors import LiftplanError
 from liftplan.models.compiled import compile_function
 from liftplan.models.hanging import hanging_still, small_angle_periods, symbolic_hybrid_dynamics
+from liftplan.models.limits import RESIDUAL_SWING_ANGLE, RESIDUAL_SWING_RATE, residual_swing_use
 
 SETTLE_PERIODS = 5.0     # the residual swing is watched over this many of the longest small-angle periods
 STEPS_PER_PERIOD = 80    # RK4 steps per shortest small-angle period, at least
@@ -80,6 +81,12 @@ class Swing:
         """Per pin, the largest |v_p| after set-down (rad/s)."""
         return np.max(np.abs(self.v_after), axis=0)
 
+    @property
+    def residual_use(self) -> float:
+        """The utilisation of `load.swing` (`models.limits.residual_swing_use`): the residual swing against the
+        bounds of a load set down still."""
+        return residual_swing_use(self.residual_angle, self.residual_rate)
+
     def summary(self) -> dict:
         """The check's `swing` block (docs/formats.md), SI."""
         i = int(np.argmax(self.angle))
@@ -95,7 +102,9 @@ class Swing:
                              "pin_angle_max_rad": self.residual_angle.tolist(),
                              "pin_rate_max_rad_s": self.residual_rate.tolist(),
                              "at_set_down": {"q_rad": (self.q[-1] - self.equilibrium_end).tolist(),
-                                             "v_rad_s": self.v[-1].tolist()}},
+                                             "v_rad_s": self.v[-1].tolist()},
+                             "limit": {"name": "load.swing", "angle_rad": RESIDUAL_SWING_ANGLE,
+                                       "rate_rad_s": RESIDUAL_SWING_RATE, "utilisation": self.residual_use}},
                 "steps": self.steps}
 
 

@@ -14,6 +14,7 @@ from liftplan.models.basemotion import BaseMotion, BaseState
 from liftplan.models.constants import STANDARD_GRAVITY
 from liftplan.models.crane import crane_from_text, load_crane, urdf_from_parameters
 from liftplan.models.dynamics import inverse_dynamics
+from liftplan.models.limits import RESIDUAL_SWING_ANGLE, RESIDUAL_SWING_RATE, residual_swing_use
 from liftplan.models.errors import LiftplanError
 from liftplan.models.hanging import (hanging_still, passive_accelerations, small_angle_periods,
                                      symbolic_hybrid_dynamics, symbolic_passive_accelerations, swing_angle,
@@ -335,3 +336,12 @@ def test_check_forces_with_swing_match_a_free_flyer_rnea_of_the_urdf():
     forces = lim.rod_forces(q, tau, transmissions=report.loads.transmission)
     np.testing.assert_allclose(report.loads.force, forces, rtol=1e-9, atol=1e-6)
     assert np.max(np.abs(sw.q[:, 0] - sw.q[0, 0])) > 0.05      # it did swing
+
+
+def test_residual_swing_limit_by_hand():
+    """`load.swing`: the residual's largest share of its bounds (0.5 deg and 1.5 deg/s per pin), by hand."""
+    assert RESIDUAL_SWING_ANGLE == pytest.approx(math.radians(0.5))
+    assert RESIDUAL_SWING_RATE == pytest.approx(math.radians(1.5))
+    angle, rate = np.radians([0.2, -0.4]), np.radians([0.3, 0.9])
+    assert residual_swing_use(angle, rate) == pytest.approx(0.8)          # the second pin's 0.4 of 0.5 deg
+    assert residual_swing_use(angle, np.radians([0.3, -3.0])) == pytest.approx(2.0)   # 3 of 1.5 deg/s
