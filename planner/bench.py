@@ -189,7 +189,7 @@ def bench_online(repeats: int = 7, quick: bool = False) -> dict:
     from ruckig import InputParameter, OutputParameter, Ruckig
 
     from liftplan.models.compiled import UncompiledFunction, compile_function
-    from liftplan.planner.lift import read_lift, sea_envelope, sea_motion
+    from liftplan.planner.lift import read_lift, sea_envelope, sea_motion, sea_rows
     from liftplan.planner.online import OnlineGenerator
 
     lift = read_lift()
@@ -213,7 +213,9 @@ def bench_online(repeats: int = 7, quick: bool = False) -> dict:
             inp.current_position, inp.current_velocity, inp.current_acceleration = list(q), list(v), list(a)
             otg.update(inp, out)
 
-    sea = OnlineGenerator(crane, cycle=0.01, envelope=sea_envelope(lift, exposure=60.0))
+    # at sea: the probabilistic rows the planners plan against (the default), and the envelope's box
+    sea = OnlineGenerator(crane, cycle=0.01, sea_rows=sea_rows(lift, exposure=60.0))
+    sea_box = OnlineGenerator(crane, cycle=0.01, envelope=sea_envelope(lift, exposure=60.0))
     window = sea_motion(lift, np.arange(len(states)) * 0.05)
     bases = [window.at(t) for t in window.t]
     slow = OnlineGenerator(crane, cycle=0.01)
@@ -223,6 +225,7 @@ def bench_online(repeats: int = 7, quick: bool = False) -> dict:
     per = 1e6 / len(states)
     res = {"online.ruckig_cycle_us": per * median_time(cycles, repeats),
            "online.ruckig_cycle_sea_us": per * median_time(lambda: cycles(sea, bases), repeats),
+           "online.ruckig_cycle_sea_box_us": per * median_time(lambda: cycles(sea_box, bases), repeats),
            "online.ruckig_update_us": per * median_time(ruckig_only, repeats),
            "online.compiled": bool(gen._compiled_limits().compiled),
            "online.default_lift_cycles": len(rec.t)}
@@ -529,14 +532,16 @@ def bench_operability(repeats: int = 7) -> dict:
     out["operability.ocp_cell_s"] = _time.perf_counter() - t0
     out["operability.ocp_cell_feasible"] = bool(rec["feasible"])
     out.update(_load_sweep_compile(op, spec))
+    out.update(_load_sweep_compile(op, ocp, "operability.ocp_"))
     return out
 
 
-def _load_sweep_compile(op, spec) -> dict:
-    """`operability.load_sweep_compile_s`: what compiling adds to one toppra cell at each of three loads (the
-    cells in an empty compile cache less the same cells with the libraries cached; the lift read afresh each
-    time), beside `operability.one_load_compile_s`, the same for one cell at one load: the payload is a
-    parameter of the compiled terms, so three loads compile what one does (ratio about 1, not 3)."""
+def _load_sweep_compile(op, spec, prefix: str = "operability.") -> dict:
+    """`operability.load_sweep_compile_s`: what compiling adds to one cell of `spec` (toppra's; the OCP's with
+    the prefix `operability.ocp_`) at each of three loads (the cells in an empty compile cache less the same
+    cells with the libraries cached; the lift read afresh each time), beside `operability.one_load_compile_s`,
+    the same for one cell at one load: the payload is a parameter of the compiled terms and blocks, so three
+    loads compile what one does (ratio about 1, not 3)."""
     import time as _time
 
     def cells(loads, empty: bool) -> float:
@@ -550,9 +555,9 @@ def _load_sweep_compile(op, spec) -> dict:
     out = {}
     for key, loads in (("one_load", (1000.0,)), ("load_sweep", (500.0, 1000.0, 1400.0))):
         cells(loads, False)                                  # the user's cache holds the libraries
-        out[f"operability.{key}_compile_s"] = max(cells(loads, True) - cells(loads, False), 0.0)
-    out["operability.load_sweep_over_one"] = (out["operability.load_sweep_compile_s"]
-                                              / max(out["operability.one_load_compile_s"], 1e-9))
+        out[f"{prefix}{key}_compile_s"] = max(cells(loads, True) - cells(loads, False), 0.0)
+    out[f"{prefix}load_sweep_over_one"] = (out[f"{prefix}load_sweep_compile_s"]
+                                           / max(out[f"{prefix}one_load_compile_s"], 1e-9))
     return out
 
 
@@ -757,7 +762,7 @@ QUICK_AREAS: dict[str, Callable[[int], dict]] = {
 QUICK_REPEATS = 3
 # Seconds each area took on the reference machine (2 shared cores, docs/bench.md): (full at 7 repeats, quick)
 AREA_SECONDS = {"dynamics": (2, 1), "limits": (1, 1), "timing": (1, 1), "loads": (7, 3), "online": (3, 1),
-                "sea": (90, None), "ocp": (115, 8), "check": (40, None), "io": (5, 4), "operability": (125, None),
+                "sea": (90, None), "ocp": (115, 8), "check": (40, None), "io": (5, 4), "operability": (170, None),
                 "windows": (10, None), "forecast": (1, None), "size": (120, None)}
 
 

@@ -16,7 +16,8 @@ from liftplan.models.crane import crane_from_text, load_crane
 from liftplan.models.errors import LiftplanError
 from liftplan.models.hanging import hanging_still
 from liftplan.planner.lift import default_lift_file, plan_lift_ocp, plan_lift_toppra, read_lift
-from liftplan.planner.ocp import (SWING_RESIDUAL_ANGLE_DEG, SWING_RESIDUAL_RATE_DEG_S, LiftOCP, SwingOCP)
+from liftplan.models.limits import RESIDUAL_SWING_ANGLE, RESIDUAL_SWING_RATE
+from liftplan.planner.ocp import LiftOCP, SwingOCP
 from liftplan.planner.planfile import motion_rows
 from liftplan.planner.swing import simulate_swing
 from liftplan.planner.timing import PLANNING_SHARE
@@ -67,12 +68,14 @@ def test_plan_sets_the_load_down_still(planned, rigid):
     result, swing = planned.result, planned.check.swing
     assert result.success and isinstance(result.passive, tuple)
     rigid_result, rigid_swing = rigid
-    angle, rate = np.degrees(swing.residual_angle), np.degrees(swing.residual_rate)
-    # the bounds hold for the linearised free swing; the nonlinear swing of fractions of a degree within 2 %
-    assert np.all(angle <= 1.02 * SWING_RESIDUAL_ANGLE_DEG), angle
-    assert np.all(rate <= 1.02 * SWING_RESIDUAL_RATE_DEG_S), rate
-    rigid_angle, rigid_rate = np.degrees(rigid_swing.residual_angle).max(), np.degrees(rigid_swing.residual_rate).max()
-    assert rigid_angle > 5.0        # today's plan leaves a swing of many degrees (20 at the time of writing)
+    angle, rate = swing.residual_angle, swing.residual_rate
+    # the bounds (load.swing's) hold for the linearised free swing; the nonlinear swing of fractions of a degree
+    # within 2 %
+    assert np.all(angle <= 1.02 * RESIDUAL_SWING_ANGLE), np.degrees(angle)
+    assert np.all(rate <= 1.02 * RESIDUAL_SWING_RATE), np.degrees(rate)
+    assert swing.residual_use <= 1.02
+    rigid_angle, rigid_rate = rigid_swing.residual_angle.max(), rigid_swing.residual_rate.max()
+    assert np.degrees(rigid_angle) > 5.0    # today's plan leaves a swing of many degrees (20 at the time of writing)
     assert angle.max() <= 0.1 * rigid_angle and rate.max() <= 0.1 * rigid_rate
     increase = result.duration / rigid_result.duration - 1.0
     assert increase <= 0.05, f"the still set-down costs {100 * increase:.2f} % lift time"
@@ -105,7 +108,8 @@ def test_forces_the_ocp_holds_are_the_checks(planned, lift):
     qp, vp = result.passive
     zero = np.zeros((6, N))
     gravity = np.tile([[0.0], [0.0], [-9.80665]], (1, N))
-    args = (result.q[:-1].T, result.v[:-1].T, result.a[:-1].T, zero, zero, gravity, qp[:-1].T, vp[:-1].T)
+    payload = np.full((1, N), lift.planning_crane.load_mass)
+    args = (result.q[:-1].T, result.v[:-1].T, result.a[:-1].T, zero, zero, gravity, payload, qp[:-1].T, vp[:-1].T)
     push = np.asarray(ocp.node.map(N)(*args)[0], float)          # (cylinders, N)
     forces = push * ocp.capacity_factor * check.push_capacity[:, None]
     rows = np.arange(N) * (ROWS + 1)
@@ -114,7 +118,7 @@ def test_forces_the_ocp_holds_are_the_checks(planned, lift):
     np.testing.assert_allclose(forces / scale, expected / scale, rtol=0, atol=1e-3)
     # the rigid equivalent at the same motion: its forces are not the swing's
     rigid = LiftOCP(lift.planning_crane, lift.pickup, lift.transport, N=N, capacity_factor=ocp.capacity_factor)
-    rigid_push = np.asarray(rigid.node.map(N)(*args[:6])[0], float) * ocp.capacity_factor * scale
+    rigid_push = np.asarray(rigid.node.map(N)(*args[:7])[0], float) * ocp.capacity_factor * scale
     assert np.max(np.abs(rigid_push - expected) / scale) > 1e-2
 
 
