@@ -24,7 +24,8 @@ from .cylinder import Buckling, CylinderSizes, check_cylinder_data
 from .dynamics import inverse_dynamics
 from .errors import LiftplanError
 from .limits import (SINGULAR_TRANSMISSION, Limits, allowed_push_force, capacity_in_direction, chamber_pressure,
-                     drive_pressure, pull_capacity, push_capacity, range_utilisation, stroke_position, total_flow)
+                     drive_pressure, factored_load, pull_capacity, push_capacity, range_utilisation, stroke_position,
+                     total_flow)
 
 # ISO 3320 (fluid power cylinders: bore and rod diameters), mm
 ISO_3320_BORES_MM = (8, 10, 12, 16, 20, 25, 32, 40, 50, 63, 80, 100, 125, 160, 200, 250, 320, 400, 500)
@@ -140,7 +141,7 @@ def loads_from_torques(crane: Crane, q, v, tau, *, sizes: CylinderSizes | None =
     L, J = parts["lengths"], parts["transmissions"]
     idx = limits.joints
     singular = np.abs(J) < SINGULAR_TRANSMISSION
-    force = load_factor * limits.rod_forces(Q, T, transmissions=J)
+    force = factored_load(limits.rod_forces(Q, T, transmissions=J), load_factor)
     F0 = np.where(singular, 0.0, force)
     pushing = F0 >= 0
     cap = capacity_in_direction(F0, limits.push, limits.pull)
@@ -162,7 +163,7 @@ def loads_from_torques(crane: Crane, q, v, tau, *, sizes: CylinderSizes | None =
     for j in limits.drive_capacity:
         jt[:, j] = U[:, col[f"{crane.joint_names[j]}.torque"]]
     for act, f in zip(limits.actuators[m:], flows[m:]):
-        p_drive = drive_pressure(load_factor * T[:, act.joint], sizes.efficiency, act.area_out)
+        p_drive = drive_pressure(factored_load(T[:, act.joint], load_factor), sizes.efficiency, act.area_out)
         driving = (T[:, act.joint] * V[:, act.joint] > 0) & (f > 0)
         pump_pressure = np.maximum(pump_pressure, np.where(driving, p_drive, 0.0))
     pump_flow_total = total_flow(flows) if flows else np.zeros(Q.shape[0])

@@ -101,6 +101,12 @@ SYMBOLIC = _Casadi()
 # the expressions (one definition each)
 # ----------------------------------------------------------------------------------------------
 
+def factored_load(load, load_factor):
+    """An actuator load (joint torque, rod force, drive torque) as the limits compare it with its capacity: times
+    the lift's load factor (`models.factors`; 1 without one)."""
+    return load_factor * load
+
+
 def push_capacity(bore, pressure, efficiency=1.0):
     """Largest extending rod force eta p A1 (N)."""
     return efficiency * pressure * piston_area(bore)
@@ -387,7 +393,7 @@ class Limits:
     def force_rows(self, q, xp=NUMERIC, lengths=None, transmissions=None):
         """(gain, capacity) per row of `rows`, gain * tau_joint <= capacity; each (N,) or a CasADi scalar.
         The gain of a cylinder row is +-1/J_l (undefined where |J_l| < SINGULAR_TRANSMISSION; the numeric
-        path gives inf there), of a drive row +-1; capacities are divided by the load factor."""
+        path gives inf there), of a drive row +-1, each `factored_load` (times the load factor)."""
         L, J = (lengths, transmissions) if lengths is not None else self.kinematics(q, xp)
         out = []
         for row in self.rows:
@@ -407,7 +413,7 @@ class Limits:
                     cap = float(self.pull[i])
                 else:
                     cap = allowed_push_force(float(self.sizes.rod[i]), xp.column(L, i), self.buckling[i], xp)
-            out.append((gain, cap / self.load_factor))
+            out.append((factored_load(gain, self.load_factor), cap))
         return out
 
     # --- flows ----------------------------------------------------------------------------

@@ -35,7 +35,7 @@ from liftplan.models.errors import LiftplanError
 from liftplan.models.factors import FACTOR_RANGES, checked_factor, static_hook_load, table_daf, time_domain_daf
 from liftplan.models.cylinder import Buckling, CylinderSizes, buckling_options
 from liftplan.models.hydraulics import CylinderLoads, SingularTransmission, loads_from_torques
-from liftplan.models.limits import BINDING, Limits, allowed_push_force, chamber_pressure
+from liftplan.models.limits import BINDING, Limits, allowed_push_force, chamber_pressure, factored_load
 
 from .planfile import Plan, read_plan, validate_trajectory
 from .swing import Swing, simulate_swing
@@ -352,7 +352,7 @@ def check_trajectory(crane: Crane, t, q, v, a, base=None, *, load_kg: float | No
     for j, capacity in lim.drive_capacity.items():
         joint = crane.joint_names[j]
         limits.append(_limit(f"{joint}.torque", U[:, col[f"{joint}.torque"]],
-                             lambda i: (load_factor * ld.tau[i, j], capacity), "N m", t, Q))
+                             lambda i: (factored_load(ld.tau[i, j], load_factor), capacity), "N m", t, Q))
     for j, joint in enumerate(crane.joint_names):
         vmax, lo, hi = lim.speed_limit[j], crane.lower[j], crane.upper[j]
         limits.append(_limit(f"{joint}.speed", U[:, col[f"{joint}.speed"]],
@@ -383,8 +383,8 @@ def _dynamic_factors(crane: Crane, mass: float, daf: float, load_factor: float, 
         return block
     own = crane.with_load(mass) if mass != crane.load_mass else crane
     J = ld.transmission
-    if daf == 1.0:          # the check's own forces are the payload's own, times the load factor
-        moving = ld.force / load_factor
+    if daf == 1.0:          # the check's own torques are the payload's own
+        moving = lim.rod_forces(Q, ld.tau, transmissions=J)
     else:
         moving = lim.rod_forces(Q, np.atleast_2d(inverse_dynamics(own, Q, V, A, base)), transmissions=J)
     zero = np.zeros_like(Q)
@@ -411,7 +411,7 @@ def _oil_column(loaded: Crane, lim: Limits, t, Q, V, ld: CylinderLoads, base) ->
     ends = [0, Q.shape[0] - 1]
     tau_rest = np.atleast_2d(inverse_dynamics(loaded, Q[ends], V[ends], np.zeros_like(Q[ends]),
                                               _base_rows(base, ends)))
-    rest = lim.load_factor * lim.rod_forces(Q[ends], tau_rest, transmissions=ld.transmission[ends])
+    rest = factored_load(lim.rod_forces(Q[ends], tau_rest, transmissions=ld.transmission[ends]), lim.load_factor)
     F = ld.force
     response = column_response(t, F, stiffness, mass, rest[0], rest[1])
     dt = np.diff(t)[:, None]

@@ -80,7 +80,7 @@ from liftplan.models.crane import Crane
 from liftplan.models.dynamics import frame_position_expressions, symbolic_payload_inverse_dynamics
 from liftplan.models.errors import LiftplanError
 from liftplan.models.cylinder import CylinderSizes
-from liftplan.models.limits import SYMBOLIC, Limits
+from liftplan.models.limits import SYMBOLIC, Limits, factored_load
 
 from .path import KeepOutBox
 from .progress import Progress, Step
@@ -1005,7 +1005,7 @@ class ExecutableOCP(LiftOCP):
         tau = symbolic_payload_inverse_dynamics(crane)(q, v, a, *base, payload)
         L, J = limits.kinematics(q, SYMBOLIC)
         # the rod force as the check has it: times the lift's load factor (`Limits.load_factor`)
-        force = limits.load_factor * limits.rod_forces(q, tau, SYMBOLIC, J)
+        force = factored_load(limits.rod_forces(q, tau, SYMBOLIC, J), limits.load_factor)
         force_rate = ca.jtimes(force, ca.vertcat(q, v, a, *base), ca.vertcat(v, a, j, *rate))
         inertia = ca.diag(ca.jacobian(tau, a))    # M_jj: the torque is affine in q'' with the mass matrix as slope
         frequency = ca.vertcat(*limits.oil_column(L, J, inertia, SYMBOLIC)[2])
@@ -1014,7 +1014,7 @@ class ExecutableOCP(LiftOCP):
         # where the jerk jumps by dj at a node, the force's rate jumps by (M dj)_j / J_l: M dj the torque
         # `rod_forces` turns into a rod force, as for tau itself
         dj = sym("dj", n)
-        jump = limits.load_factor * limits.rod_forces(q, ca.mtimes(ca.jacobian(tau, a), dj), SYMBOLIC, J)
+        jump = factored_load(limits.rod_forces(q, ca.mtimes(ca.jacobian(tau, a), dj), SYMBOLIC, J), limits.load_factor)
         jumps = limits.force_rate_jump_rows(jump, frequency, SYMBOLIC)
         self.rate_jump = ca.Function("force_rate_jump", [q, dj, payload],
                                      [ca.vertcat(*jumps) if jumps else ca.SX(0, 1)])

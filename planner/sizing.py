@@ -27,7 +27,7 @@ from liftplan.models.factors import checked_factor
 from liftplan.models.files import number_array, parse_toml, read_toml
 from liftplan.models.cylinder import Buckling, CylinderSizes, buckling_options
 from liftplan.models.hydraulics import ISO_3320_BORES_MM, SingularTransmission, SizeRequirement, select_size
-from liftplan.models.limits import SINGULAR_TRANSMISSION, Limits, total_flow
+from liftplan.models.limits import SINGULAR_TRANSMISSION, Limits, factored_load, total_flow
 from liftplan.models.params import UNITS, split_unit
 
 from .lift import EXPOSURE_MARGIN, Lift, plan_lift_ocp
@@ -500,11 +500,12 @@ def size_cylinders(crane: Crane, inputs: SizingInput, candidates=None) -> Sizing
             i, k = (int(x) for x in np.argwhere(singular)[0])
             raise SingularTransmission(names[k], crane.cylinders[k].joint, float(J[i, k]), case.q[i], i,
                                        float(case.t[i]), crane.joint_names, file=inputs.path)
-        level = np.atleast_2d(inverse_dynamics(loaded, case.q, case.v, case.a)) * inputs.load_factor
+        level = factored_load(np.atleast_2d(inverse_dynamics(loaded, case.q, case.v, case.a)), inputs.load_factor)
         for sea in inputs.seas_of(i):
             tau = np.atleast_2d(inverse_dynamics(loaded, case.q, case.v, case.a, sea.base_motion(case.t)))
-            tau = tau * inputs.load_factor
-            reserve = envelope_torque_reserve(loaded, case.q, BaseEnvelope.of_sea(sea.sea, sea.exposure), v=case.v) * inputs.load_factor
+            tau = factored_load(tau, inputs.load_factor)
+            reserve = factored_load(envelope_torque_reserve(loaded, case.q, BaseEnvelope.of_sea(sea.sea, sea.exposure),
+                                                            v=case.v), inputs.load_factor)
             # the rod forces (models.limits); the envelope's reserve both ways, as toppra takes it
             F_level = lim.rod_forces(case.q, level, transmissions=J)
             R = np.abs(lim.rod_forces(case.q, reserve, transmissions=J))
@@ -515,7 +516,7 @@ def size_cylinders(crane: Crane, inputs: SizingInput, candidates=None) -> Sizing
             elif case.rows_spent is not None and sea.sea is not None:
                 # the level-base forces with each row's reserve both ways, as the OCP held them: over the
                 # planners' share of each capacity, so that the motion is one the OCP may plan on these sizes
-                row_torque = _row_reserve(loaded, case, sea.sea) * inputs.load_factor
+                row_torque = factored_load(_row_reserve(loaded, case, sea.sea), inputs.load_factor)
                 held = np.abs(lim.rod_forces(case.q, row_torque, transmissions=J))
                 forces += [F_real, (F_level + held) / PLANNING_SHARE, (F_level - held) / PLANNING_SHARE]
                 lengths += [L, L, L]

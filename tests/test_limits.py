@@ -109,7 +109,8 @@ def test_every_limit_equal_through_every_consumer(crane, states):
     # the OCP's node function (rod force, buckling and drive use; the rates its pump rows take)
     ocp = LiftOCP(crane, Q[0], Q[1], N=2)
     push, pull, buck, drive, rates, _ = ocp.node.map(COUNT)(Q.T, V.T, A.T, np.zeros((6, COUNT)), np.zeros((6, COUNT)),
-                                                            np.tile([[0], [0], [-STANDARD_GRAVITY]], COUNT))
+                                                            np.tile([[0], [0], [-STANDARD_GRAVITY]], COUNT),
+                                                            np.full((1, COUNT), crane.load_mass))
     push, pull, buck, drive, rates = (np.array(x).T for x in (push, pull, buck, drive, rates))
     for k, cyl in enumerate(crane.cylinders):
         assert np.allclose(np.maximum(push[:, k], pull[:, k]), ref[f"{cyl.name}.force"], rtol=1e-9, atol=1e-12)

@@ -226,6 +226,11 @@ PERTURBATIONS = {
     "total_flow": (scaled(1.2), {**{c: ("pump",) for c in EVERY_PLANNER}, "sizing": ("pump",)}),
     "drive_torque_capacity": (scaled(0.8), {**{c: ("torque",) for c in EVERY_PLANNER}, "sizing": ("torque",)}),
     "joint_speed_limit": (scaled(0.8), {c: ("speed",) for c in EVERY_PLANNER}),
+    # the load factor on every actuator load (models.factors): 1.0 in these files, so scaled by hand here (the
+    # slew drive sizing picks the same catalogue drive at 1.2 x its torque: its "torque" is not asked to move)
+    "factored_load": (scaled(1.2), {**{c: ("force", "buckling", "torque") for c in EVERY_PLANNER},
+                                    "sizing": ("force", "buckling"), "monte carlo": ("force",),
+                                    "executable ocp": ("force_rate", "force_rate_jump")}),
     # the oil column (issue 22): the check simulates it and reports the force-rate row; the executable OCP plans
     # with the force-rate row and the row of its jumps (both from the symbolic oil column)
     "chamber_volumes": (scaled_each(1.2), {"compliance": ("stiffness", "frequency", "peak", "force_rate"),
