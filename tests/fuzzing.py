@@ -88,6 +88,7 @@ upper_mm = [1000.0, 1000.0, -2000.0]
 def seeds(crane) -> dict[str, tuple[str, str | bytes]]:
     """reader -> (file name, valid text; bytes for the NetCDF operability result)."""
     return {"crane": ("crane.toml", default_crane_path().read_text()),
+            "hanging": ("hanging_crane.toml", default_crane_path().with_name("hanging_crane.toml").read_text()),
             "urdf": ("crane.urdf", default_crane_path().with_suffix(".urdf").read_text()),
             "lift": ("lift.toml", lift_text()),
             "cases": ("cases.toml", CASES_FILE.read_text()),
@@ -110,7 +111,7 @@ def reader(kind: str, crane):
     from liftplan.planner.sizing import read_cases
     from liftplan.planner.windows import read_hindcast
 
-    return {"crane": load_crane, "urdf": load_crane, "lift": read_lift,
+    return {"crane": load_crane, "hanging": load_crane, "urdf": load_crane, "lift": read_lift,
             "cases": lambda p: read_cases(p, crane), "rao": read_rao_csv,
             "plan": read_plan,      # the plan's own (embedded) crane: that reader too
             "hindcast": read_hindcast, "operability": read_dataset}[kind]
@@ -136,7 +137,7 @@ def run_reader(kind: str, path: Path, crane) -> tuple[int, str]:
 
 ODD_VALUES = [math.nan, math.inf, -math.inf, 0, -1, 1, 0.0, -0.0, 1e-300, -1e-300, 1e300, -1e300, 1e9, 2 ** 63,
               -2 ** 63, 10 ** 7, 2 ** 31, True, False, "", "abc", "default", [], [1], [1, 2], [1.0, 2.0, 3.0],
-              ["a", "b", "c"], [math.nan, 0.0, 0.0], {}, {"a": 1}, [[1]], 1.5, 3]
+              ["a", "b", "c"], [math.nan, 0.0, 0.0], [0.0, 0.0, 0.0], {}, {"a": 1}, [[1]], 1.5, 3]
 
 JSON_ODD = [None, 0, -1, 1e300, -1e300, 1e-300, 2 ** 63, "x", [], [[]], [None], [[None]], {}, True,
             [0.0, 0.0, 0.0, 0.0], [[0.0, 0.0, 0.0, 0.0]], [[1e300] * 4], [[0.0] * 3], [1, 2]]
@@ -181,12 +182,12 @@ def _parent(doc, path):
 
 
 @st.composite
-def structured_mutation(draw, doc, odd):
+def structured_mutation(draw, doc, odd, under: tuple = ()):
     """A copy of a parsed document with 1 to 3 of: a value replaced by an odd one, a key deleted, a key
-    misspelt, a list truncated."""
+    misspelt, a list truncated; `under`: only inside these top-level tables (where they are)."""
     doc = json.loads(json.dumps(doc))
     for _ in range(draw(st.integers(1, 3))):
-        paths = _paths(doc)
+        paths = [p for p in _paths(doc) if not under or p[0] in under]
         if not paths:
             break
         path = draw(st.sampled_from(paths))
@@ -225,16 +226,24 @@ def byte_mutation(draw, data: bytes):
     return bytes(data)
 
 
+# the hanging load's crane file: its structured mutations where it differs from the rigid crane's (the rest is
+# the "crane" seed's)
+STRUCTURED_UNDER = {"hanging": ("tip", "hanging", "rotator", "gripper", "load")}
+
+
 def mutations(kind: str, text: str | bytes, structured_only: bool = False):
     """A strategy of file contents (bytes) for one reader: arbitrary bytes, byte mutations of the valid
     file, and (TOML, JSON) structured mutations of its parsed content re-serialised (or line mutations of
     the CSV and URDF); `structured_only`: only the last kind, which mostly parses and so reaches deepest."""
     data = text if isinstance(text, bytes) else text.encode()
-    options = [] if structured_only else [st.binary(max_size=200), byte_mutation(data)]
+    # the hanging crane file's bytes are those of a crane file, fuzzed as the "crane" seed: its own are the
+    # structured mutations of its tables
+    options = [] if structured_only or kind in STRUCTURED_UNDER else [st.binary(max_size=200), byte_mutation(data)]
     if kind == "operability":
         options.append(dataset_mutation(hand_result_seed()))
-    if kind in ("crane", "lift", "cases"):
-        options.append(structured_mutation(tomllib.loads(text), ODD_VALUES).map(lambda d: toml_text(d).encode()))
+    if kind in ("crane", "hanging", "lift", "cases"):
+        options.append(structured_mutation(tomllib.loads(text), ODD_VALUES, STRUCTURED_UNDER.get(kind, ())).map(
+            lambda d: toml_text(d).encode()))
     if kind == "plan":
         options.append(structured_mutation(json.loads(text), JSON_ODD).map(
             lambda d: json.dumps(d, allow_nan=True).encode()))

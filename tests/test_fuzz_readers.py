@@ -32,7 +32,8 @@ settings.register_profile("long", max_examples=5000, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                                  HealthCheck.function_scoped_fixture])
 PROFILE = os.environ.get("LIFTPLAN_FUZZ", "ci")
-KINDS = ("crane", "urdf", "lift", "cases", "rao", "plan", "hindcast", "operability")
+KINDS = ("crane", "hanging", "urdf", "lift", "cases", "rao", "plan", "hindcast", "operability")
+CRANE_FILES = ("crane", "hanging")    # crane parameter files: the rigid load and the hanging load ([hanging])
 EXAMPLE_BOUND_S = 20        # one reader call on one input; the valid files take 0.001 .. 0.1 s
 
 
@@ -84,7 +85,7 @@ def test_reader_never_crashes(kind, seed_files, crane):
         assert status in (0, 2), f"internal error on {data[:300]!r}: {message}"
         if status == 2:
             assert message and "\n" not in message.strip(), message
-        if kind == "crane" and status == 0:       # the one reader here that writes: the URDF, atomically
+        if kind in CRANE_FILES and status == 0:   # the one reader here that writes: the URDF, atomically
             from liftplan.models.crane import generate_urdf
 
             out = generate_urdf(path, folder / "out.urdf")
@@ -115,7 +116,8 @@ def test_implausible_values_exit_2(kind, seed_files, crane):
 
 # One CLI run per reader in a subprocess (50 in the long profile): the real exit status and stderr, strict
 # JSON on stdout, and the files the command writes complete or absent.
-COMMANDS = {"crane": ["urdf", "{path}", "-o", "{out}"], "urdf": ["info", "{path}", "--json"],
+COMMANDS = {"crane": ["urdf", "{path}", "-o", "{out}"], "hanging": ["urdf", "{path}", "-o", "{out}"],
+            "urdf": ["info", "{path}", "--json"],
             "lift": ["plan", "{path}", "-o", "{out}", "--json"], "cases": ["size", "--cases", "{path}", "--json"],
             "rao": ["sea", "--hs", "2", "--tp", "8", "--vessel", "{path}", "--json"],
             "plan": ["check", "{path}", "--json"],
@@ -133,7 +135,7 @@ def test_cli_exit_status(kind, seed_files, tmp_path):
     @settings(settings.get_profile(PROFILE), max_examples=1 if PROFILE == "ci" else 50)
     @given(data=mutations(kind, text, structured_only=True))
     def check(data):
-        path, out = tmp_path / name, tmp_path / ("out.urdf" if kind == "crane" else "out.json")
+        path, out = tmp_path / name, tmp_path / ("out.urdf" if kind in CRANE_FILES else "out.json")
         path.write_bytes(data)
         if out.exists():
             out.unlink()
