@@ -228,3 +228,78 @@ def plan_segments(plan) -> list[tuple[str, float, float]]:
         t1 = _number(plan, seg.get("t_end_s", float(plan.t[-1])), f"{key}.t_end_s")
         out.append((seg["name"], t0, t1))
     return sorted(out, key=lambda s: s[1])
+
+
+@dataclass(frozen=True)
+class SwingSeries:
+    """plan.json's `swing` block (a hanging load, `planner.planfile.swing_block`), validated, SI: the passive
+    joints, at the plan's samples the pins' angles q (N, p), rates v (N, p) and the swing angle from the
+    vertical (N,); after set-down t_after (M,) from the plan's end on with q_after, v_after (M, p) and
+    angle_after (M,); the pins hanging still at the end pose (p,); the swing's largest residual angle."""
+
+    passive_joints: tuple[str, ...]
+    q: np.ndarray
+    v: np.ndarray
+    angle: np.ndarray
+    t_after: np.ndarray
+    q_after: np.ndarray
+    v_after: np.ndarray
+    angle_after: np.ndarray
+    equilibrium_end: np.ndarray
+
+    def at(self, plan, times) -> np.ndarray:
+        """The pins' angles (F, p) at `times` (s of the plan; after its end, the residual swing), linear
+        between the stored samples (the plan's, then the residual's), held beyond the last."""
+        later = self.t_after > plan.t[-1]
+        t = np.r_[plan.t, self.t_after[later]]
+        q = np.vstack([self.q, self.q_after[later]])
+        return np.stack([np.interp(times, t, q[:, j]) for j in range(q.shape[1])], axis=1)
+
+    @property
+    def end_time(self) -> float:
+        """The last time of the residual swing (s of the plan)."""
+        return float(self.t_after[-1])
+
+
+def _rows(plan, value, key: str, shape: tuple) -> np.ndarray:
+    x = number_array(value, plan.path, key)
+    if x.shape != shape:
+        raise LiftplanError(f"has shape {list(x.shape)}", file=plan.path, key=key,
+                            valid=f"shape {list(shape)} (finite numbers)")
+    return x
+
+
+def swing_series(plan) -> SwingSeries | None:
+    """plan.json's `swing` samples (`SwingSeries`), None for a plan without them (a rigid load, or a plan
+    written before they were); a malformed block, or one for a crane without those passive joints, is a
+    LiftplanError naming its key."""
+    block = plan.raw.get("swing")
+    if block is None:
+        return None
+    names = tuple(plan.crane.passive_joint_names)
+    if not isinstance(block, dict):
+        raise LiftplanError("must be an object or absent", file=plan.path, key="swing",
+                            valid="the swing block of a hanging load (docs/formats.md)")
+    if not names:
+        raise LiftplanError(f"crane '{plan.crane.name}' has no hanging load to swing", file=plan.path, key="swing",
+                            valid="no swing block for a rigid load ([tip] hanging = false)")
+    if block.get("passive_joints") != list(names):
+        raise LiftplanError(f"passive_joints = {block.get('passive_joints')!r}", file=plan.path,
+                            key="swing.passive_joints", valid=f"the crane's passive joints {list(names)}")
+    n, p = plan.t.size, len(names)
+    q = _rows(plan, block.get("q_rad"), "swing.q_rad", (n, p))
+    v = _rows(plan, block.get("v_rad_s"), "swing.v_rad_s", (n, p))
+    angle = _rows(plan, block.get("angle_rad"), "swing.angle_rad", (n,))
+    eq = _rows(plan, block.get("equilibrium_end_rad"), "swing.equilibrium_end_rad", (p,))
+    after = block.get("after")
+    if not isinstance(after, dict):
+        raise LiftplanError("must be an object", file=plan.path, key="swing.after",
+                            valid='{"t": [...], "q_rad": [...], "v_rad_s": [...], "angle_rad": [...]}')
+    t = number_array(after.get("t"), plan.path, "swing.after.t")
+    if t.ndim != 1 or t.size < 1 or np.any(np.diff(t) <= 0) or abs(float(t[0]) - float(plan.t[-1])) > 1e-9:
+        raise LiftplanError(f"{t.size} times from {t.ravel()[:1].tolist()}", file=plan.path, key="swing.after.t",
+                            valid=f"increasing times (s) from the plan's end t = {float(plan.t[-1]):g} s on")
+    m = t.size
+    return SwingSeries(names, q, v, angle, t, _rows(plan, after.get("q_rad"), "swing.after.q_rad", (m, p)),
+                       _rows(plan, after.get("v_rad_s"), "swing.after.v_rad_s", (m, p)),
+                       _rows(plan, after.get("angle_rad"), "swing.after.angle_rad", (m,)), eq)

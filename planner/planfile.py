@@ -80,6 +80,8 @@ def plan_document(report, method: str, v, a, *, sea_state: dict | None = None, b
     blocks = report.plan_blocks()
     if limits_active is not None:
         blocks["limits_active"] = list(limits_active)
+    if report.swing is not None:          # a hanging load: the swing, drawn by the scene and the plots
+        blocks["swing"] = swing_block(report.swing)
     joint_units = ["m" if is_prismatic(crane, j) else "rad" for j in range(crane.nq)]
     doc = {"format": PLAN_FORMAT, "method": method, "liftplan_version": _version(),
            **crane_reference(crane), "joint_names": list(crane.joint_names), "joint_units": joint_units,
@@ -90,6 +92,30 @@ def plan_document(report, method: str, v, a, *, sea_state: dict | None = None, b
     if extra:
         doc.update(extra)
     return doc
+
+
+SWING_AFTER_PER_PERIOD = 32    # residual-swing samples plan.json keeps per shortest small-angle period, at least
+
+
+def swing_block(swing) -> dict:
+    """plan.json's `swing` block of a hanging load (docs/formats.md): the check's swing summary
+    (`planner.swing.Swing.summary`) with the samples that draw it, SI: the pins hanging still at the end pose
+    (`equilibrium_end_rad`), at the plan's own samples the pins' angles `q_rad` (N, p) and rates `v_rad_s`
+    (N, p) and the swing angle from the vertical `angle_rad` (N,), and `after`, the residual swing from the
+    set-down instant on (`t`, `q_rad`, `v_rad_s`, `angle_rad`): the integrator's steps thinned to
+    every k-th, k the largest that keeps SWING_AFTER_PER_PERIOD samples per shortest small-angle period, the
+    last one always kept. The scene and the plots draw the swing from this block alone."""
+    t = np.asarray(swing.t_after, dtype=float)
+    dt = float(t[1] - t[0]) if t.size > 1 else 0.0
+    shortest = float(np.min(swing.periods))
+    stride = max(1, int(math.floor(shortest / SWING_AFTER_PER_PERIOD / dt + 1e-9))) if dt > 0 else 1
+    keep = np.unique(np.r_[np.arange(0, t.size, stride), t.size - 1])
+    return {**swing.summary(), "equilibrium_end_rad": np.asarray(swing.equilibrium_end, float).tolist(),
+            "q_rad": np.asarray(swing.q, float).tolist(), "v_rad_s": np.asarray(swing.v, float).tolist(),
+            "angle_rad": np.asarray(swing.angle, float).tolist(),
+            "after": {"t": t[keep].tolist(), "q_rad": np.asarray(swing.q_after, float)[keep].tolist(),
+                      "v_rad_s": np.asarray(swing.v_after, float)[keep].tolist(),
+                      "angle_rad": np.asarray(swing.angle_after, float)[keep].tolist()}}
 
 
 def crane_reference(crane: Crane) -> dict:

@@ -6,7 +6,9 @@ colour, dash and marker, each joint's speed limit drawn; rod forces (+ push) aga
 capacity and the buckling limit at the rod's length; flows against the pump capacity and the valve
 ratings; the vessel's heave and the crane base's vertical motion about their means, roll and pitch,
 beside the crane base's specific force and angular acceleration (what loads the crane) and the sea's
-envelope the plan was planned against. Every limit line lies inside its axes (a buckling allowance far
+envelope the plan was planned against; for a hanging load (plan.json's `swing` samples) the swing angle from
+the vertical, each pin's angle and rate over the lift and on through the residual swing after set-down (marked).
+Every limit line lies inside its axes (a buckling allowance far
 above the force scale is stated in a label instead). Segment names sit on the segment boundaries, every
 axis states its unit, and a legend goes in a corner no line crosses or else outside the axes.
 `write_sea_plot` draws the wave spectrum with its peak omega_p = 2 pi / Tp, the RAOs (translations in
@@ -32,7 +34,7 @@ from liftplan.models.seakeeping.response import point_translation_rao
 from liftplan.models.seakeeping.spectra import jonswap
 
 from .plan_series import (as_plan, buckling_allowance, cylinder_series, plan_segments, pump_series, sea_envelope,
-                          sea_state_of, vessel_poses)
+                          sea_state_of, swing_series, vessel_poses)
 
 
 def _save(fig, path: Path) -> Path:
@@ -317,6 +319,49 @@ def base_motion_figure(plan):
     return _settle_legends(fig)
 
 
+def swing_figure(plan):
+    """A hanging load's swing (plan.json's `swing`, `planner.plan_series.swing_series`) over the lift and
+    after it: the swing angle from the vertical (deg; the line from pin 1 to the hanging parts' centre of mass
+    against gravity), each pin's angle (deg) with its hanging-still angle at the end pose, and each pin's rate
+    (deg/s); set-down (the plan's end) marked in every panel, the residual swing after it drawn on its own
+    line. None for a plan without swing samples (a rigid load)."""
+    swing = swing_series(plan)
+    if swing is None:
+        return None
+    deg = 180.0 / math.pi
+    t_end = float(plan.t[-1])
+    fig, axes = _figure(3, 1, 8.2, width=11.0, sharex=True)
+    ang, pins, rates = axes[:, 0]
+    n_lift, n_after = plan.t.size, swing.t_after.size
+    ang.plot(plan.t, swing.angle * deg, color="C0", lw=1.6, label="during the lift", gid="angle-lift")
+    ang.plot(swing.t_after, swing.angle_after * deg, color="C3", ls="--", lw=1.6, label="residual after set-down",
+             gid="angle-after")
+    ang.set_ylabel("swing angle from\nthe vertical (deg)")
+    for i, name in enumerate(swing.passive_joints):
+        style = _line_style(i, n_lift + n_after, len(swing.passive_joints))
+        style.pop("markevery")
+        style["marker"] = None
+        pins.plot(np.r_[plan.t, swing.t_after], np.r_[swing.q[:, i], swing.q_after[:, i]] * deg, label=name,
+                  gid=f"pin.{name}", **style)
+        pins.axhline(swing.equilibrium_end[i] * deg, color=style["color"], ls=(0, (7, 3)), lw=0.9, alpha=0.8,
+                     label=f"{name} hanging still at the end pose", gid=f"still.{name}")
+        rates.plot(np.r_[plan.t, swing.t_after], np.r_[swing.v[:, i], swing.v_after[:, i]] * deg, label=name,
+                   gid=f"rate.{name}", **style)
+    pins.set_ylabel("pin angle (deg)")
+    rates.set_ylabel("pin rate (deg/s)")
+    ang.set_title(f"largest swing during the lift {float(np.max(swing.angle)) * deg:.1f} deg; residual after set-down "
+                  f"{float(np.max(swing.angle_after)) * deg:.1f} deg over {swing.end_time - t_end:.1f} s (the crane at "
+                  f"rest, the deck held still)", loc="left", fontsize=9)
+    for k, ax in enumerate(axes[:, 0]):
+        ax.axvline(t_end, color="k", lw=1.2, ls="-", alpha=0.7, label="set-down" if k == 0 else "_nolegend_",
+                   gid="set-down")
+        _time_axis(ax)
+        _segments(ax, plan, names=k == 0)
+    fig.suptitle(f"hanging load: swing over the lift and after set-down at t = {t_end:.2f} s")
+    _place_legends(fig, list(axes[:, 0]))
+    return _settle_legends(fig)
+
+
 def plot_joints(plan, path) -> Path:
     """joints.png: `joints_figure`."""
     return _save(joints_figure(plan), Path(path))
@@ -337,13 +382,22 @@ def plot_base_motion(plan, path) -> Path:
     return _save(base_motion_figure(plan), Path(path))
 
 
+def plot_swing(plan, path) -> Path:
+    """swing.png: `swing_figure` (a plan with swing samples)."""
+    fig = swing_figure(plan)
+    if fig is None:
+        raise LiftplanError("the plan has no swing samples (a rigid load, or a plan written before them)",
+                            file=plan.path, key="swing", valid="a plan of a crane with a hanging load")
+    return _save(fig, Path(path))
+
+
 PLOT_FILES = {"joints": "joints.png", "forces": "cylinder_forces.png", "flows": "flows.png",
-              "base": "base_motion.png"}
+              "base": "base_motion.png", "swing": "swing.png"}
 
 
 def write_plots(plan, out_dir) -> list[Path]:
-    """The PNG plots of a plan in `out_dir`: joints.png, cylinder_forces.png, flows.png and (with base
-    motion) base_motion.png. Returns the paths written."""
+    """The PNG plots of a plan in `out_dir`: joints.png, cylinder_forces.png, flows.png, (with base
+    motion) base_motion.png and (a hanging load's swing samples) swing.png. Returns the paths written."""
     plan = as_plan(plan)
     out = Path(out_dir)
     if not out.is_dir() or not os.access(out, os.W_OK):
@@ -354,6 +408,8 @@ def write_plots(plan, out_dir) -> list[Path]:
         written.append(plot_flows(plan, out / PLOT_FILES["flows"]))
     if plan.base is not None:
         written.append(plot_base_motion(plan, out / PLOT_FILES["base"]))
+    if swing_series(plan) is not None:
+        written.append(plot_swing(plan, out / PLOT_FILES["swing"]))
     return written
 
 

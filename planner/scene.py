@@ -16,7 +16,13 @@ the mean position of G, x forward, y to port, z up), all of it played as one mes
   P = `sea_state.pedestal_m` (relative to G, body axes);
 * the crane: for a crane from a parameter file, boxes per link sized from its dimensions (pedestal,
   slew housing, column O-K, three nested boom sections sliding with the telescope joints), the
-  rotator, grapple and load hanging at C; for a bare URDF, "bones" between joint frames. Each
+  rotator, grapple and load hanging at C; for a bare URDF, "bones" between joint frames. A hanging
+  load whose plan.json carries its `swing` samples (`planner.plan_series.swing_series`) swings: the
+  suspension link, rotator, grapple and load ride on the passive pins of the crane's full tree
+  (`models.crane.Suspension`), posed by its forward kinematics at the actuated joints and the pins'
+  recorded angles, and the animation runs on after set-down through the residual swing (`swing.after`:
+  the crane at rest at its last pose, the vessel, and so the sea drawn, held at their last pose, as the
+  check simulated it); without the block they hang rigid at C as for a rigid load. Each
   hydraulic cylinder is a barrel from its `<name>_base` frame and a rod from its `<name>_rod` frame,
   the barrel coloured by its governing utilisation at that instant (green 0, yellow 0.5, orange 0.85,
   red 1 and beyond): the larger of force over capacity (`cylinders.<name>.force_N` and the push/pull
@@ -46,7 +52,7 @@ from liftplan.models.seakeeping.rao import wave_number
 from liftplan.models.seakeeping.record import record_period, wave_field
 
 from .plan_series import (as_plan, cylinder_buckling_utilisation, cylinder_utilisation, hull_of, pedestal_of,
-                          sea_state_of, vessel_poses)
+                          sea_state_of, swing_series, vessel_poses)
 from .progress import progress
 
 DEFAULT_FPS = 30
@@ -66,8 +72,10 @@ UTILISATION_STOPS = ((0.0, (0.10, 0.65, 0.20)), (0.5, (0.95, 0.85, 0.10)), (0.85
 # ----------------------------------------------------------------------------------------------
 
 def frame_times(plan, fps: int = DEFAULT_FPS) -> np.ndarray:
-    """Animation frame times over the plan (s, from the plan's first time), the last one at its end."""
-    t0, t1 = float(plan.t[0]), float(plan.t[-1])
+    """Animation frame times over the plan (s, from the plan's first time), the last one at its end; with a
+    hanging load's `swing` samples, on to the end of the residual swing after set-down."""
+    swing = swing_series(plan)
+    t0, t1 = float(plan.t[0]), float(plan.t[-1]) if swing is None else swing.end_time
     n = max(2, int(math.floor((t1 - t0) * fps)) + 1)
     times = t0 + np.arange(n) / fps
     if times[-1] < t1 - 1e-9:
@@ -246,6 +254,42 @@ def _bone_parts(crane) -> list[_Part]:
     return parts
 
 
+def _swing_parts(crane, load_kg: float) -> list[_Part]:
+    """A swinging load's parts on its passive joints (`_Part.joint`: the index in `Suspension.passive_names`),
+    from the full tree's frames: each pin's link a bar to the next pin; below the last pin the rotator, a bar
+    down to the grapple, the grapple a box at its frame ("gripper") and the load a crate at its frame ("load",
+    its centre of mass), sized as the rigid hook's."""
+    s = crane.hanging
+    full = s.model
+    ids = [full.getJointId(name) for name in s.passive_names]
+    scale = crane.parameters["column"]["length_OK"] / 2.4 if crane.parameters is not None else 0.4
+    parts = []
+    for i, j in enumerate(ids):
+        for child in range(1, full.njoints):
+            if full.parents[child] == j:
+                v = np.asarray(full.jointPlacements[child].translation, float)
+                if np.linalg.norm(v) > 1e-6:
+                    parts.append(_Part(i, f"link_{full.names[child]}", g.Cylinder(float(np.linalg.norm(v)),
+                                                                                 0.06 * scale),
+                                       COLOURS["crane_dark"], _segment_pose(np.zeros(3), v)))
+        parts.append(_Part(i, f"pin_{full.names[j]}", g.Sphere(0.07 * scale), COLOURS["crane_dark"], np.eye(4)))
+    last = len(ids) - 1
+    frames = {f.name: f for f in full.frames if f.parentJoint == ids[-1]}
+    gripper_size = np.array([0.7, 0.5, 0.45]) * scale
+    if "gripper" in frames:
+        at = np.asarray(frames["gripper"].placement.translation, float)
+        top = at + np.array([0.0, 0.0, gripper_size[2] / 2])
+        if np.linalg.norm(top) > 1e-6:
+            parts.append(_Part(last, "rotator", g.Cylinder(float(np.linalg.norm(top)), 0.08 * scale),
+                               COLOURS["gripper"], _segment_pose(np.zeros(3), top)))
+        parts.append(_Part(last, "gripper", g.Box(gripper_size.tolist()), COLOURS["gripper"], _translation(at)))
+    if "load" in frames and load_kg and load_kg > 0:
+        side = (load_kg / 700.0) ** (1 / 3)    # a crate of 700 kg/m^3
+        parts.append(_Part(last, "load", g.Box([1.4 * side, side, 0.7 * side]), COLOURS["load"],
+                           _translation(frames["load"].placement.translation)))
+    return parts
+
+
 @dataclass(frozen=True)
 class _CylinderShape:
     name: str
@@ -276,19 +320,35 @@ def _cylinder_shapes(crane, lengths: dict[str, np.ndarray]) -> list[_CylinderSha
 @dataclass
 class CraneMotion:
     """The crane at the frames, in its base frame: joint poses (F, njoints, 4, 4), cylinder end points
-    (F, ncyl, 2, 3) (base eye, rod eye), the pose of the hanging rotator/load at C (F, 4, 4)."""
+    (F, ncyl, 2, 3) (base eye, rod eye), the pose of the rigid rotator/load at C (F, 4, 4) or None, and
+    with a swinging load the poses (F, p, 4, 4) of its passive joints (the full tree's, `models.crane.
+    Suspension.passive`) or None."""
 
     joints: np.ndarray
     cylinder_ends: np.ndarray
     hook: np.ndarray | None
+    pins: np.ndarray | None = None
 
 
-def crane_motion(crane, q) -> CraneMotion:
+def crane_motion(crane, q, q_passive=None) -> CraneMotion:
+    """The crane's poses at the actuated joint positions q (F, n); with `q_passive` (F, p), a hanging load's
+    pins at those angles: its passive joints posed by the full tree's forward kinematics (and no rigid hook)."""
     model, data = crane.model, crane.make_data().pin
     F = len(q)
     joints = np.zeros((F, model.njoints, 4, 4))
     ends = np.zeros((F, len(crane.cylinders), 2, 3))
-    hook = np.zeros((F, 4, 4)) if "C" in crane.frames else None
+    swinging = q_passive is not None
+    hook = np.zeros((F, 4, 4)) if "C" in crane.frames and not swinging else None
+    pins = None
+    if swinging:
+        s = crane.hanging
+        full, full_data = s.model, s.model.createData()
+        joint_ids = [full.getJointId(name) for name in s.passive_names]
+        pins = np.zeros((F, len(joint_ids), 4, 4))
+        for k in range(F):
+            pin.forwardKinematics(full, full_data, s.full(np.asarray(q[k], float), np.asarray(q_passive[k], float)))
+            for i, j in enumerate(joint_ids):
+                pins[k, i] = full_data.oMi[j].homogeneous
     for k in range(F):
         pin.framesForwardKinematics(model, data, np.asarray(q[k], dtype=float))
         for j in range(model.njoints):
@@ -304,7 +364,7 @@ def crane_motion(crane, q) -> CraneMotion:
             hook[k] = np.eye(4)
             hook[k, :3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
             hook[k, :3, 3] = m.translation
-    return CraneMotion(joints, ends, hook)
+    return CraneMotion(joints, ends, hook, pins)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -407,16 +467,19 @@ def build_scene(plan, vis=None, *, fps: int = DEFAULT_FPS, sea_grid=SEA_GRID,
     `vis`: a meshcat.Visualizer to draw into (a live server); None draws into a `SceneRecording` (whose
     `metadata` this fills), from which `planner.html.scene_html` makes the self-contained HTML. Objects live under /meshcat/liftplan:
     sea, vessel/{hull, deck, deckhouse}, vessel/crane/<link or joint>, vessel/crane/cylinders/<name>/
-    {barrel, rod}, vessel/crane/hook/{rotator, gripper, load}."""
+    {barrel, rod}, vessel/crane/hook/{rotator, gripper, load}; a swinging load (plan.json's `swing`):
+    vessel/crane/joint_<pin>/{pin_<pin>, link_<next pin>} and, on the last pin, {rotator, gripper, load}
+    instead of the hook."""
     plan = as_plan(plan)
     crane = plan.crane
     vis = vis if vis is not None else recording_visualizer()
+    swing = swing_series(plan)
     times = frame_times(plan, fps)
     F = len(times)
-    q = _interp_rows(times, plan.t, plan.q)
+    q = _interp_rows(times, plan.t, plan.q)           # after the plan's end: held at its last pose
     hull, pedestal = hull_of(plan), pedestal_of(plan)
     vessel = vessel_poses(plan, times)
-    motion = crane_motion(crane, q)
+    motion = crane_motion(crane, q, None if swing is None else swing.at(plan, times))
     lengths = {c.name: np.linalg.norm(motion.cylinder_ends[:, i, 1] - motion.cylinder_ends[:, i, 0], axis=1)
                for i, c in enumerate(crane.cylinders)}
     util = cylinder_utilisation(plan, times)
@@ -432,9 +495,10 @@ def build_scene(plan, vis=None, *, fps: int = DEFAULT_FPS, sea_grid=SEA_GRID,
 
     # sea: one morphing mesh (static flat plane for a calm plan)
     step = max(1, int(round(max(sea_key_interval, (times[-1] - times[0]) / MAX_SEA_KEYS) * fps)))
-    key_frames = list(range(0, F, step))
-    if key_frames[-1] != F - 1:
-        key_frames.append(F - 1)
+    last = int(np.searchsorted(times, plan.t[-1] - 1e-9))     # the frame at set-down: the sea held after it
+    key_frames = list(range(0, last + 1, step))
+    if key_frames[-1] != last:
+        key_frames.append(last)
     calm = sea_components(plan) is None
     if calm:
         key_frames = [0]
@@ -483,6 +547,11 @@ def build_scene(plan, vis=None, *, fps: int = DEFAULT_FPS, sea_grid=SEA_GRID,
             side = (load_kg / 700.0) ** (1 / 3)    # a crate of 700 kg/m^3
             h["load"].set_object(g.Box([1.4 * side, side, 0.7 * side]), g.MeshPhongMaterial(color=COLOURS["load"]))
             h["load"].set_transform(_translation((0, 0, -0.8 * s - 0.35 * side)))
+    swing_parts = _swing_parts(crane, load_kg) if swing is not None else []
+    for part in swing_parts:
+        node = c[f"joint_{swing.passive_joints[part.joint]}"][part.name]
+        node.set_object(part.geometry, g.MeshPhongMaterial(color=part.colour))
+        node.set_transform(part.pose)
 
     # the animation
     anim = Animation(default_framerate=fps)
@@ -503,6 +572,9 @@ def build_scene(plan, vis=None, *, fps: int = DEFAULT_FPS, sea_grid=SEA_GRID,
                         "material.color", "color", list(utilisation_colour(governing[shape.name][k])))
             if motion.hook is not None:
                 fc["hook"].set_transform(motion.hook[k])
+            if motion.pins is not None:
+                for i, name in enumerate(swing.passive_joints):
+                    fc[f"joint_{name}"].set_transform(motion.pins[k, i])
     if not calm:
         sea_node = ["liftplan", "sea", "<object>"]
         for i, kf in enumerate(key_frames):
@@ -529,6 +601,8 @@ def build_scene(plan, vis=None, *, fps: int = DEFAULT_FPS, sea_grid=SEA_GRID,
             "duration_s": float(plan.t[-1] - plan.t[0]), "frames": F, "fps": fps, "sea_keys": len(key_frames),
             "sea": None if calm else {k: sea_state_of(plan).get(k) for k in ("hs_m", "tp_s", "heading_deg", "seed")},
             "hull": {"length_m": hull.length, "beam_m": hull.beam, "draft_m": hull.draft},
-            "pedestal_m": pedestal.tolist(), "links": [p.name for p in parts],
+            "pedestal_m": pedestal.tolist(), "links": [p.name for p in parts + swing_parts],
+            **({"swing": {"passive_joints": list(swing.passive_joints), "set_down_s": float(plan.t[-1] - plan.t[0]),
+                          "settle_s": float(swing.end_time - plan.t[-1])}} if swing is not None else {}),
             "cylinders": {s.name: float(np.nanmax(util[s.name])) if s.name in util else None for s in shapes}}
     return vis
