@@ -178,11 +178,15 @@ def overlay_data(plan, fps: int = DEFAULT_FPS) -> dict:
     """What plan.html's overlay shows as the animation runs (the page's script reads it, frame k at clip
     time k / fps, the frames of `planner.scene.frame_times`): the plan time of each frame (s), the segments,
     and per cylinder the force utilisation (force over capacity in its direction) and the buckling
-    utilisation at each frame, with the colour stops of the barrels."""
+    utilisation at each frame, with the colour stops of the barrels; frames of a hanging load's residual
+    swing after set-down are a segment of their own, with no utilisation (null)."""
     times = frame_times(plan, fps)
     util, buckling = cylinder_utilisation(plan, times), cylinder_buckling_utilisation(plan, times)
+    after = times > plan.t[-1] + 1e-9     # a hanging load's residual swing: no loads computed there ("-")
+    util, buckling = ({k: np.where(after, math.nan, u) for k, u in d.items()} for d in (util, buckling))
+    residual = [["residual swing (crane at rest)", float(plan.t[-1]), float(times[-1])]] if after.any() else []
     return {"fps": fps, "t_s": _rounded(times), "duration_s": float(plan.t[-1] - plan.t[0]),
-            "segments": [[name, t0, t1] for name, t0, t1 in plan_segments(plan)],
+            "segments": [[name, t0, t1] for name, t0, t1 in plan_segments(plan)] + residual,
             "stops": [[u, list(c)] for u, c in UTILISATION_STOPS],
             "cylinders": {name: {"force": _rounded(u), "buckling": _rounded(buckling[name]) if name in buckling
                                  else None} for name, u in util.items()}}

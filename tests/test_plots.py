@@ -16,7 +16,8 @@ def test_plots(plan, tmp_path):
     from PIL import Image
 
     written = plots.write_plots(plan, tmp_path)
-    assert {p.name for p in written} == set(plots.PLOT_FILES.values())
+    # every plot of a rigid load's plan at sea (swing.png only for a hanging load: tests/test_swing_view.py)
+    assert {p.name for p in written} == set(plots.PLOT_FILES.values()) - {plots.PLOT_FILES["swing"]}
     for path in written:
         with Image.open(path) as img:
             assert img.format == "PNG" and img.size[0] > 500
