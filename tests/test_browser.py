@@ -179,3 +179,61 @@ def test_overlay_shows_the_time_and_utilisation_as_the_animation_runs(pages):
         assert abs(float(buckling_text.rstrip(" %")) - 100 * buckling) <= 0.6, (name, buckling_text, buckling)
         assert background.startswith("rgb(")
     assert max(float(row[1].rstrip(" %")) for row in shown["rows"]) > 20     # the lift loads the cylinders
+
+
+# Seeks the animation to each of SEEKS (s of clip time) and writes the world position of the drawn load (the
+# three.js scene: y up) into the DOM.
+SWING_PROBE = """<script>
+window.addEventListener("load", function () {
+  var out = document.createElement("pre");
+  out.id = "swing-probe";
+  try {
+    var load = viewer.scene_tree.find(["meshcat", "liftplan", "vessel", "crane", "joint_swing_2", "load"]).object;
+    var got = [];
+    SEEKS.forEach(function (t) {
+      viewer.animator.seek(t); viewer.animator.update(); viewer.render(); viewer.animator.seek(t);
+      viewer.scene.updateMatrixWorld(true);
+      var p = load.getWorldPosition(load.position.clone());
+      got.push([p.x, p.y, p.z]);
+    });
+    out.textContent = JSON.stringify({errors: window.__errors || [], positions: got});
+  } catch (e) { out.textContent = JSON.stringify({error: String(e)}); }
+  document.body.appendChild(out); });
+</script>"""
+
+
+def test_a_hanging_load_swings_in_the_browser(tmp_path):
+    """plan.html of a hanging load, played by the browser: after set-down (the crane and the deck held still)
+    the load is where Pinocchio's forward kinematics of the crane's URDF puts it with the pins' recorded angles
+    (tests/test_swing_view.py), at several clip times of the residual swing, and it moves between them."""
+    import html
+    import json
+
+    from test_swing_view import _base_pose, _hanging_lift, _independent_crane, _static, decoded_commands
+
+    from liftplan.planner.lift import plan_lift_toppra, read_lift
+    from liftplan.planner.planfile import read_plan, write_plan
+    from liftplan.planner.scene import frame_times
+
+    planned = plan_lift_toppra(read_lift(_hanging_lift(tmp_path, True)))
+    path = write_plan(tmp_path / "plan.json", planned.doc)
+    export_html(path, tmp_path / "plan.html")
+    text = (tmp_path / "plan.html").read_text()
+    plan = read_plan(path)
+    times = frame_times(plan)
+    frames = np.flatnonzero(times > plan.t[-1] + 0.5)[::20][:6]
+    probed = tmp_path / "swing.html"
+    probed.write_text(text.replace("<head>", "<head>" + PROBE + SWING_PROBE.replace(
+        "SEEKS", json.dumps([float(k) / DEFAULT_FPS for k in frames])), 1))
+    r = _run(["--dump-dom", probed.as_uri()], tmp_path)
+    found = re.search(r'<pre id="swing-probe">(.*?)</pre>', r.stdout, re.S)
+    assert found, f"the page did not finish loading: {r.stderr[-2000:]}"
+    shown = json.loads(html.unescape(found.group(1)))
+    assert "error" not in shown and shown["errors"] == [], shown
+    commands = decoded_commands(text)
+    drawn = np.asarray(shown["positions"])                              # three.js: x, z, -y of meshcat's world
+    drawn = np.column_stack([drawn[:, 0], -drawn[:, 2], drawn[:, 1]])
+    expected = np.array([(_static(commands, "") @ _base_pose(path, plan.t.size - 1)
+                          @ _independent_crane(path, times[k], "load"))[:3, 3] for k in frames])
+    np.testing.assert_allclose(drawn, expected, atol=1e-4)
+    assert np.ptp(drawn, axis=0).max() > 0.2                           # it swings
