@@ -180,6 +180,7 @@ def test_the_load_swings_on_after_set_down(planned, exported):
     assert all(u is None for c in o["cylinders"].values() for u in np.asarray(c["force"], object)[after])
     objects = {c["path"] for c in commands if c["type"] == "set_object"}
     assert f"{ROOT}/vessel/crane/joint_swing_2/load" in objects and f"{ROOT}/vessel/crane/hook/load" not in objects
+    assert html.export_html(path, path.with_name("again.html"), show_progress=False).read_text() == text   # byte for byte
 
 
 def test_plan_json_round_trip_of_the_swing_samples(planned, tmp_path):
