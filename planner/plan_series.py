@@ -235,7 +235,7 @@ class SwingSeries:
     """plan.json's `swing` block (a hanging load, `planner.planfile.swing_block`), validated, SI: the passive
     joints, at the plan's samples the pins' angles q (N, p), rates v (N, p) and the swing angle from the
     vertical (N,); after set-down t_after (M,) from the plan's end on with q_after, v_after (M, p) and
-    angle_after (M,); the pins hanging still at the end pose (p,); the swing's largest residual angle."""
+    angle_after (M,); the pins hanging still at the end pose (p,)."""
 
     passive_joints: tuple[str, ...]
     q: np.ndarray
