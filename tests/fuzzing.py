@@ -55,6 +55,18 @@ def small_plan_text(crane) -> str:
     return json.dumps(doc)
 
 
+def hanging_crane():
+    return load_crane(default_crane_path().with_name("hanging_crane.toml"))
+
+
+def read_swing(path):
+    """plan.json with the swing samples of a hanging load, read as `liftplan view` reads it."""
+    from liftplan.planner.plan_series import swing_series
+    from liftplan.planner.planfile import read_plan
+
+    return swing_series(read_plan(path))
+
+
 def lift_text() -> str:
     return """crane = "default"
 load_kg = 1000.0
@@ -94,6 +106,7 @@ def seeds(crane) -> dict[str, tuple[str, str | bytes]]:
             "cases": ("cases.toml", CASES_FILE.read_text()),
             "rao": ("rao.csv", small_rao_text()),
             "plan": ("plan.json", small_plan_text(crane)),
+            "swing": ("plan.json", small_plan_text(hanging_crane())),
             "hindcast": ("hindcast.csv", hindcast_text()),
             "operability": ("op.nc", hand_result_bytes(hand_result_seed()))}
 
@@ -114,6 +127,7 @@ def reader(kind: str, crane):
     return {"crane": load_crane, "hanging": load_crane, "urdf": load_crane, "lift": read_lift,
             "cases": lambda p: read_cases(p, crane), "rao": read_rao_csv,
             "plan": read_plan,      # the plan's own (embedded) crane: that reader too
+            "swing": read_swing,
             "hindcast": read_hindcast, "operability": read_dataset}[kind]
 
 
@@ -182,12 +196,13 @@ def _parent(doc, path):
 
 
 @st.composite
-def structured_mutation(draw, doc, odd, under: tuple = ()):
+def structured_mutation(draw, doc, odd, under: tuple = (), depth: int | None = None):
     """A copy of a parsed document with 1 to 3 of: a value replaced by an odd one, a key deleted, a key
-    misspelt, a list truncated; `under`: only inside these top-level tables (where they are)."""
+    misspelt, a list truncated; `under`: only inside these top-level tables (where they are), at most `depth`
+    keys deep (None: any)."""
     doc = json.loads(json.dumps(doc))
     for _ in range(draw(st.integers(1, 3))):
-        paths = [p for p in _paths(doc) if not under or p[0] in under]
+        paths = [p for p in _paths(doc) if (not under or p[0] in under) and (depth is None or len(p) <= depth)]
         if not paths:
             break
         path = draw(st.sampled_from(paths))
@@ -226,9 +241,10 @@ def byte_mutation(draw, data: bytes):
     return bytes(data)
 
 
-# the hanging load's crane file: its structured mutations where it differs from the rigid crane's (the rest is
-# the "crane" seed's)
-STRUCTURED_UNDER = {"hanging": ("tip", "hanging", "rotator", "gripper", "load")}
+# the hanging load's crane file and plan.json: their structured mutations where they differ from the rigid
+# crane's (the rest is the "crane" and "plan" seeds')
+STRUCTURED_UNDER = {"hanging": ("tip", "hanging", "rotator", "gripper", "load"), "swing": ("swing",)}
+STRUCTURED_DEPTH = {"swing": 3}     # the swing block's keys and their rows, not each of its thousand numbers
 
 
 def mutations(kind: str, text: str | bytes, structured_only: bool = False):
@@ -244,8 +260,9 @@ def mutations(kind: str, text: str | bytes, structured_only: bool = False):
     if kind in ("crane", "hanging", "lift", "cases"):
         options.append(structured_mutation(tomllib.loads(text), ODD_VALUES, STRUCTURED_UNDER.get(kind, ())).map(
             lambda d: toml_text(d).encode()))
-    if kind == "plan":
-        options.append(structured_mutation(json.loads(text), JSON_ODD).map(
+    if kind in ("plan", "swing"):
+        options.append(structured_mutation(json.loads(text), JSON_ODD, STRUCTURED_UNDER.get(kind, ()),
+                                           STRUCTURED_DEPTH.get(kind)).map(
             lambda d: json.dumps(d, allow_nan=True).encode()))
     if kind in ("rao", "urdf", "hindcast"):
         options.append(line_mutation(text))

@@ -32,7 +32,7 @@ settings.register_profile("long", max_examples=5000, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                                  HealthCheck.function_scoped_fixture])
 PROFILE = os.environ.get("LIFTPLAN_FUZZ", "ci")
-KINDS = ("crane", "hanging", "urdf", "lift", "cases", "rao", "plan", "hindcast", "operability")
+KINDS = ("crane", "hanging", "urdf", "lift", "cases", "rao", "plan", "swing", "hindcast", "operability")
 CRANE_FILES = ("crane", "hanging")    # crane parameter files: the rigid load and the hanging load ([hanging])
 EXAMPLE_BOUND_S = 20        # one reader call on one input; the valid files take 0.001 .. 0.1 s
 
@@ -120,7 +120,7 @@ COMMANDS = {"crane": ["urdf", "{path}", "-o", "{out}"], "hanging": ["urdf", "{pa
             "urdf": ["info", "{path}", "--json"],
             "lift": ["plan", "{path}", "-o", "{out}", "--json"], "cases": ["size", "--cases", "{path}", "--json"],
             "rao": ["sea", "--hs", "2", "--tp", "8", "--vessel", "{path}", "--json"],
-            "plan": ["check", "{path}", "--json"],
+            "plan": ["check", "{path}", "--json"], "swing": ["view", "{path}", "--html", "{out}"],
             "hindcast": ["windows", "{op}", "--hindcast", "{path}", "--best-heading", "--json"],
             "operability": ["windows", "{path}", "--hindcast", "{hindcast}", "--best-heading", "--json"]}
 
@@ -135,7 +135,8 @@ def test_cli_exit_status(kind, seed_files, tmp_path):
     @settings(settings.get_profile(PROFILE), max_examples=1 if PROFILE == "ci" else 50)
     @given(data=mutations(kind, text, structured_only=True))
     def check(data):
-        path, out = tmp_path / name, tmp_path / ("out.urdf" if kind in CRANE_FILES else "out.json")
+        suffix = ".urdf" if kind in CRANE_FILES else ".html" if kind == "swing" else ".json"
+        path, out = tmp_path / name, tmp_path / f"out{suffix}"
         path.write_bytes(data)
         if out.exists():
             out.unlink()
@@ -150,7 +151,7 @@ def test_cli_exit_status(kind, seed_files, tmp_path):
         if r.returncode == 0 and "--json" in args:     # strict JSON: no NaN or Infinity
             json.loads(r.stdout, parse_constant=lambda c: pytest.fail(f"{c} in --json output"))
         if out.exists():          # written: complete
-            assert out.read_text().rstrip().endswith(("</robot>", "}"))
+            assert out.read_text().rstrip().endswith(("</robot>", "}", "</html>"))
         assert not [p for p in os.listdir(tmp_path) if p.endswith(".tmp")]
 
     check()
