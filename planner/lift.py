@@ -20,6 +20,10 @@ sea state, limits. Read once, checked key by key, converted to SI.
     daf = 1.3                           # optional (default 1): dynamic amplification factor on the payload
     load_factor = 1.0                   # optional (default 1): factor on every actuator load (models.factors)
     executable = true                   # optional: plan a motion a valve-controlled crane can run (issue 22)
+    shaping = "zvd"                     # optional (default "none"): toppra's plan input-shaped at the hanging
+                                        #   load's pendulum frequency, "zv", "zvd" or "ei" (planner.shaping)
+    shaping_frequency_error = 0.2       # optional: the +- frequency error the shaper's sensitivity is stated at
+    shaping_tolerance = 0.05            # optional: the EI shaper's residual vibration tolerance V
     [limits]                            # optional
     gridpoints = 200
     pressure_rate_bar_s = 200.0         # optional: the fastest chamber pressure change (the executable plan)
@@ -51,6 +55,7 @@ from .infeasibility import ExceededLimit, Infeasibility, from_check, keep_out_vi
 from .ocp import ExecutableOCP, LiftOCP
 from .path import KeepOutBox, LiftPath, pose_to_pose, solve_ik, synchronous_lift, telescope_joints
 from .montecarlo import monte_carlo_auto
+from .shaping import DEFAULT_EI_TOLERANCE, DEFAULT_FREQUENCY_ERROR, SHAPERS, shape, shaping_block
 from .planfile import motion_rows, plan_document, plan_of_document
 from .sea import SeaState, number, read_sea, unknown_key, vector
 from .timing import (PLANNING_SHARE, BaseEnvelope, SeaRows, TimedLift, default_constraints, load_channels_of_sea,
@@ -60,7 +65,7 @@ TOPPRA_ROWS_PER_INTERVAL = 2     # plan rows per toppra gridpoint interval (both
 OCP_ROWS_PER_INTERVAL = 4        # plan rows per OCP interval
 
 TOP_KEYS = {"crane", "load_kg", "daf", "load_factor", "description", "pickup", "transport", "sea", "limits",
-            "keep_out", "method", "executable"}
+            "keep_out", "method", "executable", "shaping", "shaping_frequency_error", "shaping_tolerance"}
 LIMIT_KEYS = {"gridpoints": 200, "capacity_factor": 1.0, "pressure_rate_bar_s": None}
 MAX_PRESSURE_RATE_BAR_S = 1e6   # bar/s: beyond this a pressure-rate limit is a typo (no valve is that fast)
 MAX_GRIDPOINTS = 5000
@@ -85,6 +90,9 @@ class Lift:
     load_factor: float = 1.0
     executable: bool = False              # plan the executable motion (issue 22, `plan_lift_executable`)
     pressure_rate: float | None = None    # Pa/s, `[limits] pressure_rate_bar_s`: the executable plan's (None: none)
+    shaping: str = "none"                 # toppra's plan input-shaped (`plan_lift_shaped`): none, zv, zvd, ei
+    shaping_frequency_error: float = DEFAULT_FREQUENCY_ERROR   # the shaper's sensitivity is stated at +- this
+    shaping_tolerance: float = DEFAULT_EI_TOLERANCE            # the EI shaper's V_tol
 
     def path(self) -> LiftPath:
         return synchronous_lift(self.crane, self.pickup, self.transport)
@@ -231,8 +239,33 @@ def read_lift(path: str | Path | None = None) -> Lift:
         boxes.append(KeepOutBox(name, tuple(lower), tuple(upper)))
     daf = checked_factor("daf", raw.get("daf", 1.0), file)
     load_factor = checked_factor("load_factor", raw.get("load_factor", 1.0), file)
+    shaping = raw.get("shaping", "none")
+    if not isinstance(shaping, str) or shaping not in SHAPERS:
+        raise LiftplanError(f"unknown shaper {shaping!r}", file=file, key="shaping", valid=", ".join(SHAPERS))
+    if shaping != "none":
+        check_shaping(crane, shaping, file, "shaping")
+    frequency_error = number(raw.get("shaping_frequency_error", DEFAULT_FREQUENCY_ERROR), file,
+                             "shaping_frequency_error", lo_inclusive=0.0, hi=MAX_FREQUENCY_ERROR)
+    tolerance = number(raw.get("shaping_tolerance", DEFAULT_EI_TOLERANCE), file, "shaping_tolerance", lo=0.0,
+                       hi=MAX_EI_TOLERANCE)
     return Lift(file, crane.source, crane, load, pickup, transport, sea, gridpoints, capacity_factor, tuple(boxes),
-                daf, load_factor, executable, pressure_rate)
+                daf, load_factor, executable, pressure_rate, shaping, frequency_error, tolerance)
+
+
+MAX_FREQUENCY_ERROR = 0.9    # shaping_frequency_error: a fraction of the design frequency, below 1
+MAX_EI_TOLERANCE = 0.5       # shaping_tolerance: the EI shaper's V, a fraction
+
+
+def check_shaping(crane: Crane, shaping: str, file: str | None, key: str) -> None:
+    """Input shaping needs a hanging load (`Crane.hanging`): on a rigid-load crane a LiftplanError naming the key
+    (the crane has no pendulum to shape for; what would be valid)."""
+    if shaping not in SHAPERS:
+        raise LiftplanError(f"unknown shaper {shaping!r}", file=file, key=key, valid=", ".join(SHAPERS))
+    if shaping != "none" and crane.hanging is None:
+        raise LiftplanError(f"shaping = {shaping!r} on the crane '{crane.name}', which holds its load rigidly: there "
+                            "is no pendulum to shape for", file=file, key=key,
+                            valid=f'"none" on this crane; {", ".join(SHAPERS[1:])} on a crane with [tip] hanging = '
+                                  "true (urdf/hanging_crane.toml)")
 
 
 @dataclass
@@ -410,6 +443,81 @@ def plan_lift_toppra(lift: Lift) -> PlannedLift:
                             {"name": name, "t_start_s": float(t0), "t_end_s": float(t1)}
                             for t0, t1, name in result.segment_times]})
     return PlannedLift(doc, check, result, solve_time)
+
+
+SHAPING_REPLANS = 3     # toppra re-plans of a shaped lift (a lower capacity share, a longer exposure), at most
+CAPACITY_LIMITED = (".force", ".buckling", ".valve", "pump.flow", ".torque")   # the limits toppra's capacity share scales
+
+
+def plan_lift_shaped(lift: Lift, shaping: str | None = None, first: PlannedLift | None = None,
+                     frequency_scale: float = 1.0) -> PlannedLift:
+    """toppra's plan of the lift input-shaped at the hanging load's pendulum frequency (`planner.shaping`:
+    `shaping` "zv", "zvd", "ei"; None: the lift file's), checked with the swing in the realised sea: the check is
+    its verdict. `first` is toppra's plan of the lift when the caller has it; `frequency_scale` designs the shaper
+    at that times the model's frequency (a robustness test; 1: the model's).
+
+    The shaped plan is longer than toppra's by the shapers' durations, and its forces and flows are not those
+    toppra limited (`planner.shaping`, "Limits"). So, at most SHAPING_REPLANS times: where its check exceeds a
+    limit toppra's capacity share scales (force, buckling, valve and pump flow, drive torque), toppra plans again
+    with that share times 1 / the utilisation found; in a sea whose exposure is the lift's own duration, toppra
+    plans again for the shaped duration (x EXPOSURE_MARGIN) while the shaped plan is longer than the exposure
+    planned for. What remains exceeded after that is the check's FAIL, reported, not hidden."""
+    shaping = lift.shaping if shaping is None else shaping
+    check_shaping(lift.crane, shaping, lift.source, "shaping")
+    if shaping == "none":
+        return first if first is not None else plan_lift_toppra(lift)
+    given = 0.0 if first is None else (first.solve_time_s or 0.0)
+    started = time.perf_counter()
+    planning = lift
+    first = first if first is not None else plan_lift_toppra(lift)
+    unshaped = first
+    replans, exposure_from = 0, None
+    while True:
+        if not first.feasible:
+            return first
+        shaped = shape(lift.crane, first.result, shaping, lift.shaping_tolerance, frequency_scale)
+        t, q, v, a, _ = motion_rows(shaped.sample, shaped.t, TOPPRA_ROWS_PER_INTERVAL)
+        q = np.clip(q, lift.crane.lower, lift.crane.upper)
+        if lift.sea is not None and shaped.duration > lift.sea.record_period:
+            raise LiftplanError(f"the shaped lift takes {shaped.duration:.0f} s, longer than its sea's record",
+                                file=lift.source, key="sea.exposure_s", valid=f">= {shaped.duration:.0f} s")
+        base = lift.sea.window(t) if lift.sea is not None else None
+        check = lift.check(t, q, v, a, base)
+        block = first.doc.get("sea_state")
+        short = (lift.sea is not None and lift.sea.exposure is None and block is not None
+                 and shaped.duration > block["exposure_s"])
+        over = [x for x in check.failed if x.name.endswith(CAPACITY_LIMITED)]
+        if replans == SHAPING_REPLANS or not (short or over):
+            break
+        replans += 1
+        if over:
+            worst = max(x.utilisation_max for x in over)
+            planning = dataclasses.replace(planning, capacity_factor=planning.capacity_factor * PLANNING_SHARE / worst)
+        if short:
+            planning = dataclasses.replace(planning, sea=dataclasses.replace(
+                planning.sea, exposure=EXPOSURE_MARGIN * shaped.duration))
+            exposure_from = "the shaped lift's duration"
+        first = plan_lift_toppra(planning)
+    sea_block = None
+    if block is not None:
+        exposure = block["exposure_s"]
+        rows = (sea_rows(planning, exposure, [g["budget"] for g in block["rows"]["groups"]])
+                if block.get("method") == "rows" else None)
+        exceedance = (None if rows is None else
+                      row_exceedance(planning.planning_crane, rows, shaped, planning.capacity_factor * PLANNING_SHARE))
+        sea_block = sea_state_block(planning, exposure, sea_envelope(planning, exposure), rows, exceedance)
+        if exposure_from is not None:
+            sea_block["exposure_from"] = exposure_from
+    info = shaping_block(shaped, lift.shaping_frequency_error, first.result.duration)
+    info.update({"capacity_factor": float(planning.capacity_factor), "replans": replans,
+                 "unshaped_plan": {"duration_s": unshaped.doc["duration_s"],
+                                   **({"residual_swing_rad": unshaped.check.swing.summary()["residual"]["angle_max_rad"]}
+                                      if unshaped.check is not None and unshaped.check.swing is not None else {})}})
+    doc = plan_document(check, "toppra", v, a, sea_state=sea_block, base=base,
+                        extra={"lift": lift.source, "segments": [
+                            {"name": name, "t_start_s": float(t0), "t_end_s": float(t1)}
+                            for t0, t1, name in shaped.segment_times], "shaping": info})
+    return PlannedLift(doc, check, shaped, given + (time.perf_counter() - started))
 
 
 def _sea_record(lift: Lift, horizon: float):
@@ -640,13 +748,33 @@ def plan_lift_executable(lift: Lift, first: PlannedLift, N: int = EXECUTABLE_NOD
     return PlannedLift(doc, check, result, solve_time, first)
 
 
-def plan_lift(lift: Lift, method: str = "toppra", *, executable: bool | None = None, **options) -> PlannedLift:
+def check_shaping_method(lift: Lift, method: str, executable: bool, shaping: str, key: str = "shaping") -> None:
+    """Input shaping is of toppra's plans alone: with the OCP or the executable plan (which re-times the motion)
+    a LiftplanError naming the key."""
+    if shaping == "none":
+        return
+    if method != "toppra":
+        raise LiftplanError(f"shaping = {shaping!r} shapes toppra's plans; the OCP plans its own motion",
+                            file=lift.source, key=key, valid='"none" with the OCP, or the toppra method')
+    if executable:
+        raise LiftplanError(f"shaping = {shaping!r}: the executable plan re-times the motion and would not keep the "
+                            "shaper", file=lift.source, key=key, valid='"none" with the executable plan')
+
+
+def plan_lift(lift: Lift, method: str = "toppra", *, executable: bool | None = None, shaping: str | None = None,
+              **options) -> PlannedLift:
     """Plan a lift with one of the planners: "toppra" (time-optimal along the paper's path, the default)
     or "ocp" (optimal control of the free path; options: objective, duration, N, warm); `executable` (None:
-    the lift file's `executable`) makes that plan the first stage of the executable one (`plan_lift_executable`)."""
+    the lift file's `executable`) makes that plan the first stage of the executable one (`plan_lift_executable`);
+    `shaping` (None: the lift file's) input-shapes toppra's plan (`plan_lift_shaped`)."""
     planners = {"toppra": plan_lift_toppra, "ocp": plan_lift_ocp}
     if method not in planners:
         raise LiftplanError(f"unknown planning method {method!r}; valid: {', '.join(planners)}")
+    shaping = lift.shaping if shaping is None else shaping
+    check_shaping(lift.crane, shaping, lift.source, "shaping")
+    check_shaping_method(lift, method, lift.executable if executable is None else executable, shaping)
+    if shaping != "none":
+        return plan_lift_shaped(lift, shaping, **options)
     first = planners[method](lift, **options)
     if not (lift.executable if executable is None else executable):
         return first
@@ -667,26 +795,43 @@ def verify_plan(lift: Lift, planned: PlannedLift, seed: int):
     return monte_carlo_auto(plan_of_document(planned.doc, lift.crane, lift.source, lift.load), seed=seed)
 
 
-def compare_methods(lift: Lift, N: int = 100, verify_seed: int | None = None, executable: bool | None = None) -> dict:
+def residual_swing(check) -> float | None:
+    """The residual swing (rad) of a checked plan: the largest angle from plumb after set-down (the check's
+    `swing` block, `planner.swing`); None for a rigid load."""
+    return None if check is None or check.swing is None else check.swing.summary()["residual"]["angle_max_rad"]
+
+
+def compare_methods(lift: Lift, N: int = 100, verify_seed: int | None = None, executable: bool | None = None,
+                    shaping: str | None = None) -> dict:
     """toppra and the OCP on the same lift: duration, pump energy and peak rod-force utilisation, each from
-    the load check with the exact dynamics (and the realised sea); with `verify_seed`, each plan's Monte Carlo
-    demonstration (`planner.montecarlo.monte_carlo_auto`: `monte_carlo` its verdict and numbers). `executable`
-    (None: the lift file's): each method's executable plan (`plan_lift_executable`) instead, its first stage's
-    duration beside it."""
+    the load check with the exact dynamics (and the realised sea), and for a hanging load the residual swing
+    (`residual_swing`); with `verify_seed`, each plan's Monte Carlo demonstration
+    (`planner.montecarlo.monte_carlo_auto`: `monte_carlo` its verdict and numbers). `executable` (None: the lift
+    file's): each method's executable plan (`plan_lift_executable`) instead, its first stage's duration beside
+    it. `shaping` (None: the lift file's) other than "none": toppra's plan shaped too (`plan_lift_shaped`), as
+    `toppra_shaped`."""
+    executable = lift.executable if executable is None else executable
+    shaping = lift.shaping if shaping is None else shaping
+    check_shaping(lift.crane, shaping, lift.source, "shaping")
+    check_shaping_method(lift, "toppra", executable, shaping)
     toppra = plan_lift_toppra(lift)
     ocp = plan_lift_ocp(lift, "time", N=N, warm=toppra)
-    executable = lift.executable if executable is None else executable
+    shaped = plan_lift_shaped(lift, shaping, first=toppra) if shaping != "none" else None
     if executable:
         toppra, ocp = plan_lift_executable(lift, toppra), plan_lift_executable(lift, ocp)
     out = {}
-    for name, planned in (("toppra", toppra), ("ocp", ocp)):
+    methods = (("toppra", toppra),) + ((("toppra_shaped", shaped),) if shaped is not None else ()) + (("ocp", ocp),)
+    for name, planned in methods:
         if not planned.feasible:
             out[name] = {"feasible": False, "message": planned.result.message}
             continue
         check = planned.check
         peak = max(x.utilisation_max for x in check.limits if x.name.endswith(".force"))
         out[name] = {"feasible": True, "duration_s": planned.doc["duration_s"], "pump_energy_J": pump_energy(check),
-                     "peak_force_utilisation": peak, "check_ok": check.ok, "solve_time_s": planned.solve_time_s}
+                     "peak_force_utilisation": peak, "check_ok": check.ok, "solve_time_s": planned.solve_time_s,
+                     "residual_swing_rad": residual_swing(check)}
+        if name == "toppra_shaped":
+            out[name]["shaping"] = planned.doc["shaping"]["type"]
         if executable:
             out[name].update({"executable": True, "first_stage_duration_s": planned.first_stage.doc["duration_s"],
                               "compliant_peak_ratio_max": max(
