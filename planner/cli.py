@@ -160,8 +160,19 @@ def _plan_summary(planned) -> str:
         lines.append(f"the executable plan (jerk-limited, every force rate within the oil column's bounds), made from "
                      f"the {first['method']} plan of {first['duration_s']:.2f} s: the check and the verdict are this "
                      "plan's")
+    shaping = doc.get("shaping")
+    if shaping:
+        shaper = shaping["segments"][0]["shaper"]
+        lines.append(f"input-shaped ({shaping['type'].upper()} at the load's pendulum period {shaper['period_s']:.3f} s, "
+                     f"damping ratio {shaper['damping_ratio']:.3f}): {shaping['added_s']:.2f} s longer than the toppra "
+                     f"plan it shapes ({shaping['toppra_duration_s']:.2f} s)")
     for seg in doc.get("segments", []):
         lines.append(f"  {seg['name']}: {seg['t_start_s']:.2f} .. {seg['t_end_s']:.2f} s")
+    if check.swing is not None:
+        residual = check.swing.summary()["residual"]["angle_max_rad"]
+        lines.append(f"residual swing after set-down: {math.degrees(residual):.2f} deg"
+                     + (f" (the unshaped plan's: {math.degrees(shaping['unshaped_plan']['residual_swing_rad']):.2f} deg)"
+                        if shaping and "residual_swing_rad" in shaping["unshaped_plan"] else ""))
     worst = check.worst
     lines.append(f"check with the exact dynamics{' and the realised sea' if doc['base_motion'] else ''}: "
                  f"{'PASS' if check.ok else 'FAIL'}; most utilised {worst.name} at {100 * worst.utilisation_max:.1f} %"
@@ -171,12 +182,18 @@ def _plan_summary(planned) -> str:
 
 def _plan_and_write(lift, method: str, out_plan, out_report=None, objective: str = "time",
                     duration: float | None = None, nodes: int = OCP_NODES,
-                    verify_seed: int | None = None, executable: bool = False) -> tuple[int, object, object]:
+                    verify_seed: int | None = None, executable: bool = False,
+                    shaping: str = "none") -> tuple[int, object, object]:
     """Plan, write plan.json (and report.md); with `verify_seed` the plan's Monte Carlo demonstration too
     (`planner.lift.verify_plan`), in the report and in the exit status; `executable`: the executable plan made from it
-    (`planner.lift.plan_lift_executable`): (status, planned, Monte Carlo report or None)."""
-    from liftplan.planner.lift import plan_lift_executable, plan_lift_ocp, plan_lift_toppra, verify_plan
+    (`planner.lift.plan_lift_executable`); `shaping`: toppra's plan input-shaped (`planner.lift.plan_lift_shaped`):
+    (status, planned, Monte Carlo report or None)."""
+    from liftplan.planner.lift import (check_shaping, check_shaping_method, plan_lift_executable, plan_lift_ocp,
+                                       plan_lift_shaped, plan_lift_toppra, verify_plan)
     from liftplan.planner.planfile import report_markdown, write_plan
+
+    check_shaping(lift.crane, shaping, lift.source, "--shaping")
+    check_shaping_method(lift, method, executable, shaping, "--shaping")
 
     if executable and objective != "time":
         raise LiftplanError(f"the executable plan is of minimum time, not '{objective}'", key="--objective",
@@ -186,7 +203,7 @@ def _plan_and_write(lift, method: str, out_plan, out_report=None, objective: str
         if objective != "time":
             raise LiftplanError(f"toppra plans for minimum time only, not '{objective}'", key="--objective",
                                 valid="time (or --method ocp)")
-        planned = plan_lift_toppra(lift)
+        planned = plan_lift_toppra(lift) if shaping == "none" else plan_lift_shaped(lift, shaping)
     elif method == "ocp":
         planned = plan_lift_ocp(lift, objective, duration, N=nodes)
     else:
@@ -219,7 +236,7 @@ def _note_solve_time(planned) -> None:
 
 
 def cmd_plan(args) -> int:
-    from liftplan.planner.lift import read_lift
+    from liftplan.planner.lift import read_lift, residual_swing
     from liftplan.planner.planfile import limit_shares
 
     if args.print_lift:
@@ -242,7 +259,8 @@ def cmd_plan(args) -> int:
         raise LiftplanError(f"--nodes {args.nodes}", key="--nodes", valid=f"{OCP_NODES_MIN} to {OCP_NODES_MAX} intervals")
     status, planned, verified = _plan_and_write(lift, args.method, args.output, args.report, args.objective,
                                                 args.duration, args.nodes, args.seed if args.verify else None,
-                                                executable=args.executable or lift.executable)
+                                                executable=args.executable or lift.executable,
+                                                shaping=lift.shaping if args.shaping is None else args.shaping)
     if not planned.feasible:
         # every exceeded limit (planner.infeasibility): JSON on stdout with --json, else text on stderr
         report = getattr(planned.result, "infeasibility", None)
@@ -259,6 +277,8 @@ def cmd_plan(args) -> int:
                          "solve_time_s": planned.solve_time_s, "executable": bool(executable),
                          "first_stage_duration_s": executable["first_stage"]["duration_s"] if executable else None,
                          "limits_active_share": limit_shares(planned.doc["limits_active"]),
+                         "shaping": planned.doc.get("shaping", {}).get("type", "none"),
+                         "residual_swing_rad": residual_swing(planned.check),
                          "worst": planned.check.worst.to_dict(),
                          "monte_carlo": None if verified is None else _verification(verified)})
         else:
@@ -281,27 +301,44 @@ def cmd_compare(args) -> int:
 
     lift = read_lift(args.lift)
     executable = args.executable or lift.executable
-    result = compare_methods(lift, verify_seed=args.seed if args.verify else None, executable=executable)
+    shaping = lift.shaping if args.shaping is None else args.shaping
+    if shaping != "none":
+        from liftplan.planner.lift import check_shaping, check_shaping_method
+
+        check_shaping(lift.crane, shaping, lift.source, "--shaping")
+        check_shaping_method(lift, "toppra", executable, shaping, "--shaping")
+    result = compare_methods(lift, verify_seed=args.seed if args.verify else None, executable=executable,
+                             shaping=shaping)
     _raise_if_interrupted()
     if args.json:
         _print_json({k: ({n: x for n, x in v.items() if n != "monte_carlo_text"} if isinstance(v, dict) else v)
                      for k, v in result.items()})
     else:
-        print(f"{'method':<8} {'duration (s)':>12} {'pump energy (kJ)':>17} {'peak force use':>15}  check")
-        for name in ("toppra", "ocp"):
+        names = [n for n in ("toppra", "toppra_shaped", "ocp") if n in result]
+        hanging = lift.crane.hanging is not None
+        labels = {n: f"{n} ({result[n]['shaping']})" if result[n].get("shaping") else n for n in names}
+        width = max(len(x) for x in labels.values())
+        print(f"{'method':<{width}} {'duration (s)':>12} {'pump energy (kJ)':>17} {'peak force use':>15}"
+              + (f" {'residual swing (deg)':>21}" if hanging else "") + "  check")
+        for name in names:
             r = result[name]
+            label = labels[name]
             if not r["feasible"]:
-                print(f"{name:<8} infeasible: {r['message']}")
+                print(f"{name:<{width}} infeasible: {r['message']}")
                 continue
-            print(f"{name:<8} {r['duration_s']:>12.2f} {r['pump_energy_J'] / 1e3:>17.1f} "
-                  f"{100 * r['peak_force_utilisation']:>14.1f}%  {'PASS' if r['check_ok'] else 'FAIL'}"
+            swing = r.get("residual_swing_rad")
+            print(f"{label:<{width}} {r['duration_s']:>12.2f} {r['pump_energy_J'] / 1e3:>17.1f} "
+                  f"{100 * r['peak_force_utilisation']:>14.1f}%"
+                  + (f" {math.degrees(swing):>21.2f}" if hanging and swing is not None else "")
+                  + f"  {'PASS' if r['check_ok'] else 'FAIL'}"
                   + (f"  (executable; its first stage {r['first_stage_duration_s']:.2f} s)" if executable else "")
                   + (f"  Monte Carlo: {r['monte_carlo_text']}" if "monte_carlo_text" in r else ""))
         if "ocp_saves_s" in result:
             print(f"the OCP saves {result['ocp_saves_s']:.2f} s over toppra's plan")
-    ok = all(result[k]["feasible"] for k in ("toppra", "ocp"))
+    compared = [k for k in ("toppra", "toppra_shaped", "ocp") if k in result]
+    ok = all(result[k]["feasible"] for k in compared)
     if args.verify:
-        ok = ok and all(result[k].get("monte_carlo", {}).get("passed", True) for k in ("toppra", "ocp"))
+        ok = ok and all(result[k].get("monte_carlo", {}).get("passed", True) for k in compared)
     return 0 if ok else 1
 
 
@@ -675,6 +712,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="plan the executable motion (jerk-limited, every cylinder's force rate within its oil column's "
                         "bounds) from the --method plan; the check and the verdict are its (also: the lift file's "
                         "executable = true)")
+    p.add_argument("--shaping", default=None, choices=["none", "zv", "zvd", "ei"],
+                   help="toppra: input-shape the plan at the hanging load's pendulum frequency (ZV, ZVD or EI; a "
+                        "crane with a hanging load); none: the lift file's shaping")
     p.add_argument("-o", "--output", default="plan.json", help="plan file to write")
     p.add_argument("--report", default=None, help="also write a markdown report here; none: no report")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
@@ -695,6 +735,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("lift", nargs="?", default=None, help="lift description (TOML); none: the built-in lift")
     p.add_argument("--executable", action="store_true",
                    help="compare the executable plans made from each (also: the lift file's executable = true)")
+    p.add_argument("--shaping", default=None, choices=["none", "zv", "zvd", "ei"],
+                   help="also toppra's plan input-shaped at the hanging load's pendulum frequency (a crane with a "
+                        "hanging load); none: the lift file's shaping")
     p.add_argument("--json", action="store_true", help="machine-readable output (SI units)")
     p.add_argument("--verify", action="store_true",
                    help="replay both plans in independently seeded records of the sea until each stated probability "

@@ -54,7 +54,7 @@ from .check import check_trajectory
 from .infeasibility import ExceededLimit, Infeasibility, from_check, keep_out_violations, suggestion
 from .ocp import ExecutableOCP, LiftOCP
 from .path import KeepOutBox, LiftPath, pose_to_pose, solve_ik, synchronous_lift, telescope_joints
-from .montecarlo import monte_carlo_auto
+from .montecarlo import monte_carlo_auto, residual_swing
 from .shaping import DEFAULT_EI_TOLERANCE, DEFAULT_FREQUENCY_ERROR, SHAPERS, shape, shaping_block
 from .planfile import motion_rows, plan_document, plan_of_document
 from .sea import SeaState, number, read_sea, unknown_key, vector
@@ -511,8 +511,8 @@ def plan_lift_shaped(lift: Lift, shaping: str | None = None, first: PlannedLift 
     info = shaping_block(shaped, lift.shaping_frequency_error, first.result.duration)
     info.update({"capacity_factor": float(planning.capacity_factor), "replans": replans,
                  "unshaped_plan": {"duration_s": unshaped.doc["duration_s"],
-                                   **({"residual_swing_rad": unshaped.check.swing.summary()["residual"]["angle_max_rad"]}
-                                      if unshaped.check is not None and unshaped.check.swing is not None else {})}})
+                                   **({"residual_swing_rad": residual_swing(unshaped.check)}
+                                      if residual_swing(unshaped.check) is not None else {})}})
     doc = plan_document(check, "toppra", v, a, sea_state=sea_block, base=base,
                         extra={"lift": lift.source, "segments": [
                             {"name": name, "t_start_s": float(t0), "t_end_s": float(t1)}
@@ -793,12 +793,6 @@ def verify_plan(lift: Lift, planned: PlannedLift, seed: int):
     if lift.sea is None or not planned.feasible:
         return None
     return monte_carlo_auto(plan_of_document(planned.doc, lift.crane, lift.source, lift.load), seed=seed)
-
-
-def residual_swing(check) -> float | None:
-    """The residual swing (rad) of a checked plan: the largest angle from plumb after set-down (the check's
-    `swing` block, `planner.swing`); None for a rigid load."""
-    return None if check is None or check.swing is None else check.swing.summary()["residual"]["angle_max_rad"]
 
 
 def compare_methods(lift: Lift, N: int = 100, verify_seed: int | None = None, executable: bool | None = None,

@@ -15,6 +15,11 @@ The windows: each of `WINDOWS_PER_RECORD` consecutive windows comes from one ind
 the sea (the record seeds from one stream of the run's seed), at start times drawn uniformly over the
 record's period (another stream): windows of one record share its waves but lie some 70 s apart on average,
 about nine peak periods of an 8 s sea.
+
+A crane with a hanging load: the check simulates the swing in every window (`planner.swing`), so the cylinder
+peaks carry the swing's inertial loads, and the report adds the distribution of the residual swing after
+set-down over the windows (`residual_swing`: the largest angle from plumb after the plan's end, crane and base
+held still; its median, 90 %, 99 % quantiles and maximum, `SWING_QUANTILES`).
 """
 from __future__ import annotations
 
@@ -38,6 +43,7 @@ AUTO_FIRST = 50                # ... and its first batch; each batch doubles the
 CONFIDENCE = 0.95              # the exceedance's two-sided Clopper-Pearson interval the verdict is judged on
 WINDOWS_PER_RECORD = 25        # windows share a record (each record costs as much as ~20 checks)
 QUANTILES = (0.0, 0.05, 0.5, 0.95, 0.99, 1.0)
+SWING_QUANTILES = (0.5, 0.9, 0.99, 1.0)     # the residual swing's distribution over the windows
 
 
 @dataclass(frozen=True)
@@ -55,6 +61,7 @@ class MonteCarloReport:
     worst_t: np.ndarray
     worst_s: np.ndarray
     cylinder_peaks: dict
+    residual_swing: np.ndarray | None = None    # rad, per window the residual swing after set-down (a hanging load)
 
     @property
     def windows(self) -> int:
@@ -118,7 +125,11 @@ class MonteCarloReport:
                 "confidence": CONFIDENCE, "records": int(np.unique(self.seeds).size),
                 "binding": self.binding(), "exceeded_windows": failed,
                 "peak_utilisation": {name: {"quantiles": {f"{q:g}": float(np.quantile(v, q)) for q in QUANTILES},
-                                            "values": v.tolist()} for name, v in self.cylinder_peaks.items()}}
+                                            "values": v.tolist()} for name, v in self.cylinder_peaks.items()},
+                **({"residual_swing_rad": {"quantiles": {f"{q:g}": float(np.quantile(self.residual_swing, q))
+                                                         for q in SWING_QUANTILES},
+                                           "values": self.residual_swing.tolist()}}
+                   if self.residual_swing is not None else {})}
 
     def demonstration_text(self) -> str:
         """One sentence for a report: the verdict, the windows, how many exceeded and the interval's bound."""
@@ -143,6 +154,11 @@ class MonteCarloReport:
         lines.append(f"  peak utilisation per cylinder  {'min':>7} {'5%':>7} {'50%':>7} {'95%':>7} {'99%':>7} {'max':>7}")
         for name, v in self.cylinder_peaks.items():
             lines.append(f"    {name:<26} " + " ".join(f"{100 * np.quantile(v, q):6.1f}%" for q in QUANTILES))
+        if self.residual_swing is not None:
+            lines.append("  (the hanging load's swing simulated in every window: the peaks carry its loads)")
+            lines.append(f"  residual swing after set-down (deg) {'50%':>7} {'90%':>7} {'99%':>7} {'max':>7}")
+            lines.append(f"    {'angle from plumb':<31} " + " ".join(
+                f"{math.degrees(np.quantile(self.residual_swing, q)):7.2f}" for q in SWING_QUANTILES))
         for i in np.flatnonzero(~self.ok)[:10]:
             lines.append(f"  exceeded: {self.worst_name[i]} at {100 * self.worst_utilisation[i]:.1f} % at t = "
                          f"{self.worst_t[i]:.2f} s ({100 * self.worst_s[i]:.0f} % into the lift), seed "
@@ -160,6 +176,12 @@ class MonteCarloReport:
             lines.append(f"NOT DEMONSTRATED: the interval {100 * lo:.2f} .. {100 * hi:.2f} % still holds the "
                          f"{100 * (1 - p):.2f} % the plan allows; more windows (--monte-carlo auto) decide")
         return "\n".join(lines)
+
+
+def residual_swing(check) -> float | None:
+    """The residual swing (rad) of a checked plan (`planner.check.CheckReport`): the largest angle from plumb
+    after set-down (its `swing` block's residual, `planner.swing`); None for a rigid load or no check."""
+    return None if check is None or check.swing is None else check.swing.summary()["residual"]["angle_max_rad"]
 
 
 def _check_count(windows, seed) -> tuple[int, int]:
@@ -210,6 +232,7 @@ class _Replay:
         self.options = {"load_kg": plan.load_kg, **plan.design_factors,
                         **{k: x for k, x in options.items() if x is not None}}
         self.ok, self.names, self.util, self.wt, self.ws, self.peaks = [], [], [], [], [], {}
+        self.swing = [] if plan.crane.hanging is not None else None
 
     def run(self, windows: int) -> None:
         """Check the windows up to `windows` (those not checked yet)."""
@@ -227,12 +250,15 @@ class _Replay:
             self.ws.append((worst.t - plan.t[0]) / self.duration if self.duration > 0 else 0.0)
             for k, name in enumerate(report.loads.names):
                 self.peaks.setdefault(name, []).append(float(report.loads.utilisation[:, k].max()))
+            if self.swing is not None:
+                self.swing.append(residual_swing(report))
 
     def report(self) -> MonteCarloReport:
         n = len(self.ok)
         return MonteCarloReport(self.plan.path, self.probability, self.seeds[:n].copy(), self.starts[:n].copy(),
                                 np.array(self.ok, dtype=bool), list(self.names), np.array(self.util), np.array(self.wt),
-                                np.array(self.ws), {k: np.array(v) for k, v in self.peaks.items()})
+                                np.array(self.ws), {k: np.array(v) for k, v in self.peaks.items()},
+                                None if self.swing is None else np.array(self.swing))
 
 
 def monte_carlo(plan, windows: int, seed: int = 0, **options) -> MonteCarloReport:

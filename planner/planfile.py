@@ -377,6 +377,27 @@ def executable_text(doc: dict) -> str:
             f"{first['duration_s']:.2f} s; the verdict and the check are this plan's")
 
 
+def shaping_text(doc: dict) -> str | None:
+    """report.md's input shaping (plan.json `shaping`, `planner.shaping`): the shaper, where it was designed, what
+    it costs and its sensitivity at the stated frequency error; None for an unshaped plan."""
+    block = doc.get("shaping")
+    if not block:
+        return None
+    seg = block["segments"][0]
+    shaper, error = seg["shaper"], block["frequency_error"]
+    at_error = ", ".join(f"{100 * x:.1f} % at {100 * float(k):+.0f} %" for k, x in seg["residual_fraction_at_error"].items())
+    text = (f"input shaping: **{block['type'].upper()}** on the path parameter of each segment, designed at the load's "
+            f"pendulum period {shaper['period_s']:.3f} s with damping ratio {shaper['damping_ratio']:.3f} (impulses at "
+            + ", ".join(f"{x:.3f}" for x in shaper["impulse_times_s"]) + " s); the lift is "
+            f"{block['added_s']:.2f} s longer than the toppra plan it shapes; the shaper's residual vibration at the "
+            f"stated frequency error +- {100 * error:g} %: {at_error} of the unshaped")
+    unshaped = block.get("unshaped_plan", {})
+    if "residual_swing_rad" in unshaped:
+        text += (f"; the unshaped toppra plan ({unshaped['duration_s']:.2f} s) leaves a residual swing of "
+                 f"{math.degrees(unshaped['residual_swing_rad']):.2f} deg")
+    return text
+
+
 def dynamic_factor_lines(factors: dict) -> list[str]:
     """report.md's dynamic factors (plan.json `dynamic_factors`, `models.factors`): those the plan was designed
     and checked with, the standard's table DAF for the static hook load, and with the vessel moving each
@@ -403,6 +424,12 @@ def report_markdown(doc: dict, report, title: str = "Lift plan", demonstration: 
              f"- method: {doc['method']}", f"- payload: {doc['load_kg']:.0f} kg",
              f"- lift time: **{doc['duration_s']:.2f} s**"]
     lines.append(f"- {executable_text(doc)}")
+    shaping = shaping_text(doc)
+    if shaping is not None:
+        lines.append(f"- {shaping}")
+    if getattr(report, "swing", None) is not None:
+        lines.append(f"- residual swing after set-down (the check's simulation of the hanging load): "
+                     f"{math.degrees(report.swing.summary()['residual']['angle_max_rad']):.2f} deg from plumb")
     factors = doc.get("dynamic_factors")
     if factors:
         lines += dynamic_factor_lines(factors)
