@@ -10,7 +10,8 @@ natural frequency omega and damping ratio zeta at the fraction
     V(omega, zeta) = exp(-zeta omega t_n) sqrt(C^2 + S^2),
     C = sum_i A_i exp(zeta omega t_i) cos(omega_d t_i),  S = sum_i A_i exp(zeta omega t_i) sin(omega_d t_i),
 
-omega_d = omega sqrt(1 - zeta^2), of what the unshaped command leaves (the sensitivity curve, `residual`).
+omega_d = omega sqrt(1 - zeta^2), of what the unshaped command given at t_n leaves (the sensitivity curve,
+`residual`).
 With K = exp(-zeta pi / sqrt(1 - zeta^2)) and T_d = 2 pi / omega_d the damped period:
 
 - ZV: A = (1, K) / (1 + K) at t = (0, T_d / 2): V = 0 at the design frequency; costs T_d / 2.
