@@ -22,8 +22,9 @@ With K = exp(-zeta pi / sqrt(1 - zeta^2)) and T_d = 2 pi / omega_d the damped pe
   (six equations in A_1, A_3, t_2, t_3 and the two zeros) are solved by Newton's method from the undamped
   form (`scipy.optimize.fsolve`) rather than taken from a published curve fit. Costs about T_d.
 
-ZV tolerates little frequency error (V = 9 % at 10 % error undamped, 31 % at 20 %); ZVD and EI tolerate
-+- 20 % with V of about 5 %. The frequency error a designer states (`shaping_frequency_error` in the lift
+ZV tolerates little frequency error (undamped V = |cos(pi / 2 x)|, x the actual over the design frequency:
+16 % at 10 % error, 31 % at 20 %); ZVD more (cos^2(pi / 2 x): 2.4 % at 10 %, 9.5 % at 20 %), EI with V_tol 5 %
+stays within about 5 % over +- 20 %. The frequency error a designer states (`shaping_frequency_error` in the lift
 file) does not choose the shaper: the shaper's V at that error is reported beside it (plan.json `shaping`).
 
 **The design frequency.** The pendulum's small-angle modes (`models.hanging.small_angle_periods`, the pins
@@ -54,9 +55,11 @@ would pass that corner moving, with a jump of q'. Each segment is longer by the 
 
 **Limits.** The shaped speed s~' and s~'' are weighted means (A_i > 0) of time-shifted ones, so a joint speed
 limit holds wherever the path's q_s is the same over the shifted instants (a straight joint-space segment:
-exactly), and the pump flow likewise; a force limit depends on the state and need not hold. The shaped plan is
-checked (`planner.check`, the swing simulated): the check is its verdict, and a failed check is reported as
-such, not re-planned.
+exactly); a force limit depends on the state and need not hold, and a flow limit neither (the cylinders'
+leverage changes along the path: the default lift's shaped plans take up to 1 % more pump flow than toppra's
+bound). The shaped plan is checked (`planner.check`, the swing simulated): the check is its verdict. Where it
+exceeds a capacity, `planner.lift.plan_lift_shaped` has toppra plan again at a lower capacity share and shapes
+that (at most `planner.lift.SHAPING_REPLANS` times); what is still exceeded is the check's FAIL.
 """
 from __future__ import annotations
 
