@@ -240,10 +240,7 @@ def read_lift(path: str | Path | None = None) -> Lift:
     daf = checked_factor("daf", raw.get("daf", 1.0), file)
     load_factor = checked_factor("load_factor", raw.get("load_factor", 1.0), file)
     shaping = raw.get("shaping", "none")
-    if not isinstance(shaping, str) or shaping not in SHAPERS:
-        raise LiftplanError(f"unknown shaper {shaping!r}", file=file, key="shaping", valid=", ".join(SHAPERS))
-    if shaping != "none":
-        check_shaping(crane, shaping, file, "shaping")
+    check_shaping(crane, shaping, file, "shaping")
     frequency_error = number(raw.get("shaping_frequency_error", DEFAULT_FREQUENCY_ERROR), file,
                              "shaping_frequency_error", lo_inclusive=0.0, hi=MAX_FREQUENCY_ERROR)
     tolerance = number(raw.get("shaping_tolerance", DEFAULT_EI_TOLERANCE), file, "shaping_tolerance", lo=0.0,
@@ -259,7 +256,7 @@ MAX_EI_TOLERANCE = 0.5       # shaping_tolerance: the EI shaper's V, a fraction
 def check_shaping(crane: Crane, shaping: str, file: str | None, key: str) -> None:
     """Input shaping needs a hanging load (`Crane.hanging`): on a rigid-load crane a LiftplanError naming the key
     (the crane has no pendulum to shape for; what would be valid)."""
-    if shaping not in SHAPERS:
+    if not isinstance(shaping, str) or shaping not in SHAPERS:
         raise LiftplanError(f"unknown shaper {shaping!r}", file=file, key=key, valid=", ".join(SHAPERS))
     if shaping != "none" and crane.hanging is None:
         raise LiftplanError(f"shaping = {shaping!r} on the crane '{crane.name}', which holds its load rigidly: there "
