@@ -80,6 +80,8 @@ def plan_document(report, method: str, v, a, *, sea_state: dict | None = None, b
     blocks = report.plan_blocks()
     if limits_active is not None:
         blocks["limits_active"] = list(limits_active)
+    if report.swing is not None:          # a hanging load: the swing, drawn by the scene and the plots
+        blocks["swing"] = swing_block(report.swing)
     joint_units = ["m" if is_prismatic(crane, j) else "rad" for j in range(crane.nq)]
     doc = {"format": PLAN_FORMAT, "method": method, "liftplan_version": _version(),
            **crane_reference(crane), "joint_names": list(crane.joint_names), "joint_units": joint_units,
@@ -90,6 +92,30 @@ def plan_document(report, method: str, v, a, *, sea_state: dict | None = None, b
     if extra:
         doc.update(extra)
     return doc
+
+
+SWING_AFTER_PER_PERIOD = 32    # residual-swing samples plan.json keeps per shortest small-angle period, at least
+
+
+def swing_block(swing) -> dict:
+    """plan.json's `swing` block of a hanging load (docs/formats.md): the check's swing summary
+    (`planner.swing.Swing.summary`) with the samples that draw it, SI: the pins hanging still at the end pose
+    (`equilibrium_end_rad`), at the plan's own samples the pins' angles `q_rad` (N, p) and rates `v_rad_s`
+    (N, p) and the swing angle from the vertical `angle_rad` (N,), and `after`, the residual swing from the
+    set-down instant on (`t`, `q_rad`, `v_rad_s`, `angle_rad`): the integrator's steps thinned to
+    every k-th, k the largest that keeps SWING_AFTER_PER_PERIOD samples per shortest small-angle period, the
+    last one always kept. The scene and the plots draw the swing from this block alone."""
+    t = np.asarray(swing.t_after, dtype=float)
+    dt = float(t[1] - t[0]) if t.size > 1 else 0.0
+    shortest = float(np.min(swing.periods))
+    stride = max(1, int(math.floor(shortest / SWING_AFTER_PER_PERIOD / dt + 1e-9))) if dt > 0 else 1
+    keep = np.unique(np.r_[np.arange(0, t.size, stride), t.size - 1])
+    return {**swing.summary(), "equilibrium_end_rad": np.asarray(swing.equilibrium_end, float).tolist(),
+            "q_rad": np.asarray(swing.q, float).tolist(), "v_rad_s": np.asarray(swing.v, float).tolist(),
+            "angle_rad": np.asarray(swing.angle, float).tolist(),
+            "after": {"t": t[keep].tolist(), "q_rad": np.asarray(swing.q_after, float)[keep].tolist(),
+                      "v_rad_s": np.asarray(swing.v_after, float)[keep].tolist(),
+                      "angle_rad": np.asarray(swing.angle_after, float)[keep].tolist()}}
 
 
 def crane_reference(crane: Crane) -> dict:
@@ -377,6 +403,27 @@ def executable_text(doc: dict) -> str:
             f"{first['duration_s']:.2f} s; the verdict and the check are this plan's")
 
 
+def shaping_text(doc: dict) -> str | None:
+    """report.md's input shaping (plan.json `shaping`, `planner.shaping`): the shaper, where it was designed, what
+    it costs and its sensitivity at the stated frequency error; None for an unshaped plan."""
+    block = doc.get("shaping")
+    if not block:
+        return None
+    seg = block["segments"][0]
+    shaper, error = seg["shaper"], block["frequency_error"]
+    at_error = ", ".join(f"{100 * x:.1f} % at {100 * float(k):+.0f} %" for k, x in seg["residual_fraction_at_error"].items())
+    text = (f"input shaping: **{block['type'].upper()}** on the path parameter of each segment, designed at the load's "
+            f"pendulum period {shaper['period_s']:.3f} s with damping ratio {shaper['damping_ratio']:.3f} (impulses at "
+            + ", ".join(f"{x:.3f}" for x in shaper["impulse_times_s"]) + " s); the lift is "
+            f"{block['added_s']:.2f} s longer than the toppra plan it shapes; the shaper's residual vibration at the "
+            f"stated frequency error +- {100 * error:g} %: {at_error} of the unshaped")
+    unshaped = block.get("unshaped_plan", {})
+    if "residual_swing_rad" in unshaped:
+        text += (f"; the unshaped toppra plan ({unshaped['duration_s']:.2f} s) leaves a residual swing of "
+                 f"{math.degrees(unshaped['residual_swing_rad']):.2f} deg")
+    return text
+
+
 def dynamic_factor_lines(factors: dict) -> list[str]:
     """report.md's dynamic factors (plan.json `dynamic_factors`, `models.factors`): those the plan was designed
     and checked with, the standard's table DAF for the static hook load, and with the vessel moving each
@@ -403,6 +450,12 @@ def report_markdown(doc: dict, report, title: str = "Lift plan", demonstration: 
              f"- method: {doc['method']}", f"- payload: {doc['load_kg']:.0f} kg",
              f"- lift time: **{doc['duration_s']:.2f} s**"]
     lines.append(f"- {executable_text(doc)}")
+    shaping = shaping_text(doc)
+    if shaping is not None:
+        lines.append(f"- {shaping}")
+    if getattr(report, "swing", None) is not None:
+        lines.append(f"- residual swing after set-down (the check's simulation of the hanging load): "
+                     f"{math.degrees(report.swing.summary()['residual']['angle_max_rad']):.2f} deg from plumb")
     factors = doc.get("dynamic_factors")
     if factors:
         lines += dynamic_factor_lines(factors)
