@@ -24,6 +24,8 @@ sea state, limits. Read once, checked key by key, converted to SI.
                                         #   load's pendulum frequency, "zv", "zvd" or "ei" (planner.shaping)
     shaping_frequency_error = 0.2       # optional: the +- frequency error the shaper's sensitivity is stated at
     shaping_tolerance = 0.05            # optional: the EI shaper's residual vibration tolerance V
+    swing_length_error = 0.2            # optional (default 0): the OCP sets the load down still also for a
+                                        #   pendulum this fraction shorter and longer (planner.ocp.SwingOCP)
     [limits]                            # optional
     gridpoints = 200
     pressure_rate_bar_s = 200.0         # optional: the fastest chamber pressure change (the executable plan)
@@ -65,7 +67,8 @@ TOPPRA_ROWS_PER_INTERVAL = 2     # plan rows per toppra gridpoint interval (both
 OCP_ROWS_PER_INTERVAL = 4        # plan rows per OCP interval
 
 TOP_KEYS = {"crane", "load_kg", "daf", "load_factor", "description", "pickup", "transport", "sea", "limits",
-            "keep_out", "method", "executable", "shaping", "shaping_frequency_error", "shaping_tolerance"}
+            "keep_out", "method", "executable", "shaping", "shaping_frequency_error", "shaping_tolerance",
+            "swing_length_error"}
 LIMIT_KEYS = {"gridpoints": 200, "capacity_factor": 1.0, "pressure_rate_bar_s": None}
 MAX_PRESSURE_RATE_BAR_S = 1e6   # bar/s: beyond this a pressure-rate limit is a typo (no valve is that fast)
 MAX_GRIDPOINTS = 5000
@@ -93,6 +96,7 @@ class Lift:
     shaping: str = "none"                 # toppra's plan input-shaped (`plan_lift_shaped`): none, zv, zvd, ei
     shaping_frequency_error: float = DEFAULT_FREQUENCY_ERROR   # the shaper's sensitivity is stated at +- this
     shaping_tolerance: float = DEFAULT_EI_TOLERANCE            # the EI shaper's V_tol
+    swing_length_error: float = 0.0       # the swing OCP's pendulum lengths (1 -+ this) beside the nominal
 
     def path(self) -> LiftPath:
         return synchronous_lift(self.crane, self.pickup, self.transport)
@@ -245,8 +249,17 @@ def read_lift(path: str | Path | None = None) -> Lift:
                              "shaping_frequency_error", lo_inclusive=0.0, hi=MAX_FREQUENCY_ERROR)
     tolerance = number(raw.get("shaping_tolerance", DEFAULT_EI_TOLERANCE), file, "shaping_tolerance", lo=0.0,
                        hi=MAX_EI_TOLERANCE)
+    length_error = number(raw.get("swing_length_error", 0.0), file, "swing_length_error", lo_inclusive=0.0,
+                          hi=MAX_SWING_LENGTH_ERROR)
+    if length_error > 0 and crane.hanging is None:
+        raise LiftplanError(f"swing_length_error = {length_error:g} on the crane '{crane.name}', which holds its load "
+                            "rigidly: there is no pendulum", file=file, key="swing_length_error",
+                            valid="0 on this crane; a fraction on a crane with [tip] hanging = true")
     return Lift(file, crane.source, crane, load, pickup, transport, sea, gridpoints, capacity_factor, tuple(boxes),
-                daf, load_factor, executable, pressure_rate, shaping, frequency_error, tolerance)
+                daf, load_factor, executable, pressure_rate, shaping, frequency_error, tolerance, length_error)
+
+
+MAX_SWING_LENGTH_ERROR = 0.5    # swing_length_error: a fraction of the pendulum's length, below 1
 
 
 MAX_FREQUENCY_ERROR = 0.9    # shaping_frequency_error: a fraction of the design frequency, below 1
@@ -605,7 +618,8 @@ def plan_lift_ocp(lift: Lift, objective: str = "time", duration: float | None = 
     sea (`method = "realisation"`: a wave-predicted sea; its plan states no probability). A failed solve is a
     result (`result.success` False, its status and violated constraints), not an exception. A hanging load
     (`crane.hanging`) is planned with its pins as states (`planner.ocp.SwingOCP`: set down still; against the
-    rows, not in a realised sea); the plan holds the actuated joints, the check simulates the swing on its own."""
+    rows, not in a realised sea; with `swing_length_error` e also for pendulums 1 - e and 1 + e as long); the
+    plan holds the actuated joints, the check simulates the swing on its own."""
     sea = lift.sea
     realised = _ocp_in_realisation(lift, "the OCP", "--method ocp")
     hanging = lift.crane.hanging is not None
@@ -626,9 +640,14 @@ def plan_lift_ocp(lift: Lift, objective: str = "time", duration: float | None = 
     record = _sea_record(lift, horizon) if realised else None
     rows = _ocp_rows(lift, warm, guess_duration) if sea is not None and not realised else None
     cf = lift.capacity_factor * PLANNING_SHARE
-    ocp = (SwingOCP if hanging else LiftOCP)(lift.planning_crane, lift.pickup, lift.transport, N=N, base=record,
-                                             start_time=0.0, horizon=horizon, keep_out=lift.keep_out,
-                                             capacity_factor=cf, sea_rows=rows)
+    options = dict(N=N, base=record, start_time=0.0, horizon=horizon, keep_out=lift.keep_out, capacity_factor=cf,
+                   sea_rows=rows)
+    if hanging:         # robust to the pendulum's length where the lift file states its error
+        e = lift.swing_length_error
+        ocp = SwingOCP(lift.planning_crane, lift.pickup, lift.transport,
+                       pendulum_factors=(1.0 - e, 1.0 + e) if e > 0 else (), **options)
+    else:
+        ocp = LiftOCP(lift.planning_crane, lift.pickup, lift.transport, **options)
     ocp.warm_start(*guess)
     result, rows, exceedance = _solve_respending(lift, ocp, rows, objective, duration)
     result.message = "" if result.success else (f"IPOPT: {result.status}; violated: " + ", ".join(

@@ -157,10 +157,10 @@ def _longer(factor: float):
 def test_robust_to_the_pendulum_length(lift, rigid):
     """The issue's robustness goal: the planner's pendulum 20 % shorter or longer than the true one, the plan's
     residual swing judged on the true crane (its crane file, offsets scaled by hand) at most 10 % of the
-    rigid-equivalent plan's there. The plan robust over pendulum lengths x 0.8 and x 1.25 (`pendulum_factors`)
-    meets it both ways."""
+    rigid-equivalent plan's there. The plan robust over pendulum lengths x 0.8 and x 1.2 (`pendulum_factors`, as
+    the lift file's `swing_length_error = 0.2` asks) meets it both ways."""
     top = plan_lift_toppra(lift).result
-    ocp = SwingOCP(lift.planning_crane, lift.pickup, lift.transport, N=100, pendulum_factors=(0.8, 1.25),
+    ocp = SwingOCP(lift.planning_crane, lift.pickup, lift.transport, N=100, pendulum_factors=(0.8, 1.2),
                    capacity_factor=lift.capacity_factor * PLANNING_SHARE)
     ocp.warm_start(top.t, top.q, top.v, top.a)
     result = ocp.solve("time")
@@ -174,3 +174,35 @@ def test_robust_to_the_pendulum_length(lift, rigid):
             t, q, v, a, _ = motion_rows(plan.sample, plan.t, ROWS)
             residual.append(np.max(simulate_swing(true, t, q, v, a).residual_angle))
         assert residual[0] <= 0.1 * residual[1], (factor, np.degrees(residual))
+
+
+def test_swing_length_error_key(tmp_path, monkeypatch):
+    """The lift file's `swing_length_error` e: the OCP plans the pendulums 1 - e and 1 + e as long beside the
+    nominal (`pendulum_factors`); out of range or on a rigid-load crane, a LiftplanError naming the key."""
+    text = default_lift_file().read_text()
+    hanging = text.replace('crane = "default"', f'crane = "{HANGING}"')
+    path = tmp_path / "lift.toml"
+    for value, valid in (("-0.1", ">= 0"), ("0.7", "<= 0.5"), ('"20 %"', None)):
+        path.write_text(f"swing_length_error = {value}\n" + hanging)
+        with pytest.raises(LiftplanError, match="swing_length_error") as info:
+            read_lift(path)
+        assert valid is None or valid in str(info.value)
+    path.write_text("swing_length_error = 0.2\n" + text)
+    with pytest.raises(LiftplanError, match="rigidly"):
+        read_lift(path)
+    path.write_text("swing_length_error = 0.2\n" + hanging)
+    lift = read_lift(path)
+    assert lift.swing_length_error == 0.2
+    seen = []
+
+    class Built(Exception):
+        pass
+
+    def built(self, *args, pendulum_factors=(), **options):
+        seen.append(pendulum_factors)
+        raise Built
+
+    monkeypatch.setattr(SwingOCP, "__init__", built)
+    with pytest.raises(Built):
+        plan_lift_ocp(dataclasses.replace(lift, sea=None))
+    assert seen == [(0.8, 1.2)]
