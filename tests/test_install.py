@@ -30,9 +30,11 @@ def fresh_env(tmp_path_factory):
     python = root / "venv" / "bin" / "python"
     site = Path(subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
                                capture_output=True, text=True, check=True).stdout.strip())
+    # the wheel first, then the dependencies' site dir: pip, seeing the running environment's liftplan there,
+    # would call the wheel installed and skip it
+    subprocess.run([str(python), "-m", "pip", "install", "-q", "--no-deps", str(wheel)], check=True, timeout=900)
     ours = sysconfig.get_paths()["purelib"]
     (site / "zz_test_dependencies.pth").write_text(f"import site; site.addsitedir({ours!r})\n")
-    subprocess.run([str(python), "-m", "pip", "install", "-q", "--no-deps", str(wheel)], check=True, timeout=900)
     return root, python
 
 
