@@ -1,20 +1,26 @@
-"""Every example of every sub-command's `--help` runs as written (issue 24): each example line is run by
-the shell, in COMMANDS' order, in one temporary folder that holds the files of the repository they name
-(urdf/default_crane.toml, examples/...); later examples read what earlier ones wrote (demo/plan.json,
-lift.toml, plan.json, op.nc), as the examples' own comments say."""
+"""Every example of every sub-command's `--help` runs as written (issue 24): each example line, in COMMANDS'
+order, in one temporary folder that holds the files of the repository they name (urdf/default_crane.toml,
+examples/...); later examples read what earlier ones wrote (demo/plan.json, lift.toml, plan.json, op.nc), as the
+examples' own comments say. A line runs in this process through `liftplan.planner.cli.main`, what the
+`liftplan` console script calls (the script itself is run in tests/test_install.py and tests/test_cli_manners.py):
+its words as the shell splits them (`shlex`), its `# comment` dropped and a `> FILE` redirection of standard
+output written to FILE, as the shell would. In process, the sixteen lines skip sixteen interpreter starts and
+imports (some 40 s)."""
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import os
+import shlex
 import shutil
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
-from liftplan.planner.cli import COMMANDS, build_parser
+from liftplan.planner.cli import COMMANDS, build_parser, main
 
 REPO = Path(__file__).resolve().parent.parent
 NAMED_FILES = ("urdf/default_crane.toml", "examples/size_cases.toml", "examples/data/nora3_north_sea_2022q4.csv",
@@ -25,6 +31,24 @@ def example_lines(name: str) -> list[str]:
     return COMMANDS[name][2].splitlines()
 
 
+def run_line(line: str, folder: Path) -> subprocess.CompletedProcess:
+    """One example line run as the shell would run it, through `main` in this process (module docstring)."""
+    command = line.split("#", 1)[0].strip()
+    redirect = None
+    if " > " in command:
+        command, redirect = (part.strip() for part in command.split(" > ", 1))
+    argv = shlex.split(command)
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            status = main(argv[1:])
+        except SystemExit as stop:          # argparse's own exit (a usage error)
+            status = stop.code if isinstance(stop.code, int) else 2
+    if redirect is not None:
+        (folder / redirect).write_text(out.getvalue())
+    return subprocess.CompletedProcess(argv, status, out.getvalue(), err.getvalue())
+
+
 @pytest.fixture(scope="module")
 def ran(tmp_path_factory):
     """Every example line run once, in order: {command: [(line, CompletedProcess)]}."""
@@ -32,18 +56,15 @@ def ran(tmp_path_factory):
     for rel in NAMED_FILES:
         (folder / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(REPO / rel, folder / rel)
-    # `liftplan` as a user's shell finds it: the entry point installed beside this Python
-    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}",
-           "LIFTPLAN_PROGRESS": "0"}
     out = {}
-    for name in COMMANDS:
-        out[name] = []
-        for line in example_lines(name):
-            started = time.perf_counter()
-            result = subprocess.run(["bash", "-c", line], cwd=folder, env=env, capture_output=True, text=True,
-                                    timeout=600)
-            result.wall_s = time.perf_counter() - started
-            out[name].append((line, result))
+    with pytest.MonkeyPatch.context() as mp:
+        mp.chdir(folder)
+        mp.setenv("LIFTPLAN_PROGRESS", "0")
+        for name in COMMANDS:
+            out[name] = []
+            for line in example_lines(name):
+                assert line.startswith("liftplan "), line
+                out[name].append((line, run_line(line, folder)))
     return out
 
 
