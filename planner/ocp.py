@@ -654,6 +654,26 @@ class LiftOCP:
 
         return f
 
+    def _penalised_objective(self, objective: str, layout, weights: dict | None, weight: float):
+        """`LiftOCP`'s objective plus weight int |u / v_max|^2 dt (s), u each interval's control (the
+        acceleration; `ExecutableOCP`'s jerk) over its joint's speed limit (the path's own scale on a
+        restricted path): where no row binds, minimum time leaves the control free and IPOPT's iterates
+        wander; the variants' small penalty (`JERK_WEIGHT`, `SWING_ACCELERATION_WEIGHT`) makes it unique."""
+        base, N = LiftOCP._objective(self, objective, layout, weights), self.N
+        speed = self.limits.speed_limit
+        scale = np.where(np.isfinite(speed) & (speed > 0), speed, 1.0)
+        if self.path is not None:
+            qa, qb = self.path
+            scale = np.array([1.0 / float(np.max(np.abs(qb - qa) / scale))])
+        inverse = np.tile(1.0 / scale, N)
+
+        def f(x):
+            T = x[int(layout.blocks["T"][0])]
+            u = x[layout.blocks["acc"].ravel(order="F").tolist()] * ca.DM(inverse)
+            return base(x) + weight * ca.sumsqr(u) * T / N
+
+        return f
+
     def _problem(self, objective: str, weights: dict | None, max_iter: int, print_level: int) -> _Problem:
         """The NLP for one objective, built (and its solver made) once and kept for later solves."""
         key = (objective, tuple(sorted((weights or {}).items())), max_iter, print_level)
@@ -1167,20 +1187,7 @@ class ExecutableOCP(LiftOCP):
         limit): minimum time leaves the jerk free wherever no row binds (singular arcs, on which IPOPT's
         iterates chatter between nodes); the small penalty makes the jerk unique there and smooths the force's
         rate where it changes (what the oil column sees)."""
-        base, N = super()._objective(objective, layout, weights), self.N
-        speed = self.limits.speed_limit
-        scale = np.where(np.isfinite(speed) & (speed > 0), speed, 1.0)
-        if self.path is not None:
-            qa, qb = self.path
-            scale = np.array([1.0 / float(np.max(np.abs(qb - qa) / scale))])
-        inverse = np.tile(1.0 / scale, N)
-
-        def f(x):
-            T = x[int(layout.blocks["T"][0])]
-            j = x[layout.blocks["acc"].ravel(order="F").tolist()] * ca.DM(inverse)
-            return base(x) + JERK_WEIGHT * ca.sumsqr(j) * T / N
-
-        return f
+        return self._penalised_objective(objective, layout, weights, JERK_WEIGHT)
 
     def _jerk(self, x, layout) -> np.ndarray:
         return self._states(x, layout)[3].T
@@ -1508,20 +1515,7 @@ class SwingOCP(LiftOCP):
         acceleration over its speed limit): with the swing's end condition minimum time is no longer unique
         where no row binds (many switching patterns leave the same swing), and IPOPT's iterates wander along
         those directions (51 iterations where 22 do with it, at +0.02 % lift time); the small penalty picks one."""
-        base, N = super()._objective(objective, layout, weights), self.N
-        speed = self.limits.speed_limit
-        scale = np.where(np.isfinite(speed) & (speed > 0), speed, 1.0)
-        if self.path is not None:
-            qa, qb = self.path
-            scale = np.array([1.0 / float(np.max(np.abs(qb - qa) / scale))])
-        inverse = np.tile(1.0 / scale, N)
-
-        def f(x):
-            T = x[int(layout.blocks["T"][0])]
-            a = x[layout.blocks["acc"].ravel(order="F").tolist()] * ca.DM(inverse)
-            return base(x) + SWING_ACCELERATION_WEIGHT * ca.sumsqr(a) * T / N
-
-        return f
+        return self._penalised_objective(objective, layout, weights, SWING_ACCELERATION_WEIGHT)
 
 
 def _hermite_middle(q0, v0, q1, v1, h):
