@@ -72,6 +72,10 @@ def lift_text() -> str:
 load_kg = 1000.0
 daf = 1.3
 load_factor = 1.1
+shaping = "none"
+shaping_frequency_error = 0.2
+shaping_tolerance = 0.05
+swing_length_error = 0.0
 [pickup]
 alpha_deg = 0.0
 phi_deg = 45.0
