@@ -19,7 +19,7 @@ Every control cycle (`OnlineGenerator.step`):
 The sea (a moving base whose future the generator does not know): each axis keeps a torque reserve for it in
 step 1, either the probabilistic rows of the planners (`sea_rows`, `planner.timing.SeaRows`: joint j keeps
 max_r kappa_r sigma_j at every cycle, sigma_j the standard deviation of its torque's sea part at the current
-state, w_j^T m0 w_j with w_j its weights on the sea's load channels, and kappa_r each of its rows' factor for
+state, sqrt(w_j^T m0 w_j) with w_j its weights on the sea's load channels, and kappa_r each of its rows' factor for
 its budget over the exposure at the up-crossing rate sqrt(w^T m2 w / w^T m0 w) / 2 pi; Journee & Massie
 6.78-6.85 and Rice, as `SeaRows.statistics`; the two quadratic forms one compiled function of (q, v) with the
 sea's moment matrices as inputs, `row_moment_function`) or the envelope's box (`envelope`, its worst corner
