@@ -154,16 +154,43 @@ def hanging_still(crane: Crane, q_a, base: BaseState | None = None, data: CraneD
                         key="hanging", valid="a suspension whose centre of mass lies below its pins")
 
 
-def small_angle_periods(crane: Crane, q_a, base: BaseState | None = None, data: CraneData | None = None) -> np.ndarray:
-    """The undamped small-angle periods (s) of the pins about the hanging-still pose at q_a: 2 pi / omega, omega^2
-    the eigenvalues of M_pp^-1 K_pp (the linearised equations M_pp dq'' + K_pp dq = 0, crane at rest)."""
+def _linearised(crane: Crane, q_a, base, data) -> tuple[np.ndarray, np.ndarray]:
+    """M_pp and K_pp of the pins' linearised equations M_pp dq'' + D dq' + K_pp dq = 0 about the hanging-still
+    pose at q_a, crane at rest (D their viscous damping)."""
     s = _suspension(crane)
     work = work_buffers(crane, data)
     q_p = hanging_still(crane, q_a, base, data)
     _, K = _passive_gravity(crane, q_a, q_p, (FIXED_BASE if base is None else base).rotation, work)
     M = _symmetric(pin.crba(s.model, work.fixed, s.full(q_a, q_p)), work.lower)
-    omega2 = np.sort(np.linalg.eigvals(np.linalg.solve(M[np.ix_(s.passive, s.passive)], K)).real)
+    return M[np.ix_(s.passive, s.passive)], K
+
+
+def small_angle_periods(crane: Crane, q_a, base: BaseState | None = None, data: CraneData | None = None) -> np.ndarray:
+    """The undamped small-angle periods (s) of the pins about the hanging-still pose at q_a: 2 pi / omega, omega^2
+    the eigenvalues of M_pp^-1 K_pp (the linearised equations M_pp dq'' + K_pp dq = 0, crane at rest)."""
+    M, K = _linearised(crane, q_a, base, data)
+    omega2 = np.sort(np.linalg.eigvals(np.linalg.solve(M, K)).real)
     return 2 * math.pi / np.sqrt(omega2)
+
+
+def small_angle_modes(crane: Crane, q_a, base: BaseState | None = None,
+                      data: CraneData | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(omega (p,), zeta (p,)): the pins' small-angle modes about hanging still at q_a with their dampers, the
+    eigenvalues lambda = -zeta omega +- i omega sqrt(1 - zeta^2) of [[0, I], [-M_pp^-1 K_pp, -M_pp^-1 D]] (the
+    linearised equations of `small_angle_periods` with the damping D), omega = |lambda|, zeta = -Re lambda /
+    |lambda|, in ascending omega. A mode damped beyond critical has no pendulum frequency: a LiftplanError."""
+    s = _suspension(crane)
+    M, K = _linearised(crane, q_a, base, data)
+    p = K.shape[0]
+    system = np.block([[np.zeros((p, p)), np.eye(p)],
+                       [-np.linalg.solve(M, K), -np.linalg.solve(M, np.diag(np.asarray(s.damping, float)))]])
+    lam = np.linalg.eigvals(system)
+    lam = lam[lam.imag > 0]
+    if lam.size != p:
+        raise LiftplanError("the hanging load's linearised swing has an overdamped mode: no pendulum frequency",
+                            file=crane.source, key="hanging", valid="pin damping below critical")
+    lam = lam[np.argsort(np.abs(lam))]
+    return np.abs(lam), -lam.real / np.abs(lam)
 
 
 def swing_angle(crane: Crane, q_full, g_base, work: _Work) -> float:

@@ -36,8 +36,8 @@ pin 2 (across it, what a slew excites); the lift's own motion excites the first,
 with the shaper's V at its frequency. Their periods hardly change along a path (the pivot's geometry relative
 to gravity is the same at every pose: 2.161 s and 2.040 s on urdf/hanging_crane.toml at every pose of the
 default lift), so a mean over the path would differ from the longest by nothing. The damping ratio of that
-mode comes from the pins' viscous damping (`pendulum_modes`: the exact linearisation of the hybrid dynamics
-`models.hanging.passive_accelerations` about hanging still, its eigenvalues lambda = -zeta omega +- i omega_d).
+mode comes from the pins' viscous damping (`models.hanging.small_angle_modes`: the hybrid dynamics linearised
+about hanging still, its eigenvalues lambda = -zeta omega +- i omega_d).
 
 **On the path.** A toppra plan is s(t) along a segment's path q(s) (rest to rest, s from 0 to 1). The shaped
 plan convolves the path parameter, s~(t) = sum_i A_i s(t - t_i), and follows the same path: q = q(s~),
@@ -71,7 +71,7 @@ from scipy.optimize import fsolve
 
 from liftplan.models.crane import Crane
 from liftplan.models.errors import LiftplanError
-from liftplan.models.hanging import hanging_still, passive_accelerations, small_angle_periods
+from liftplan.models.hanging import small_angle_modes, small_angle_periods
 
 from .timing import TimedLift
 
@@ -79,7 +79,6 @@ SHAPERS = ("none", "zv", "zvd", "ei")
 DEFAULT_FREQUENCY_ERROR = 0.2    # the frequency error a shaper's sensitivity is reported at (+-)
 DEFAULT_EI_TOLERANCE = 0.05      # the EI shaper's V_tol
 POSES_PER_SEGMENT = 5            # poses per path segment the pendulum's modes are computed at
-LINEARISATION_STEP = 1e-6        # rad, rad/s: the central differences of `pendulum_modes`
 
 
 @dataclass(frozen=True)
@@ -189,34 +188,6 @@ def design(kind: str, omega: float, zeta: float = 0.0, tolerance: float = DEFAUL
     raise ValueError(f"unknown shaper {kind!r}; valid: zv, zvd, ei")
 
 
-def pendulum_modes(crane: Crane, q_a, base=None, data=None) -> tuple[np.ndarray, np.ndarray]:
-    """(omega (p,), zeta (p,)), the hanging load's small-angle modes at the actuated pose q_a with its pins'
-    damping: the eigenvalues lambda = -zeta omega +- i omega sqrt(1 - zeta^2) of the hybrid dynamics
-    (`models.hanging.passive_accelerations`, crane at rest) linearised about hanging still by central
-    differences, omega = |lambda|, zeta = -Re(lambda) / |lambda|, in ascending omega."""
-    q_a = np.asarray(q_a, float)
-    zero = np.zeros_like(q_a)
-    q0 = hanging_still(crane, q_a, base, data)
-    p = q0.size
-    v0 = np.zeros(p)
-    J = np.zeros((p, 2 * p))
-    h = LINEARISATION_STEP
-    for k in range(2 * p):
-        d = np.zeros(2 * p)
-        d[k] = h
-        plus = passive_accelerations(crane, q_a, zero, zero, q0 + d[:p], v0 + d[p:], base, data)
-        minus = passive_accelerations(crane, q_a, zero, zero, q0 - d[:p], v0 - d[p:], base, data)
-        J[:, k] = (plus - minus) / (2 * h)
-    system = np.block([[np.zeros((p, p)), np.eye(p)], [J]])
-    lam = np.linalg.eigvals(system)
-    lam = lam[lam.imag > 0]
-    if lam.size != p:
-        raise LiftplanError("the hanging load's linearised swing has an overdamped mode: no pendulum frequency to "
-                            "shape for", file=crane.source, key="hanging", valid="pin damping below critical")
-    lam = lam[np.argsort(np.abs(lam))]
-    return np.abs(lam), -lam.real / np.abs(lam)
-
-
 @dataclass(frozen=True)
 class ShapingDesign:
     """What the shaper of one segment is designed at: the poses' longest small-angle period and every mode."""
@@ -233,7 +204,7 @@ def design_for_segment(crane: Crane, segment, kind: str, tolerance: float = DEFA
     assumes: 1 the model's; a test of robustness designs at another), the damping ratio of that mode."""
     poses = [segment(s) for s in np.linspace(0.0, 1.0, POSES_PER_SEGMENT)]
     periods = np.array([small_angle_periods(crane, q, None, data) for q in poses])
-    omega_modes, zeta = pendulum_modes(crane, poses[POSES_PER_SEGMENT // 2], None, data)
+    omega_modes, zeta = small_angle_modes(crane, poses[POSES_PER_SEGMENT // 2], None, data)
     longest = float(np.max(periods))
     omega = 2 * math.pi / longest * frequency_scale
     return ShapingDesign(design(kind, omega, float(zeta[0]), tolerance), periods, zeta)

@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 
 from liftplan.models.constants import STANDARD_GRAVITY
 from liftplan.models.errors import LiftplanError
-from liftplan.models.hanging import small_angle_periods
+from liftplan.models.hanging import small_angle_modes, small_angle_periods
 from liftplan.models.params import read_parameters
 from liftplan.models.seakeeping.record import record_period, sea_record
 from liftplan.planner.check import check_trajectory
@@ -166,13 +166,13 @@ def _pin1_by_hand():
     return m, d, inertia, h["pin1_damping"]
 
 
-def test_pendulum_modes_against_the_compound_pendulum(calm):
+def test_small_angle_modes_against_the_compound_pendulum(calm):
     """The first mode of the linearised hybrid dynamics (the swing about pin 1) against the damped compound
     pendulum I th'' + c th' + m g d th = 0 by hand: omega = sqrt(m g d / I), zeta = c / (2 sqrt(m g d I)); the
     undamped frequencies against `small_angle_periods` (the same pendulum from M_pp and K_pp)."""
     lift, _ = calm
     q = lift.pickup
-    omega, zeta = shaping.pendulum_modes(lift.crane, q)
+    omega, zeta = small_angle_modes(lift.crane, q)
     m, d, inertia, c = _pin1_by_hand()
     k = m * STANDARD_GRAVITY * d
     assert omega[0] == pytest.approx(math.sqrt(k / inertia), rel=1e-6)
